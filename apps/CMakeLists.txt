@@ -1,0 +1,3 @@
+add_executable(run_case run_case.cc)
+target_link_libraries(run_case coupling)
+deal_ii_setup_target(run_case)

@@ -1,0 +1,5 @@
+# The continuum solver on deal.II (with PETSc).
+add_library(continuum
+  library_versions.cc
+)
+deal_ii_setup_target(continuum)

@@ -1,0 +1,315 @@
+#include <coupling/case_parameters.h>
+
+#include <deal.II/base/exceptions.h>
+#include <deal.II/base/utilities.h>
+
+#include <fstream>
+#include <iomanip>
+#include <regex>
+#include <sstream>
+
+namespace coupling
+{
+  namespace
+  {
+    /// deal.II's exception text is indented and wrapped; one line reads better
+    /// after "error: ".
+    std::string collapse_whitespace(const std::string &text)
+    {
+      std::string result = std::regex_replace(text, std::regex("\\s+"), " ");
+      const auto first = result.find_first_not_of(' ');
+      const auto last = result.find_last_not_of(' ');
+      return first == std::string::npos ? "" : result.substr(first, last - first + 1);
+    }
+
+    /// Shortest text that reads back as the same double for the values a user types.
+    std::string format(double value)
+    {
+      std::ostringstream text;
+      text << std::setprecision(15) << value;
+      return text.str();
+    }
+
+    std::string join(const std::vector<std::string> &parts, const std::string &separator)
+    {
+      std::string joined;
+      for (const auto &part : parts)
+        joined += (joined.empty() ? "" : separator) + part;
+      return joined;
+    }
+  } // namespace
+
+  void OutputParameters::validate() const
+  {
+    dem::require_in_range("Output/Interval", interval, interval_range);
+  }
+
+  CaseParameters::CaseParameters()
+  {
+    declare_parameters();
+  }
+
+  void CaseParameters::declare_parameters()
+  {
+    enter("Sample");
+    add("Number of particles", sample.n_particles, sample.n_particles_range,
+        "Number of spheres N_p in the drum (seed: 50,000).");
+    add("Size ratio", sample.size_ratio, "1", sample.size_ratio_range,
+        "alpha = d_max / d_min of the size distribution P(d) ~ d^-3 (seed eq. 4; seed: 2 to 5).");
+    add("Minimum diameter", sample.minimum_diameter, "m", sample.minimum_diameter_range,
+        "Smallest particle diameter d_min (seed: 10 um).");
+    add("Number of size classes", sample.n_size_classes, sample.n_size_classes_range,
+        "Size classes of the discrete distribution, diameters equally spaced in d between "
+        "d_min and d_max, equal volume per class.");
+    add("Filling degree", sample.filling_degree, "1", sample.filling_degree_range,
+        "Bulk volume of the bed (at a solid fraction of 0.6) over the drum volume (seed: 0.2).");
+    add("Random seed", sample.random_seed, sample.random_seed_range,
+        "Seed of the one random generator from which every random draw of a run comes.");
+    leave();
+
+    enter("Drum");
+    add("Diameter", drum.diameter, "m", drum.diameter_range,
+        "Inner drum diameter d_c. 0: computed from the number of particles, the size "
+        "distribution and the filling degree (seed: 1480 um at alpha = 2 to 1800 um at alpha = "
+        "5).");
+    add("Length", drum.length, "m", drum.length_range,
+        "Axial length 2L between the lateral walls. 0: the diameter times "
+        "'Length to diameter ratio'.");
+    add("Length to diameter ratio", drum.length_to_diameter_ratio, "1",
+        drum.length_to_diameter_ratio_range,
+        "2L / d_c when the length is computed (the seed does not give 2L).");
+    add("Froude number", drum.froude_number, "1", drum.froude_number_range,
+        "Fr = Omega^2 d_c / g, with d_c the diameter, as the seed writes it; sets the "
+        "rotation rate Omega (seed: 0.25).");
+    add("Rotations", drum.rotations, "1", drum.rotations_range,
+        "Drum rotations after settling (seed: 20).");
+    leave();
+
+    enter("DEM");
+    add("Time step", simulation.time_step, "s", simulation.time_step_range,
+        "Time step dt of the particle integrator (seed: 1e-7 s).");
+    add("Normal stiffness", simulation.contact.normal_stiffness, "N/m",
+        simulation.contact.stiffness_range, "Normal spring constant k_n (seed: 100 N/m).");
+    add("Tangential stiffness", simulation.contact.tangential_stiffness, "N/m",
+        simulation.contact.stiffness_range, "Tangential spring constant k_t (seed: 80 N/m).");
+    add("Normal damping", simulation.contact.normal_damping, "N s/m",
+        simulation.contact.damping_range,
+        "Normal dashpot coefficient gamma_n, the same for every pair (seed: 5e-5 N s/m).");
+    add("Tangential damping", simulation.contact.tangential_damping, "N s/m",
+        simulation.contact.damping_range,
+        "Tangential dashpot coefficient gamma_t, the same for every pair (seed: 5e-5 N s/m).");
+    add("Friction coefficient", simulation.contact.friction_coefficient, "1",
+        simulation.contact.friction_coefficient_range,
+        "Coulomb friction coefficient mu, particle-particle and particle-wall (seed: 0.5).");
+    add("Density", simulation.density, "kg/m^3", simulation.density_range,
+        "Particle density (seed: 3500 kg/m^3).");
+    add("Dashpot integration", simulation.contact.dashpot_integration,
+        dem::dashpot_integration_names,
+        "explicit: the dashpot force from the current relative velocity, stable only for "
+        "dt < 2 m*/gamma (3.7e-8 s for the seed's smallest pair); implicit: an update of the "
+        "damped relative velocity that is stable for any dt.");
+    add("Wall model", simulation.wall_model, dem::wall_model_names,
+        "mesh: the drum shell as triangles, as the seed's tetrahedral drum; analytic: an exact "
+        "cylinder.");
+    leave();
+
+    enter("Output");
+    add("Directory", output.directory,
+        "Folder of the run's results. Empty: output/<case folder name> in the working "
+        "directory. The command line's --output replaces it.");
+    add("Interval", output.interval, "s", output.interval_range,
+        "Simulated time between two outputs of observables and snapshots.");
+    leave();
+  }
+
+  void CaseParameters::enter(const std::string &section)
+  {
+    handler.enter_subsection(section);
+    current_section.push_back(section);
+  }
+
+  void CaseParameters::leave()
+  {
+    handler.leave_subsection();
+    current_section.pop_back();
+  }
+
+  void CaseParameters::declare(const std::string &name, const std::string &default_value,
+                               const dealii::Patterns::PatternBase &pattern, Entry entry,
+                               const std::function<void(const std::string &)> &action)
+  {
+    std::string documentation = entry.description;
+    if (!entry.unit.empty())
+      documentation += " Unit: " + entry.unit + ".";
+    if (!entry.allowed.empty())
+      documentation += " Allowed: " + entry.allowed + ".";
+    handler.declare_entry(name, default_value, pattern, documentation);
+    handler.add_action(name, action);
+    entry.section = current_section;
+    entry.name = name;
+    entry.default_value = default_value;
+    entries.push_back(std::move(entry));
+  }
+
+  void CaseParameters::add(const std::string &name, double &value, const std::string &unit,
+                           const dem::Range &range, const std::string &description)
+  {
+    declare(
+        name, format(value), dealii::Patterns::Double(range.lower, range.upper),
+        Entry{{}, name, description, unit, range.to_string(), "", Kind::real},
+        [&value](const std::string &text) { value = dealii::Utilities::string_to_double(text); });
+  }
+
+  void CaseParameters::add(const std::string &name, std::int64_t &value, const dem::Range &range,
+                           const std::string &description)
+  {
+    declare(name, std::to_string(value),
+            dealii::Patterns::Integer(static_cast<int>(range.lower), static_cast<int>(range.upper)),
+            Entry{{}, name, description, "", range.to_string(), "", Kind::integer},
+            [&value](const std::string &text) { value = std::stoll(text); });
+  }
+
+  void CaseParameters::add(const std::string &name, std::string &value,
+                           const std::string &description)
+  {
+    declare(name, value, dealii::Patterns::Anything(),
+            Entry{{}, name, description, "", "", "", Kind::text},
+            [&value](const std::string &text) { value = text; });
+  }
+
+  template <typename Enum, std::size_t n>
+  void CaseParameters::add(const std::string &name, Enum &value,
+                           const dem::EnumNames<Enum, n> &names, const std::string &description)
+  {
+    const std::string key = join(current_section, "/") + "/" + name;
+    declare(name, dem::to_string(names, value),
+            dealii::Patterns::Selection(dem::selection_pattern(names)),
+            Entry{{}, name, description, "", dem::selection_pattern(names), "", Kind::text},
+            [&value, &names, key](const std::string &text) {
+              value = dem::parse_enum(names, text, key);
+            });
+  }
+
+  void CaseParameters::parse(std::istream &input, const std::string &source)
+  {
+    try
+      {
+        handler.parse_input(input, source);
+      }
+    catch (const dealii::ExceptionBase &error)
+      {
+        std::ostringstream info;
+        error.print_info(info);
+        std::string message = collapse_whitespace(info.str());
+        // An override has no lines of its own: name the option, not a line of it.
+        if (source.rfind("--set", 0) == 0)
+          message =
+              std::regex_replace(message, std::regex("^Line <\\d+> of file <(.*?)>?: "), "$1: ");
+        throw dem::InputError(message);
+      }
+  }
+
+  void CaseParameters::parse_file(const std::filesystem::path &file)
+  {
+    std::ifstream input(file);
+    if (!input)
+      throw dem::InputError("cannot read parameter file " + file.string());
+    parse(input, file.string());
+  }
+
+  void CaseParameters::parse_override(const std::string &assignment)
+  {
+    const auto equals = assignment.find('=');
+    if (equals == std::string::npos || equals == 0)
+      throw dem::InputError("--set \"" + assignment +
+                            "\": expected \"Section/Subsection/Name=value\"");
+    std::vector<std::string> path =
+        dealii::Utilities::split_string_list(assignment.substr(0, equals), '/');
+    const std::string name = path.back();
+    path.pop_back();
+
+    // An override is a one-entry parameter file, so that it is checked and
+    // reported exactly like a line of the case file.
+    std::string text;
+    for (const auto &section : path)
+      text += "subsection " + section + "\n";
+    text += "set " + name + " = " + assignment.substr(equals + 1) + "\n";
+    for (std::size_t i = 0; i < path.size(); ++i)
+      text += "end\n";
+    std::istringstream input(text);
+    parse(input, "--set \"" + assignment + "\"");
+  }
+
+  void CaseParameters::validate() const
+  {
+    sample.validate();
+    drum.validate();
+    simulation.validate();
+    output.validate();
+  }
+
+  void CaseParameters::print_prm(std::ostream &out) const
+  {
+    handler.print_parameters(out, dealii::ParameterHandler::ShortPRM |
+                                      dealii::ParameterHandler::KeepDeclarationOrder);
+    out << '\n';
+  }
+
+  std::string CaseParameters::value(const Entry &entry) const
+  {
+    for (const auto &section : entry.section)
+      handler.enter_subsection(section);
+    const std::string text = handler.get(entry.name);
+    for (std::size_t i = 0; i < entry.section.size(); ++i)
+      handler.leave_subsection();
+    return text;
+  }
+
+  nlohmann::json CaseParameters::to_json() const
+  {
+    nlohmann::json result = nlohmann::json::object();
+    for (const auto &entry : entries)
+      {
+        nlohmann::json *node = &result;
+        for (const auto &section : entry.section)
+          node = &(*node)[section];
+        const std::string text = value(entry);
+        switch (entry.kind)
+          {
+          case Kind::real:
+            (*node)[entry.name] = dealii::Utilities::string_to_double(text);
+            break;
+          case Kind::integer:
+            (*node)[entry.name] = std::stoll(text);
+            break;
+          case Kind::text:
+            (*node)[entry.name] = text;
+            break;
+          }
+      }
+    return result;
+  }
+
+  void CaseParameters::print_markdown(std::ostream &out) const
+  {
+    out << "# Parameters of a case\n\n"
+        << "Generated by `run_case --print-parameters`; do not edit by hand.\n"
+        << "Set them in `CASE_DIR/case.prm`, in a preset `CASE_DIR/presets/NAME.prm`, or on the\n"
+        << "command line with `--set \"Section/Name=value\"`. SI units throughout.\n";
+    std::vector<std::string> printed_section;
+    for (const auto &entry : entries)
+      {
+        if (entry.section != printed_section)
+          {
+            out << "\n## " << join(entry.section, "/") << "\n\n"
+                << "| Parameter | Default | Unit | Allowed | Meaning |\n"
+                << "| --- | --- | --- | --- | --- |\n";
+            printed_section = entry.section;
+          }
+        out << "| `" << entry.name << "` | `" << entry.default_value << "` | "
+            << (entry.unit.empty() ? "-" : entry.unit) << " | "
+            << (entry.allowed.empty() ? "any" : entry.allowed) << " | " << entry.description
+            << " |\n";
+      }
+  }
+} // namespace coupling

@@ -1,0 +1,121 @@
+#include <coupling/command_line.h>
+
+#include <dem/input_error.h>
+
+namespace coupling
+{
+  std::string usage()
+  {
+    return R"(usage: run_case CASE_DIR [options]
+
+Runs the rotating-drum segregation pipeline of the case in CASE_DIR
+(CASE_DIR/case.prm): DEM of the particles, coarse-graining of their fields,
+fit of the continuum advection-segregation-diffusion model, its solution on a
+deal.II mesh of the bed, and the comparison with the particles.
+
+modes (--mode):
+  full   every stage (default)
+  dem    the particle simulation and its observables only
+  fit    every stage after the DEM, from the stored DEM output given by --from
+
+options:
+  --mode full|dem|fit       which stages to run (default full)
+  --preset NAME             apply CASE_DIR/presets/NAME.prm after case.prm
+                            (ci: the test suite's; quick: under 10 minutes;
+                            paper: the seed's numbers)
+  --set "Section/Name=value"
+                            override one parameter; may be repeated; applied
+                            after the preset, in the order given
+  --from DIR                stored DEM output to start from (with --mode fit)
+  --output DIR              output folder (default: Output/Directory, or
+                            output/<case folder name>)
+  --resume                  continue from the last checkpoint in the output folder
+  --threads N               OpenMP threads (default: OMP_NUM_THREADS, or all cores)
+  --validate                check the case, preset and overrides, print the
+                            resolved parameters, and exit without running
+  --print-parameters        print every parameter with its default, unit,
+                            allowed range and meaning (Markdown), and exit
+  --quiet                   no progress output
+  --help                    this text
+
+exit status: 0 done; 2 bad input or a refused set-up; 3 a blow-up detected
+during the run; 4 stopped at the wall-time limit with a checkpoint.
+)";
+  }
+
+  namespace
+  {
+    /// The value after option @p index, or an error naming the option.
+    const std::string &value_of(const std::vector<std::string> &arguments, std::size_t &index)
+    {
+      if (index + 1 >= arguments.size())
+        throw dem::InputError("option " + arguments[index] + " needs a value");
+      return arguments[++index];
+    }
+
+    int parse_threads(const std::string &text)
+    {
+      std::size_t used = 0;
+      int threads = 0;
+      try
+        {
+          threads = std::stoi(text, &used);
+        }
+      catch (const std::exception &)
+        {
+          used = 0;
+        }
+      if (used != text.size() || threads < 1)
+        throw dem::InputError("--threads " + text + ": expected a whole number of at least 1");
+      return threads;
+    }
+  } // namespace
+
+  CommandLine parse_command_line(const std::vector<std::string> &arguments)
+  {
+    CommandLine line;
+    for (std::size_t i = 0; i < arguments.size(); ++i)
+      {
+        const std::string &argument = arguments[i];
+        if (argument == "--help" || argument == "-h")
+          line.help = true;
+        else if (argument == "--print-parameters")
+          line.print_parameters = true;
+        else if (argument == "--validate")
+          line.validate_only = true;
+        else if (argument == "--resume")
+          line.resume = true;
+        else if (argument == "--quiet")
+          line.quiet = true;
+        else if (argument == "--mode")
+          line.mode = dem::parse_enum(mode_names, value_of(arguments, i), "--mode");
+        else if (argument == "--preset")
+          line.preset = value_of(arguments, i);
+        else if (argument == "--set")
+          line.overrides.push_back(value_of(arguments, i));
+        else if (argument == "--from")
+          line.from_directory = value_of(arguments, i);
+        else if (argument == "--output")
+          line.output_directory = value_of(arguments, i);
+        else if (argument == "--threads")
+          line.threads = parse_threads(value_of(arguments, i));
+        else if (!argument.empty() && argument[0] == '-')
+          throw dem::InputError("unknown option " + argument + " (see run_case --help)");
+        else if (line.case_directory.empty())
+          line.case_directory = argument;
+        else
+          throw dem::InputError("a second case folder " + argument + " after " +
+                                line.case_directory + " (one case per run)");
+      }
+
+    if (line.help || line.print_parameters)
+      return line;
+    if (line.case_directory.empty())
+      throw dem::InputError("no case folder given (see run_case --help)");
+    if (line.mode == Mode::fit && line.from_directory.empty())
+      throw dem::InputError("--mode fit needs --from DIR, the stored DEM output to fit");
+    if (line.mode != Mode::fit && !line.from_directory.empty())
+      throw dem::InputError("--from is read only with --mode fit");
+    return line;
+  }
+} // namespace coupling

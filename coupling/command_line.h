@@ -1,0 +1,44 @@
+#pragma once
+
+#include <dem/enum_names.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace coupling
+{
+  /// Which stages of the pipeline a run executes.
+  enum class Mode
+  {
+    full, ///< DEM, coarse-graining, fit, continuum, comparison
+    dem,  ///< the particle simulation and its observables only
+    fit   ///< everything after the DEM, from stored DEM output (--from)
+  };
+  inline constexpr dem::EnumNames<Mode, 3> mode_names{
+      {{Mode::full, "full"}, {Mode::dem, "dem"}, {Mode::fit, "fit"}}};
+
+  /// The options of run_case, as given on the command line.
+  struct CommandLine
+  {
+    std::string case_directory;
+    Mode mode = Mode::full;
+    std::string preset;
+    std::vector<std::string> overrides; ///< "Section/Name=value", applied in order
+    std::string from_directory;
+    std::string output_directory;
+    std::optional<int> threads;
+    bool resume = false;
+    bool validate_only = false;
+    bool quiet = false;
+    bool help = false;
+    bool print_parameters = false;
+  };
+
+  /// Parses argv. Throws dem::InputError for an unknown option, a missing
+  /// value, an unknown mode, or options that contradict each other.
+  CommandLine parse_command_line(const std::vector<std::string> &arguments);
+
+  /// The text of --help.
+  std::string usage();
+} // namespace coupling

@@ -1,0 +1,13 @@
+#pragma once
+
+namespace coupling
+{
+  /// Exit statuses of run_case, the same for every mode (../DESIGN.md).
+  enum ExitStatus : int
+  {
+    success = 0,
+    bad_input = 2,      ///< unknown parameter, value out of range, refused set-up
+    blow_up = 3,        ///< instability detected during the run; last good checkpoint kept
+    wall_time_limit = 4 ///< stopped at --max-wall-time with a checkpoint; go on with --resume
+  };
+} // namespace coupling

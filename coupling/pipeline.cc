@@ -1,0 +1,198 @@
+#include <coupling/pipeline.h>
+
+#include <coupling/case_parameters.h>
+#include <coupling/command_line.h>
+#include <coupling/exit_status.h>
+
+#include <continuum/library_versions.h>
+#include <dem/atomic_file.h>
+#include <dem/input_error.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include <omp.h>
+
+namespace coupling
+{
+  namespace
+  {
+    namespace fs = std::filesystem;
+
+    /// The presets a case folder offers: the names of presets/*.prm.
+    std::vector<std::string> available_presets(const fs::path &case_directory)
+    {
+      std::vector<std::string> names;
+      const fs::path folder = case_directory / "presets";
+      if (fs::is_directory(folder))
+        for (const auto &file : fs::directory_iterator(folder))
+          if (file.path().extension() == ".prm")
+            names.push_back(file.path().stem().string());
+      std::sort(names.begin(), names.end());
+      return names;
+    }
+
+    /// Reads case.prm, then the preset, then the overrides, and checks the result.
+    void load_case(const CommandLine &line, CaseParameters &parameters)
+    {
+      const fs::path case_directory(line.case_directory);
+      if (!fs::is_directory(case_directory))
+        throw dem::InputError("case folder " + line.case_directory + " does not exist");
+      const fs::path case_file = case_directory / "case.prm";
+      if (!fs::is_regular_file(case_file))
+        throw dem::InputError("case folder " + line.case_directory + " has no case.prm");
+      parameters.parse_file(case_file);
+
+      if (!line.preset.empty())
+        {
+          const fs::path preset_file = case_directory / "presets" / (line.preset + ".prm");
+          if (!fs::is_regular_file(preset_file))
+            {
+              std::string offered;
+              for (const auto &name : available_presets(case_directory))
+                offered += (offered.empty() ? "" : ", ") + name;
+              throw dem::InputError("unknown preset " + line.preset + " of case " +
+                                    line.case_directory + " (no " + preset_file.string() +
+                                    "); this case offers: " + (offered.empty() ? "none" : offered));
+            }
+          parameters.parse_file(preset_file);
+        }
+
+      for (const auto &assignment : line.overrides)
+        parameters.parse_override(assignment);
+      parameters.validate();
+    }
+
+    std::string case_name(const CommandLine &line)
+    {
+      return fs::weakly_canonical(fs::path(line.case_directory)).filename().string();
+    }
+
+    /// Creates the output folder and checks that files can be written in it,
+    /// before anything else is written.
+    fs::path prepare_output_directory(const CommandLine &line, const CaseParameters &parameters)
+    {
+      const fs::path directory = !line.output_directory.empty() ? fs::path(line.output_directory)
+                                 : !parameters.output.directory.empty()
+                                     ? fs::path(parameters.output.directory)
+                                     : fs::path("output") / case_name(line);
+      std::error_code error;
+      fs::create_directories(directory, error);
+      if (error || !fs::is_directory(directory))
+        throw dem::InputError("cannot create output folder " + directory.string() + ": " +
+                              (error ? error.message() : "a file of that name exists"));
+      dem::AtomicFile probe(directory / ".write_test");
+      if (!std::ofstream(probe.temporary_path()))
+        throw dem::InputError("output folder " + directory.string() + " is not writable");
+      return directory;
+    }
+
+    std::string utc_now()
+    {
+      const std::time_t now = std::time(nullptr);
+      std::ostringstream text;
+      text << std::put_time(std::gmtime(&now), "%Y-%m-%dT%H:%M:%SZ");
+      return text.str();
+    }
+
+    /// The stages a mode runs, in order.
+    std::vector<std::string> stages_of(Mode mode)
+    {
+      switch (mode)
+        {
+        case Mode::full:
+          return {"dem", "coarse_graining", "fit", "continuum", "comparison"};
+        case Mode::dem:
+          return {"dem"};
+        case Mode::fit:
+          return {"coarse_graining", "fit", "continuum", "comparison"};
+        }
+      return {};
+    }
+
+    int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
+    {
+      const auto started = std::chrono::steady_clock::now();
+      const fs::path output = prepare_output_directory(line, parameters);
+
+      if (line.resume)
+        throw dem::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
+                              ", nothing to resume");
+      if (!line.from_directory.empty() && !fs::is_directory(line.from_directory))
+        throw dem::InputError("--from " + line.from_directory + ": no such folder");
+      if (line.threads)
+        omp_set_num_threads(*line.threads);
+
+      dem::write_text_file_atomically(output / "parameters.prm",
+                                      [&](std::ostream &out) { parameters.print_prm(out); });
+
+      nlohmann::json summary;
+      summary["case"] = case_name(line);
+      summary["case_directory"] = fs::absolute(line.case_directory).string();
+      summary["mode"] = dem::to_string(mode_names, line.mode);
+      summary["preset"] = line.preset.empty() ? nlohmann::json() : nlohmann::json(line.preset);
+      summary["overrides"] = line.overrides;
+      summary["threads"] = omp_get_max_threads();
+      summary["started_utc"] = utc_now();
+      summary["version"] = {{"project", DRUM_PROJECT_VERSION}, {"revision", DRUM_GIT_REVISION}};
+      for (const auto &[library, version] : continuum::library_versions())
+        summary["version"][library] = version;
+      summary["parameters"] = parameters.to_json();
+
+      for (const auto &stage : stages_of(line.mode))
+        {
+          summary["stages"][stage] = "not available in this version";
+          if (!line.quiet)
+            err << "run_case: stage '" << stage << "' is not available in this version yet\n";
+        }
+
+      summary["wall_seconds"] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      dem::write_text_file_atomically(output / "summary.json",
+                                      [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
+      if (!line.quiet)
+        err << "run_case: wrote " << (output / "parameters.prm").string() << " and "
+            << (output / "summary.json").string() << '\n';
+      return success;
+    }
+  } // namespace
+
+  int run_case(const std::vector<std::string> &arguments, std::ostream &out, std::ostream &err)
+  {
+    try
+      {
+        const CommandLine line = parse_command_line(arguments);
+        if (line.help)
+          {
+            out << usage();
+            return success;
+          }
+        CaseParameters parameters;
+        if (line.print_parameters)
+          {
+            parameters.print_markdown(out);
+            return success;
+          }
+        load_case(line, parameters);
+        if (line.validate_only)
+          {
+            out << "# Case " << case_name(line) << ": parameters as resolved"
+                << (line.preset.empty() ? "" : " with preset " + line.preset) << " and "
+                << line.overrides.size() << " override(s)\n";
+            parameters.print_prm(out);
+            err << "run_case: case " << line.case_directory << " is valid\n";
+            return success;
+          }
+        return run_stages(line, parameters, err);
+      }
+    catch (const dem::InputError &error)
+      {
+        err << "run_case: error: " << error.what() << '\n';
+        return bad_input;
+      }
+  }
+} // namespace coupling

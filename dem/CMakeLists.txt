@@ -1,0 +1,11 @@
+# The particle engine: standard library, Eigen, OpenMP and HDF5 only, never deal.II.
+add_library(dem
+  atomic_file.cc
+  hdf5_file.cc
+  parameters.cc
+  progress_reporter.cc
+)
+target_link_libraries(dem
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX MPI::MPI_C ${HDF5_C_LIBRARIES})
+target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(dem PUBLIC ${HDF5_C_DEFINITIONS})

@@ -1,0 +1,261 @@
+#include <dem/hdf5_file.h>
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <functional>
+#include <numeric>
+#include <stdexcept>
+#include <type_traits>
+
+namespace dem
+{
+  namespace
+  {
+    static_assert(sizeof(hid_t) == sizeof(std::int64_t), "hid_t is stored as std::int64_t");
+
+    template <typename T>
+    hid_t native_type();
+
+    template <>
+    hid_t native_type<double>()
+    {
+      return H5T_NATIVE_DOUBLE;
+    }
+
+    template <>
+    hid_t native_type<std::int64_t>()
+    {
+      return H5T_NATIVE_INT64;
+    }
+
+    /// Owns an HDF5 identifier and closes it with the matching function.
+    class Handle
+    {
+    public:
+      Handle(hid_t id, herr_t (*close)(hid_t), const std::string &what)
+          : id(id)
+          , close(close)
+      {
+        if (id < 0)
+          throw std::runtime_error(what);
+      }
+      ~Handle() { close(id); }
+      Handle(const Handle &) = delete;
+      Handle &operator=(const Handle &) = delete;
+      operator hid_t() const { return id; }
+
+    private:
+      hid_t id;
+      herr_t (*close)(hid_t);
+    };
+
+    void check(herr_t status, const std::string &what)
+    {
+      if (status < 0)
+        throw std::runtime_error(what);
+    }
+
+    /// The library's own error stack goes to stderr by default; this project
+    /// reports errors through exceptions instead.
+    void silence_hdf5_error_stack()
+    {
+      static const bool silenced = [] {
+        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+        return true;
+      }();
+      (void)silenced;
+    }
+
+    std::string describe(const std::filesystem::path &path, const std::string &name)
+    {
+      return path.string() + ":" + name;
+    }
+  } // namespace
+
+  Hdf5Writer::Hdf5Writer(const std::filesystem::path &path)
+      : file(path)
+  {
+    silence_hdf5_error_stack();
+    handle = H5Fcreate(file.temporary_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (handle < 0)
+      throw std::runtime_error("cannot create HDF5 file " + file.temporary_path().string());
+  }
+
+  Hdf5Writer::~Hdf5Writer()
+  {
+    close();
+  }
+
+  void Hdf5Writer::close()
+  {
+    if (handle >= 0)
+      H5Fclose(handle);
+    handle = -1;
+  }
+
+  template <typename T>
+  void Hdf5Writer::write(const std::string &name, const std::vector<T> &values,
+                         const std::vector<std::size_t> &shape)
+  {
+    const std::string where = describe(file.final_path(), name);
+    std::vector<hsize_t> dims(shape.begin(), shape.end());
+    if (dims.empty())
+      dims.push_back(values.size());
+    const hsize_t n_values =
+        std::accumulate(dims.begin(), dims.end(), hsize_t(1), std::multiplies<hsize_t>());
+    if (n_values != values.size())
+      throw std::invalid_argument("dataset " + where + ": shape holds " + std::to_string(n_values) +
+                                  " values, given " + std::to_string(values.size()));
+
+    Handle link_properties(H5Pcreate(H5P_LINK_CREATE), H5Pclose, "H5Pcreate");
+    check(H5Pset_create_intermediate_group(link_properties, 1), "H5Pset_create_intermediate_group");
+    Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
+                 "cannot create dataspace for " + where);
+    Handle dataset(H5Dcreate2(handle, name.c_str(), native_type<T>(), space, link_properties,
+                              H5P_DEFAULT, H5P_DEFAULT),
+                   H5Dclose, "cannot create dataset " + where);
+    check(H5Dwrite(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          "cannot write dataset " + where);
+  }
+
+  template <typename T>
+  void Hdf5Writer::write_attribute(const std::string &object, const std::string &name,
+                                   const T &value)
+  {
+    const std::string where = describe(file.final_path(), object) + "@" + name;
+    Handle target(H5Oopen(handle, object.c_str(), H5P_DEFAULT), H5Oclose,
+                  "cannot open " + describe(file.final_path(), object));
+    if constexpr (std::is_same_v<T, std::string>)
+      {
+        Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy");
+        check(H5Tset_size(type, std::max<std::size_t>(value.size(), 1)), "H5Tset_size");
+        Handle space(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate");
+        Handle attribute(H5Acreate2(target, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
+                         H5Aclose, "cannot create attribute " + where);
+        check(H5Awrite(attribute, type, value.c_str()), "cannot write attribute " + where);
+      }
+    else
+      {
+        Handle space(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate");
+        Handle attribute(
+            H5Acreate2(target, name.c_str(), native_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT),
+            H5Aclose, "cannot create attribute " + where);
+        check(H5Awrite(attribute, native_type<T>(), &value), "cannot write attribute " + where);
+      }
+  }
+
+  void Hdf5Writer::commit()
+  {
+    check(H5Fflush(handle, H5F_SCOPE_GLOBAL), "cannot flush " + file.temporary_path().string());
+    close();
+    file.commit();
+  }
+
+  Hdf5Reader::Hdf5Reader(const std::filesystem::path &path)
+      : path(path)
+  {
+    silence_hdf5_error_stack();
+    if (!std::filesystem::exists(path))
+      throw std::runtime_error("HDF5 file " + path.string() + " does not exist");
+    handle = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (handle < 0)
+      throw std::runtime_error("cannot open " + path.string() +
+                               " as HDF5 (truncated or not an HDF5 file)");
+  }
+
+  Hdf5Reader::~Hdf5Reader()
+  {
+    H5Fclose(handle);
+  }
+
+  bool Hdf5Reader::exists(const std::string &name) const
+  {
+    // H5Lexists needs each group on the way to exist: check them one by one.
+    std::size_t end = name.find('/', 1);
+    while (true)
+      {
+        const std::string prefix = name.substr(0, end);
+        if (!prefix.empty() && prefix != "/" && H5Lexists(handle, prefix.c_str(), H5P_DEFAULT) <= 0)
+          return false;
+        if (end == std::string::npos)
+          return true;
+        end = name.find('/', end + 1);
+      }
+  }
+
+  template <typename T>
+  Hdf5Dataset<T> Hdf5Reader::read(const std::string &name) const
+  {
+    const std::string where = describe(path, name);
+    if (!exists(name))
+      throw std::runtime_error("dataset " + where + " does not exist");
+    Handle dataset(H5Dopen2(handle, name.c_str(), H5P_DEFAULT), H5Dclose,
+                   "cannot open dataset " + where);
+    Handle stored_type(H5Dget_type(dataset), H5Tclose, "H5Dget_type");
+    const H5T_class_t expected = std::is_floating_point_v<T> ? H5T_FLOAT : H5T_INTEGER;
+    if (H5Tget_class(stored_type) != expected)
+      throw std::runtime_error("dataset " + where + " does not hold " +
+                               (std::is_floating_point_v<T> ? "floating-point" : "integer") +
+                               " values");
+    Handle space(H5Dget_space(dataset), H5Sclose, "H5Dget_space");
+    const int rank = H5Sget_simple_extent_ndims(space);
+    std::vector<hsize_t> dims(std::max(rank, 0));
+    H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+
+    Hdf5Dataset<T> result;
+    result.shape.assign(dims.begin(), dims.end());
+    result.values.resize(
+        std::accumulate(dims.begin(), dims.end(), std::size_t(1), std::multiplies<std::size_t>()));
+    check(H5Dread(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, result.values.data()),
+          "cannot read dataset " + where);
+    return result;
+  }
+
+  template <typename T>
+  T Hdf5Reader::read_attribute(const std::string &object, const std::string &name) const
+  {
+    const std::string where = describe(path, object) + "@" + name;
+    Handle target(H5Oopen(handle, object.c_str(), H5P_DEFAULT), H5Oclose,
+                  "cannot open " + describe(path, object));
+    if (H5Aexists(target, name.c_str()) <= 0)
+      throw std::runtime_error("attribute " + where + " does not exist");
+    Handle attribute(H5Aopen(target, name.c_str(), H5P_DEFAULT), H5Aclose,
+                     "cannot open attribute " + where);
+    Handle stored_type(H5Aget_type(attribute), H5Tclose, "H5Aget_type");
+    if constexpr (std::is_same_v<T, std::string>)
+      {
+        if (H5Tget_class(stored_type) != H5T_STRING)
+          throw std::runtime_error("attribute " + where + " is not a string");
+        std::string value(H5Tget_size(stored_type), '\0');
+        check(H5Aread(attribute, stored_type, value.data()), "cannot read attribute " + where);
+        value.resize(value.find_last_not_of('\0') + 1);
+        return value;
+      }
+    else
+      {
+        const H5T_class_t expected = std::is_floating_point_v<T> ? H5T_FLOAT : H5T_INTEGER;
+        if (H5Tget_class(stored_type) != expected)
+          throw std::runtime_error("attribute " + where + " has another type");
+        T value{};
+        check(H5Aread(attribute, native_type<T>(), &value), "cannot read attribute " + where);
+        return value;
+      }
+  }
+
+  template void Hdf5Writer::write(const std::string &, const std::vector<double> &,
+                                  const std::vector<std::size_t> &);
+  template void Hdf5Writer::write(const std::string &, const std::vector<std::int64_t> &,
+                                  const std::vector<std::size_t> &);
+  template void Hdf5Writer::write_attribute(const std::string &, const std::string &,
+                                            const double &);
+  template void Hdf5Writer::write_attribute(const std::string &, const std::string &,
+                                            const std::int64_t &);
+  template void Hdf5Writer::write_attribute(const std::string &, const std::string &,
+                                            const std::string &);
+  template Hdf5Dataset<double> Hdf5Reader::read(const std::string &) const;
+  template Hdf5Dataset<std::int64_t> Hdf5Reader::read(const std::string &) const;
+  template double Hdf5Reader::read_attribute(const std::string &, const std::string &) const;
+  template std::int64_t Hdf5Reader::read_attribute(const std::string &, const std::string &) const;
+  template std::string Hdf5Reader::read_attribute(const std::string &, const std::string &) const;
+} // namespace dem

@@ -1,0 +1,78 @@
+#include <dem/parameters.h>
+
+#include <sstream>
+
+namespace dem
+{
+  namespace
+  {
+    std::string format(double value)
+    {
+      if (value == std::numeric_limits<double>::max())
+        return "inf";
+      std::ostringstream out;
+      out << value;
+      return out.str();
+    }
+  } // namespace
+
+  bool Range::contains(double value) const
+  {
+    const bool above = lower_open ? value > lower : value >= lower;
+    const bool below = upper_open ? value < upper : value <= upper;
+    return above && below;
+  }
+
+  std::string Range::to_string() const
+  {
+    const bool unbounded = upper == std::numeric_limits<double>::max();
+    return (lower_open ? "(" : "[") + format(lower) + ", " + format(upper) +
+           (upper_open || unbounded ? ")" : "]");
+  }
+
+  void require_in_range(const std::string &key, double value, const Range &range)
+  {
+    if (!range.contains(value))
+      throw InputError(key + " = " + format(value) + " is outside the allowed range " +
+                       range.to_string());
+  }
+
+  void SampleParameters::validate() const
+  {
+    require_in_range("Sample/Number of particles", n_particles, n_particles_range);
+    require_in_range("Sample/Size ratio", size_ratio, size_ratio_range);
+    require_in_range("Sample/Minimum diameter", minimum_diameter, minimum_diameter_range);
+    require_in_range("Sample/Number of size classes", n_size_classes, n_size_classes_range);
+    require_in_range("Sample/Filling degree", filling_degree, filling_degree_range);
+    require_in_range("Sample/Random seed", random_seed, random_seed_range);
+    if (size_ratio > 1 && n_size_classes < 2)
+      throw InputError("Sample/Number of size classes = 1 cannot hold Sample/Size ratio = " +
+                       format(size_ratio) + ": use at least 2 classes, or a size ratio of 1");
+  }
+
+  void DrumParameters::validate() const
+  {
+    require_in_range("Drum/Diameter", diameter, diameter_range);
+    require_in_range("Drum/Length", length, length_range);
+    require_in_range("Drum/Length to diameter ratio", length_to_diameter_ratio,
+                     length_to_diameter_ratio_range);
+    require_in_range("Drum/Froude number", froude_number, froude_number_range);
+    require_in_range("Drum/Rotations", rotations, rotations_range);
+  }
+
+  void ContactParameters::validate() const
+  {
+    require_in_range("DEM/Normal stiffness", normal_stiffness, stiffness_range);
+    require_in_range("DEM/Tangential stiffness", tangential_stiffness, stiffness_range);
+    require_in_range("DEM/Normal damping", normal_damping, damping_range);
+    require_in_range("DEM/Tangential damping", tangential_damping, damping_range);
+    require_in_range("DEM/Friction coefficient", friction_coefficient, friction_coefficient_range);
+  }
+
+  void SimulationParameters::validate() const
+  {
+    require_in_range("DEM/Time step", time_step, time_step_range);
+    require_in_range("DEM/Density", density, density_range);
+    contact.validate();
+  }
+} // namespace dem

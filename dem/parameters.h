@@ -1,0 +1,116 @@
+#pragma once
+
+#include <dem/enum_names.h>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+
+namespace dem
+{
+  /// An interval of allowed values. The parameter files check the closed
+  /// interval through their patterns; validate() checks open ends too.
+  struct Range
+  {
+    double lower;
+    double upper = std::numeric_limits<double>::max();
+    bool lower_open = false;
+    bool upper_open = false;
+
+    bool contains(double value) const;
+    /// "(0, 0.6]", "[1, inf)".
+    std::string to_string() const;
+  };
+
+  /// Throws InputError "KEY = VALUE is outside the allowed range RANGE" unless
+  /// @p range holds @p value.
+  void require_in_range(const std::string &key, double value, const Range &range);
+
+  /// The particle sample (seed paper, section 2 and eq. 4).
+  struct SampleParameters
+  {
+    static constexpr Range n_particles_range{1, 2.0e9};
+    static constexpr Range size_ratio_range{1, 100};
+    static constexpr Range minimum_diameter_range{0, 1, true};
+    static constexpr Range n_size_classes_range{1, 64};
+    static constexpr Range filling_degree_range{0, 0.6, true};
+    static constexpr Range random_seed_range{0, 2147483647.0};
+
+    std::int64_t n_particles = 50000;
+    double size_ratio = 5.0;         ///< d_max / d_min
+    double minimum_diameter = 10e-6; ///< d_min [m]
+    std::int64_t n_size_classes = 5;
+    double filling_degree = 0.2; ///< bulk volume of the bed / drum volume
+    std::int64_t random_seed = 1;
+
+    void validate() const;
+  };
+
+  /// The drum and its motion. Diameter and length 0 mean "from the filling".
+  struct DrumParameters
+  {
+    static constexpr Range diameter_range{0, 10};
+    static constexpr Range length_range{0, 10};
+    static constexpr Range length_to_diameter_ratio_range{0, 100, true};
+    static constexpr Range froude_number_range{0, 1, true, true};
+    static constexpr Range rotations_range{0, 1e6};
+
+    double diameter = 0;                   ///< d_c [m]; 0: from N_p and the filling
+    double length = 0;                     ///< 2L [m]; 0: from the diameter
+    double length_to_diameter_ratio = 0.4; ///< 2L / d_c when the length is derived
+    double froude_number = 0.25;           ///< Fr = Omega^2 d_c / g
+    double rotations = 20;
+
+    void validate() const;
+  };
+
+  /// How the dashpot term of a contact is advanced in time.
+  enum class DashpotIntegration
+  {
+    explicit_update, ///< force from the current relative velocity (limit dt < 2 m*/gamma)
+    implicit_update  ///< unconditionally stable update of the damped relative velocity
+  };
+  inline constexpr EnumNames<DashpotIntegration, 2> dashpot_integration_names{
+      {{DashpotIntegration::explicit_update, "explicit"},
+       {DashpotIntegration::implicit_update, "implicit"}}};
+
+  /// How the drum's cylindrical wall is represented.
+  enum class WallModel
+  {
+    mesh,    ///< triangulated shell, as the seed's tetrahedral drum
+    analytic ///< exact cylinder
+  };
+  inline constexpr EnumNames<WallModel, 2> wall_model_names{
+      {{WallModel::mesh, "mesh"}, {WallModel::analytic, "analytic"}}};
+
+  /// The seed's linear spring-dashpot law with Coulomb friction (Table 1).
+  struct ContactParameters
+  {
+    static constexpr Range stiffness_range{0, std::numeric_limits<double>::max(), true};
+    static constexpr Range damping_range{0};
+    static constexpr Range friction_coefficient_range{0, 10};
+
+    double normal_stiffness = 100;     ///< k_n [N/m]
+    double tangential_stiffness = 80;  ///< k_t [N/m]
+    double normal_damping = 5e-5;      ///< gamma_n [N s/m]
+    double tangential_damping = 5e-5;  ///< gamma_t [N s/m]
+    double friction_coefficient = 0.5; ///< mu
+    DashpotIntegration dashpot_integration = DashpotIntegration::implicit_update;
+
+    void validate() const;
+  };
+
+  /// Everything the DEM engine needs besides the sample and the drum.
+  struct SimulationParameters
+  {
+    static constexpr Range time_step_range{0, 1, true};
+    static constexpr Range density_range{0, 1e5, true};
+
+    double time_step = 1e-7; ///< dt [s]
+    double density = 3500;   ///< particle density [kg/m^3]
+    WallModel wall_model = WallModel::mesh;
+    ContactParameters contact;
+
+    void validate() const;
+  };
+} // namespace dem

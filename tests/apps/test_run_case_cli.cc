@@ -1,0 +1,204 @@
+// Drives the real run_case executable: every bad input of issue 2 must be
+// refused with exit status 2 and a message that names what is wrong, and a
+// good run must leave parameters.prm and summary.json that repeat it.
+
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <sys/wait.h>
+
+namespace
+{
+  namespace fs = std::filesystem;
+
+  const fs::path case_alpha5 = fs::path(SOURCE_DIR) / "cases" / "drum_alpha5";
+
+  struct Result
+  {
+    int status;
+    std::string output; ///< stdout and stderr together
+  };
+
+  /// Runs run_case with @p arguments (shell words) in @p directory.
+  Result run_case(const std::string &arguments, const fs::path &directory)
+  {
+    const std::string command =
+        "cd '" + directory.string() + "' && '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
+    FILE *pipe = ::popen(command.c_str(), "r");
+    std::string output;
+    char buffer[4096];
+    while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe))
+      output.append(buffer, n);
+    const int status = ::pclose(pipe);
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  }
+
+  fs::path fresh_directory(const std::string &name)
+  {
+    const fs::path directory = fs::temp_directory_path() / ("drum_cli_" + name);
+    fs::remove_all(directory);
+    fs::create_directories(directory);
+    return directory;
+  }
+
+  std::string read_file(const fs::path &path)
+  {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+  /// A copy of drum_alpha5 whose case.prm has line @p line_number replaced by @p text.
+  fs::path case_with_line(const std::string &name, int line_number, const std::string &text)
+  {
+    const fs::path directory = fresh_directory(name) / "case";
+    fs::copy(case_alpha5, directory, fs::copy_options::recursive);
+    std::istringstream original(read_file(case_alpha5 / "case.prm"));
+    std::ostringstream edited;
+    std::string line;
+    for (int number = 1; std::getline(original, line); ++number)
+      edited << (number == line_number ? text : line) << '\n';
+    std::ofstream(directory / "case.prm") << edited.str();
+    return directory;
+  }
+
+  int line_of(const std::string &needle)
+  {
+    std::istringstream text(read_file(case_alpha5 / "case.prm"));
+    std::string line;
+    for (int number = 1; std::getline(text, line); ++number)
+      if (line.find(needle) != std::string::npos)
+        return number;
+    return -1;
+  }
+
+  void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
+  {
+    EXPECT_EQ(result.status, 2) << result.output;
+    EXPECT_NE(result.output.find("run_case: error: "), std::string::npos) << result.output;
+    for (const auto &part : message_parts)
+      EXPECT_NE(result.output.find(part), std::string::npos)
+          << "missing '" << part << "' in: " << result.output;
+  }
+} // namespace
+
+TEST(RunCase, HelpListsModesAndOptions)
+{
+  const Result result = run_case("--help", fresh_directory("help"));
+  EXPECT_EQ(result.status, 0);
+  for (const std::string option :
+       {"full", "dem", "fit", "--mode", "--preset", "--set", "--from", "--output", "--resume",
+        "--threads", "--validate", "--print-parameters", "--quiet", "exit status"})
+    EXPECT_NE(result.output.find(option), std::string::npos) << option;
+}
+
+TEST(RunCase, ValidatePrintsResolvedParametersAndWritesNothing)
+{
+  const fs::path work = fresh_directory("validate");
+  const Result result = run_case("'" + case_alpha5.string() +
+                                     "' --preset quick --set 'DEM/Normal stiffness=50' --validate",
+                                 work);
+  EXPECT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("set Number of particles    = 2000"), std::string::npos);
+  EXPECT_NE(result.output.find("set Normal stiffness     = 50"), std::string::npos);
+  EXPECT_FALSE(fs::exists(work / "output"));
+}
+
+TEST(RunCase, UnknownParameterNamesFileLineAndName)
+{
+  const int line = line_of("Normal stiffness");
+  const fs::path directory = case_with_line("unknown", line, "  set Normal stifness = 100");
+  expect_refused(run_case("'" + directory.string() + "' --validate", directory),
+                 {"Line <" + std::to_string(line) + ">", (directory / "case.prm").string(),
+                  "Normal stifness"});
+}
+
+TEST(RunCase, MalformedLineNamesFileAndLine)
+{
+  const int line = line_of("Friction coefficient");
+  const fs::path directory = case_with_line("malformed", line, "  Friction coefficient 0.5");
+  expect_refused(run_case("'" + directory.string() + "' --validate", directory),
+                 {"Line <" + std::to_string(line) + ">", "could not be parsed"});
+}
+
+TEST(RunCase, ValuesOutOfRangeNameParameterValueAndRange)
+{
+  const fs::path work = fresh_directory("range");
+  const std::string c = "'" + case_alpha5.string() + "'";
+  expect_refused(run_case(c + " --set 'DEM/Normal stiffness=-100'", work),
+                 {"Normal stiffness", "-100", "0...MAX_DOUBLE"});
+  expect_refused(run_case(c + " --set 'DEM/Tangential stiffness=0'", work),
+                 {"DEM/Tangential stiffness = 0", "(0, inf)"});
+  expect_refused(run_case(c + " --set 'Sample/Filling degree=0'", work),
+                 {"Sample/Filling degree = 0", "(0, 0.6]"});
+  expect_refused(run_case(c + " --set 'Sample/Filling degree=0.65'", work),
+                 {"Filling degree", "0.65", "0...0.6"});
+  expect_refused(run_case(c + " --set 'Sample/Size ratio=0.8'", work),
+                 {"Size ratio", "0.8", "1...100"});
+  expect_refused(run_case(c + " --set 'DEM/Wall model=stl'", work), {"stl", "mesh|analytic"});
+
+  const int line = line_of("Filling degree");
+  const fs::path directory = case_with_line("range_file", line, "  set Filling degree = 0.9");
+  expect_refused(run_case("'" + directory.string() + "'", directory),
+                 {"Line <" + std::to_string(line) + ">", "Filling degree", "0.9"});
+  EXPECT_FALSE(fs::exists(work / "output"));
+}
+
+TEST(RunCase, MissingCaseUnknownPresetUnknownModeAndUnwritableOutput)
+{
+  const fs::path work = fresh_directory("refusals");
+  const std::string c = "'" + case_alpha5.string() + "'";
+  expect_refused(run_case("'" + (work / "no_such_case").string() + "'", work),
+                 {"no_such_case", "does not exist"});
+  expect_refused(run_case(c + " --preset fast", work), {"unknown preset fast", "ci, paper, quick"});
+  expect_refused(run_case(c + " --mode particles", work), {"particles", "full|dem|fit"});
+  expect_refused(run_case(c + " --frobnicate", work), {"unknown option --frobnicate"});
+
+  std::ofstream(work / "a_file") << "not a folder";
+  expect_refused(run_case(c + " --output '" + (work / "a_file" / "out").string() + "'", work),
+                 {"cannot create output folder", "a_file"});
+}
+
+TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
+{
+  const fs::path work = fresh_directory("run");
+  const Result result = run_case("'" + case_alpha5.string() +
+                                     "' --mode dem --preset ci --set 'Drum/Froude number=0.3' "
+                                     "--output run --threads 1 --quiet",
+                                 work);
+  ASSERT_EQ(result.status, 0) << result.output;
+
+  const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
+  EXPECT_EQ(summary["case"], "drum_alpha5");
+  EXPECT_EQ(summary["mode"], "dem");
+  EXPECT_EQ(summary["preset"], "ci");
+  EXPECT_EQ(summary["threads"], 1);
+  EXPECT_EQ(summary["parameters"]["Drum"]["Froude number"], 0.3);
+  EXPECT_EQ(summary["parameters"]["Sample"]["Number of particles"], 1000);
+  EXPECT_EQ(summary["parameters"]["DEM"]["Normal stiffness"], 100.0);
+
+  // parameters.prm alone repeats the run: as a case file it resolves to the same values.
+  const fs::path repeat = work / "repeat";
+  fs::create_directories(repeat);
+  fs::copy_file(work / "run" / "parameters.prm", repeat / "case.prm");
+  ASSERT_EQ(run_case("repeat --output again --quiet", work).status, 0);
+  const auto again = nlohmann::json::parse(read_file(work / "again" / "summary.json"));
+  EXPECT_EQ(again["parameters"], summary["parameters"]);
+
+  // A refused run into the same folder leaves the earlier results untouched.
+  const std::string before = read_file(work / "run" / "summary.json");
+  EXPECT_EQ(
+      run_case("'" + case_alpha5.string() + "' --output run --set 'DEM/Density=0'", work).status,
+      2);
+  EXPECT_EQ(read_file(work / "run" / "summary.json"), before);
+  for (const auto &file : fs::directory_iterator(work / "run"))
+    EXPECT_EQ(file.path().string().find(".tmp."), std::string::npos) << file.path();
+}
