@@ -67,6 +67,7 @@ namespace dem
     require_in_range("DEM/Normal damping", normal_damping, damping_range);
     require_in_range("DEM/Tangential damping", tangential_damping, damping_range);
     require_in_range("DEM/Friction coefficient", friction_coefficient, friction_coefficient_range);
+    require_in_range("DEM/Restitution coefficient", restitution_coefficient, restitution_range);
   }
 
   void SimulationParameters::validate() const

@@ -83,12 +83,22 @@ namespace dem
   inline constexpr EnumNames<WallModel, 2> wall_model_names{
       {{WallModel::mesh, "mesh"}, {WallModel::analytic, "analytic"}}};
 
+  /// How the dashpot coefficients are set.
+  enum class DampingModel
+  {
+    absolute,   ///< gamma_n, gamma_t the same for every pair (the seed's)
+    restitution ///< gamma_n per pair from its reduced mass, for one restitution coefficient
+  };
+  inline constexpr EnumNames<DampingModel, 2> damping_model_names{
+      {{DampingModel::absolute, "absolute"}, {DampingModel::restitution, "restitution"}}};
+
   /// The seed's linear spring-dashpot law with Coulomb friction (Table 1).
   struct ContactParameters
   {
     static constexpr Range stiffness_range{0, std::numeric_limits<double>::max(), true};
     static constexpr Range damping_range{0};
     static constexpr Range friction_coefficient_range{0, 10};
+    static constexpr Range restitution_range{0, 1, true};
 
     double normal_stiffness = 100;     ///< k_n [N/m]
     double tangential_stiffness = 80;  ///< k_t [N/m]
@@ -96,6 +106,8 @@ namespace dem
     double tangential_damping = 5e-5;  ///< gamma_t [N s/m]
     double friction_coefficient = 0.5; ///< mu
     DashpotIntegration dashpot_integration = DashpotIntegration::implicit_update;
+    DampingModel damping_model = DampingModel::absolute;
+    double restitution_coefficient = 0.5; ///< e of every pair (restitution model)
 
     void validate() const;
   };

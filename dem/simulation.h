@@ -1,0 +1,176 @@
+#pragma once
+
+#include <dem/contact_law.h>
+#include <dem/neighbor_search.h>
+#include <dem/particle_set.h>
+#include <dem/walls.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dem
+{
+  /// What a Simulation needs besides its particles and walls.
+  struct SimulationSettings
+  {
+    double time_step;
+    ContactParameters contact;
+    Vector gravity = Vector(0, 0, -9.81);
+    double skin; ///< Verlet skin [m]: pairs closer than this are tracked between rebuilds
+  };
+
+  /// Energies of the particle system [J].
+  struct Energy
+  {
+    double translational = 0;
+    double rotational = 0;
+    double gravitational = 0; ///< -m g . x, zero at the origin
+    double normal_spring = 0;
+    double tangential_spring = 0;
+
+    double kinetic() const { return translational + rotational; }
+    double total() const
+    {
+      return translational + rotational + gravitational + normal_spring + tangential_spring;
+    }
+  };
+
+  /// The contacts of the last force evaluation.
+  struct ContactStatistics
+  {
+    std::size_t n_particle_contacts = 0;
+    std::size_t n_wall_contacts = 0;
+    std::size_t n_sliding = 0;  ///< contacts at the Coulomb cap
+    double largest_overlap = 0; ///< [m]
+    std::int64_t largest_overlap_particle = -1;
+  };
+
+  /// The DEM engine: spheres, their contacts with each other and with the
+  /// walls, and the time integration.
+  ///
+  /// One step (dt) is a velocity-Verlet step whose forces are evaluated with
+  /// positions and velocities at the same time level: the velocity is
+  /// predicted to the full step (v_{n+1/2} + dt/2 a_n) before the
+  /// velocity-dependent tangential history and dashpots are evaluated (the
+  /// synchronised Verlet of Vyas et al., Comput. Phys. Commun. 310 (2025)
+  /// 109524; plain velocity Verlet traps small grains between large ones).
+  ///
+  /// With implicit dashpots the forces hold the springs only; the dashpots are
+  /// then applied contact after contact as impulses that scale each pair's
+  /// relative normal and tangential velocity by exp(-gamma dt / m_eff), the
+  /// exact solution of the dashpot alone. Each such impulse conserves momentum
+  /// and removes kinetic energy, so their sequence is stable for any dt and any
+  /// number of contacts per particle. The Signorini clip (the total normal
+  /// impulse of a step is never attractive) and the Coulomb cap (on the total
+  /// tangential force, spring and dashpot) are applied to the impulses.
+  class Simulation
+  {
+  public:
+    Simulation(ParticleSet particles, Walls walls, const SimulationSettings &settings);
+
+    /// Advances one time step.
+    void step();
+
+    ParticleSet &particles() { return set; }
+    const ParticleSet &particles() const { return set; }
+    Walls &walls() { return boundary; }
+    const Walls &walls() const { return boundary; }
+
+    double time() const { return current_time; }
+    std::int64_t step_count() const { return n_steps; }
+    double time_step() const { return dt; }
+    std::int64_t n_neighbor_rebuilds() const { return n_rebuilds; }
+    std::size_t n_tracked_pairs() const { return pairs.size(); }
+
+    Energy energy() const;
+    const ContactStatistics &contact_statistics() const { return statistics; }
+
+    /// Particles whose centre has left the walls, counted every step.
+    std::int64_t n_lost_particles() const { return n_lost; }
+    /// The first lost particle, -1 if none.
+    std::int64_t first_lost_particle() const { return first_lost; }
+
+    /// An empty string if every position and velocity is finite, else the
+    /// first particle that is not, with its state.
+    std::string non_finite_state() const;
+
+  private:
+    template <DashpotIntegration integration, DampingModel damping>
+    void advance();
+
+    template <DashpotIntegration integration, DampingModel damping>
+    void compute_forces();
+
+    template <DampingModel damping>
+    void apply_dashpot_impulses();
+
+    void rebuild_neighbors();
+    bool displacement_exceeds_half_skin() const;
+    void collect_wall_contacts(std::size_t i, std::vector<WallContact> &contacts) const;
+    void count_lost(std::size_t i);
+
+    ParticleSet set;
+    Walls boundary;
+    ContactLaw law;
+    DashpotIntegration integration;
+    Vector gravity;
+    double dt;
+    double skin;
+
+    double current_time = 0;
+    std::int64_t n_steps = 0;
+    std::int64_t n_rebuilds = 0;
+    std::int64_t n_lost = 0;
+    std::int64_t first_lost = -1;
+    std::vector<unsigned char> lost;
+
+    // Particle pairs within the skin, and per pair its tangential history and
+    // the contact state of the last force evaluation.
+    std::vector<ParticlePair> pairs;
+    std::vector<Vector> pair_history;
+    struct ContactState
+    {
+      Vector normal;
+      Vector tangential_spring_force;
+      double normal_spring_force;
+      double overlap;
+      double lever_first;  ///< centre of the first body to the contact point
+      double lever_second; ///< centre of the second body to the contact point (0: wall)
+      bool touching = false;
+      bool sliding = false;
+      bool new_contact = false; ///< formed since the last force evaluation
+    };
+    std::vector<ContactState> pair_state;
+
+    // Wall contacts: up to wall_slots per particle, each with its history,
+    // matched from step to step by wall and normal direction.
+    static constexpr int wall_slots = 4;
+    struct WallSlot
+    {
+      int wall = -1;
+      Vector normal = Vector::Zero();
+      Vector history = Vector::Zero();
+    };
+    std::vector<WallSlot> wall_slot;
+    struct WallContactState
+    {
+      std::uint32_t particle;
+      int slot;
+      Vector point;
+      ContactState state;
+    };
+    std::vector<WallContactState> wall_contacts;
+    std::vector<WallContact> wall_contact_scratch;
+
+    // Mesh triangles near each particle (CSR), and the positions at the last rebuild.
+    std::vector<std::uint32_t> mesh_candidate_start;
+    std::vector<int> mesh_candidates;
+    std::vector<Vector> position_at_rebuild;
+    std::vector<Vector> drum_position_at_rebuild;
+
+    std::vector<Vector> predicted_velocity;
+    std::vector<Vector> predicted_angular_velocity;
+    ContactStatistics statistics;
+  };
+} // namespace dem

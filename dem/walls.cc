@@ -1,0 +1,227 @@
+#include <dem/input_error.h>
+#include <dem/walls.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace dem
+{
+  std::optional<WallContact> PlaneWall::contact(const Vector &x, double r, int wall) const
+  {
+    const double distance = (x - point).dot(normal);
+    if (distance >= r)
+      return std::nullopt;
+    return WallContact{normal, r - distance, Vector(x - distance * normal), wall};
+  }
+
+  std::optional<WallContact> CylinderWall::contact(const Vector &x, double r, int wall) const
+  {
+    const double from_axis = std::hypot(x.x(), x.z());
+    if (from_axis + r <= radius || from_axis == 0)
+      return std::nullopt;
+    const Vector outward(x.x() / from_axis, 0, x.z() / from_axis);
+    return WallContact{-outward, from_axis + r - radius,
+                       Vector(radius * outward + Vector(0, x.y(), 0)), wall};
+  }
+
+  TriangleMesh::TriangleMesh(std::vector<Vector> vertex_positions,
+                             std::vector<std::array<int, 3>> triangle_vertices)
+      : vertices(std::move(vertex_positions))
+      , triangles(std::move(triangle_vertices))
+  {
+    for (const auto &t : triangles)
+      {
+        const Vector centre = (vertices[t[0]] + vertices[t[1]] + vertices[t[2]]) / 3.0;
+        double radius = 0;
+        for (int v : t)
+          radius = std::max(radius, (vertices[v] - centre).norm());
+        centres.push_back(centre);
+        radii.push_back(radius);
+      }
+  }
+
+  TriangleMesh TriangleMesh::drum(double radius, double length, int n_segments, bool with_end_caps)
+  {
+    std::vector<Vector> vertices;
+    std::vector<std::array<int, 3>> triangles;
+    // Vertex 2k lies on the left rim (y = -L), 2k + 1 on the right one, at angle 2 pi k / n.
+    for (int k = 0; k < n_segments; ++k)
+      {
+        const double angle = 2 * M_PI * k / n_segments;
+        for (double y : {-0.5 * length, 0.5 * length})
+          vertices.emplace_back(radius * std::cos(angle), y, radius * std::sin(angle));
+      }
+    for (int k = 0; k < n_segments; ++k)
+      {
+        const int next = (k + 1) % n_segments;
+        triangles.push_back({2 * k, 2 * next, 2 * next + 1});
+        triangles.push_back({2 * k, 2 * next + 1, 2 * k + 1});
+      }
+    if (with_end_caps)
+      {
+        const int left_centre = static_cast<int>(vertices.size());
+        vertices.emplace_back(0, -0.5 * length, 0);
+        vertices.emplace_back(0, 0.5 * length, 0);
+        for (int k = 0; k < n_segments; ++k)
+          {
+            const int next = (k + 1) % n_segments;
+            triangles.push_back({left_centre, 2 * next, 2 * k});
+            triangles.push_back({left_centre + 1, 2 * k + 1, 2 * next + 1});
+          }
+      }
+    return TriangleMesh(std::move(vertices), std::move(triangles));
+  }
+
+  namespace
+  {
+    std::vector<std::array<Vector, 3>> read_ascii_stl(std::istream &in,
+                                                      const std::filesystem::path &file)
+    {
+      std::vector<std::array<Vector, 3>> facets;
+      std::array<Vector, 3> facet;
+      int n_vertices = 0;
+      std::string word;
+      while (in >> word)
+        {
+          if (word == "vertex")
+            {
+              Vector &v = facet[n_vertices % 3];
+              if (!(in >> v.x() >> v.y() >> v.z()))
+                throw InputError(file.string() + ": malformed vertex in facet " +
+                                 std::to_string(facets.size() + 1));
+              if (++n_vertices % 3 == 0)
+                facets.push_back(facet);
+            }
+          else if (word == "endloop" && n_vertices % 3 != 0)
+            throw InputError(file.string() + ": facet " + std::to_string(facets.size() + 1) +
+                             " does not have 3 vertices");
+        }
+      return facets;
+    }
+
+    std::vector<std::array<Vector, 3>> read_binary_stl(const std::string &bytes,
+                                                       const std::filesystem::path &file)
+    {
+      std::uint32_t n_facets = 0;
+      std::memcpy(&n_facets, bytes.data() + 80, 4);
+      if (bytes.size() < 84 + 50 * std::size_t(n_facets))
+        throw InputError(file.string() + ": binary STL announces " + std::to_string(n_facets) +
+                         " facets but is truncated");
+      std::vector<std::array<Vector, 3>> facets(n_facets);
+      for (std::uint32_t f = 0; f < n_facets; ++f)
+        for (int v = 0; v < 3; ++v)
+          for (int d = 0; d < 3; ++d)
+            {
+              float value;
+              std::memcpy(&value, bytes.data() + 84 + 50 * f + 12 * (v + 1) + 4 * d, 4);
+              facets[f][v][d] = value;
+            }
+      return facets;
+    }
+  } // namespace
+
+  TriangleMesh TriangleMesh::read_stl(const std::filesystem::path &file)
+  {
+    std::ifstream in(file, std::ios::binary);
+    if (!in)
+      throw InputError("cannot read wall mesh file " + file.string());
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const bool ascii =
+        bytes.compare(0, 5, "solid") == 0 && bytes.find("facet") != std::string::npos;
+    if (!ascii && bytes.size() < 84)
+      throw InputError(file.string() + " is not an STL file");
+    std::istringstream text(bytes);
+    const auto facets = ascii ? read_ascii_stl(text, file) : read_binary_stl(bytes, file);
+    if (facets.empty())
+      throw InputError(file.string() + " holds no triangles");
+
+    // Weld vertices that coincide to within a tolerance relative to the mesh size.
+    Vector low = facets[0][0], high = facets[0][0];
+    for (const auto &facet : facets)
+      for (const auto &v : facet)
+        {
+          low = low.cwiseMin(v);
+          high = high.cwiseMax(v);
+        }
+    const double tolerance = 1e-9 * std::max((high - low).norm(), 1e-300);
+    std::map<std::array<long long, 3>, int> index_of;
+    std::vector<Vector> vertices;
+    std::vector<std::array<int, 3>> triangles;
+    for (const auto &facet : facets)
+      {
+        std::array<int, 3> triangle;
+        for (int v = 0; v < 3; ++v)
+          {
+            const std::array<long long, 3> key{std::llround((facet[v].x() - low.x()) / tolerance),
+                                               std::llround((facet[v].y() - low.y()) / tolerance),
+                                               std::llround((facet[v].z() - low.z()) / tolerance)};
+            const auto [it, inserted] = index_of.emplace(key, static_cast<int>(vertices.size()));
+            if (inserted)
+              vertices.push_back(facet[v]);
+            triangle[v] = it->second;
+          }
+        if (triangle[0] != triangle[1] && triangle[1] != triangle[2] && triangle[0] != triangle[2])
+          triangles.push_back(triangle);
+      }
+    return TriangleMesh(std::move(vertices), std::move(triangles));
+  }
+
+  void TriangleMesh::find_candidates(const Vector &x, double reach,
+                                     std::vector<int> &candidates) const
+  {
+    for (std::size_t t = 0; t < triangles.size(); ++t)
+      {
+        const double bound = radii[t] + reach;
+        if ((x - centres[t]).squaredNorm() < bound * bound &&
+            (x - closest_point(x, static_cast<int>(t)).point).squaredNorm() < reach * reach)
+          candidates.push_back(static_cast<int>(t));
+      }
+  }
+
+  bool TriangleMesh::triangle_has_vertex(int triangle, int vertex) const
+  {
+    const auto &t = triangles[triangle];
+    return t[0] == vertex || t[1] == vertex || t[2] == vertex;
+  }
+
+  TriangleMesh::ClosestPoint TriangleMesh::closest_point(const Vector &p, int triangle) const
+  {
+    // Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+    const auto &t = triangles[triangle];
+    const Vector &a = vertices[t[0]];
+    const Vector &b = vertices[t[1]];
+    const Vector &c = vertices[t[2]];
+    auto edge = [&](int u, int v, const Vector &point) {
+      return ClosestPoint{point, Feature::edge, {std::min(t[u], t[v]), std::max(t[u], t[v])}};
+    };
+    auto corner = [&](int u) { return ClosestPoint{vertices[t[u]], Feature::vertex, {t[u], -1}}; };
+
+    const Vector ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0)
+      return corner(0);
+    const Vector bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3)
+      return corner(1);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0)
+      return edge(0, 1, a + d1 / (d1 - d3) * ab);
+    const Vector cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6)
+      return corner(2);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0)
+      return edge(0, 2, a + d2 / (d2 - d6) * ac);
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+      return edge(1, 2, b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b));
+    const double denominator = 1.0 / (va + vb + vc);
+    return ClosestPoint{
+        a + ab * (vb * denominator) + ac * (vc * denominator), Feature::face, {triangle, -1}};
+  }
+} // namespace dem
