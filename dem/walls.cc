@@ -176,52 +176,40 @@ namespace dem
       {
         const double bound = radii[t] + reach;
         if ((x - centres[t]).squaredNorm() < bound * bound &&
-            (x - closest_point(x, static_cast<int>(t)).point).squaredNorm() < reach * reach)
+            (x - closest_point(x, static_cast<int>(t))).squaredNorm() < reach * reach)
           candidates.push_back(static_cast<int>(t));
       }
   }
 
-  bool TriangleMesh::triangle_has_vertex(int triangle, int vertex) const
-  {
-    const auto &t = triangles[triangle];
-    return t[0] == vertex || t[1] == vertex || t[2] == vertex;
-  }
-
-  TriangleMesh::ClosestPoint TriangleMesh::closest_point(const Vector &p, int triangle) const
+  Vector TriangleMesh::closest_point(const Vector &p, int triangle) const
   {
     // Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
     const auto &t = triangles[triangle];
     const Vector &a = vertices[t[0]];
     const Vector &b = vertices[t[1]];
     const Vector &c = vertices[t[2]];
-    auto edge = [&](int u, int v, const Vector &point) {
-      return ClosestPoint{point, Feature::edge, {std::min(t[u], t[v]), std::max(t[u], t[v])}};
-    };
-    auto corner = [&](int u) { return ClosestPoint{vertices[t[u]], Feature::vertex, {t[u], -1}}; };
-
     const Vector ab = b - a, ac = c - a, ap = p - a;
     const double d1 = ab.dot(ap), d2 = ac.dot(ap);
     if (d1 <= 0 && d2 <= 0)
-      return corner(0);
+      return a;
     const Vector bp = p - b;
     const double d3 = ab.dot(bp), d4 = ac.dot(bp);
     if (d3 >= 0 && d4 <= d3)
-      return corner(1);
+      return b;
     const double vc = d1 * d4 - d3 * d2;
     if (vc <= 0 && d1 >= 0 && d3 <= 0)
-      return edge(0, 1, a + d1 / (d1 - d3) * ab);
+      return a + d1 / (d1 - d3) * ab;
     const Vector cp = p - c;
     const double d5 = ab.dot(cp), d6 = ac.dot(cp);
     if (d6 >= 0 && d5 <= d6)
-      return corner(2);
+      return c;
     const double vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0)
-      return edge(0, 2, a + d2 / (d2 - d6) * ac);
+      return a + d2 / (d2 - d6) * ac;
     const double va = d3 * d6 - d5 * d4;
     if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
-      return edge(1, 2, b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b));
+      return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
     const double denominator = 1.0 / (va + vb + vc);
-    return ClosestPoint{
-        a + ab * (vb * denominator) + ac * (vc * denominator), Feature::face, {triangle, -1}};
+    return a + ab * (vb * denominator) + ac * (vc * denominator);
   }
 } // namespace dem

@@ -2,6 +2,7 @@
 
 #include <dem/particle_set.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -40,13 +41,23 @@ namespace dem
   /// A rigid surface of triangles with shared vertices, stored in the drum
   /// frame, so a turning drum needs no update of its geometry.
   ///
-  /// A sphere near a shared edge or vertex finds the same closest point in
-  /// every triangle that shares it; contacts are therefore reduced to one per
-  /// feature: a face contact hides the edge and vertex contacts of its own
-  /// triangle's edges and vertices, an edge contact hides those of its two
-  /// vertices, and identical edge or vertex contacts count once. A sphere on a
-  /// flat plate of many triangles thus feels one contact wherever it sits
-  /// (Lethe #1746), and the force is continuous across facet boundaries.
+  /// A sphere near a shared edge or vertex finds the same closest point, or
+  /// nearly the same, in every triangle around it; one contact per triangle
+  /// would double the force on a flat plate (Lethe #1746) and make it depend
+  /// on the triangulation (PhasicFlow #242). Of the touching triangles, taken
+  /// deepest first, one gives a contact only if it is not part of the surface
+  /// of a deeper contact: its closest point must lie in front of the deeper
+  /// one's tangent plane (which removes the other triangles of a flat plate,
+  /// whatever their edges and vertices, and the edges of a convex fold), and
+  /// its normal must differ by more than 30 degrees (which merges the facets
+  /// of a nearly flat concave fold, as inside the drum, into their deepest).
+  /// Each triangle's overlap, r minus the distance to its closest point, is
+  /// continuous in the particle's position, and the contacts change only where
+  /// two are equally deep: the force magnitude is continuous across facet
+  /// boundaries and exact on a flat plate wherever the sphere sits. Between
+  /// facets at an angle phi its direction turns by phi where the deepest
+  /// changes (3.75 degrees for a drum of 96 segments). A corner between walls
+  /// at 30 degrees or more, such as shell and end cap, keeps one contact per wall.
   class TriangleMesh
   {
   public:
@@ -63,8 +74,8 @@ namespace dem
     /// Appends to @p candidates the triangles closer than @p reach to @p x.
     void find_candidates(const Vector &x, double reach, std::vector<int> &candidates) const;
 
-    /// Calls @p visit(point, normal, overlap) once per contact feature of the
-    /// sphere (@p x, @p radius) with the listed triangles (drum frame).
+    /// Calls @p visit(point, normal, overlap) once per contact of the sphere
+    /// (@p x, @p radius) with the listed triangles (drum frame).
     template <typename Visit>
     void for_each_contact(const Vector &x, double radius, const int *candidates, int n_candidates,
                           Visit &&visit) const;
@@ -72,25 +83,10 @@ namespace dem
     std::size_t n_triangles() const { return triangles.size(); }
     const std::vector<Vector> &vertex_positions() const { return vertices; }
 
+    /// The point of @p triangle closest to @p x.
+    Vector closest_point(const Vector &x, int triangle) const;
+
   private:
-    enum class Feature : unsigned char
-    {
-      face,
-      edge,
-      vertex
-    };
-
-    struct ClosestPoint
-    {
-      Vector point;
-      Feature feature;
-      std::array<int, 2>
-          key; ///< face: triangle, -1; edge: its two vertices, sorted; vertex: it, -1
-    };
-
-    ClosestPoint closest_point(const Vector &x, int triangle) const;
-    bool triangle_has_vertex(int triangle, int vertex) const;
-
     std::vector<Vector> vertices;
     std::vector<std::array<int, 3>> triangles;
     std::vector<Vector> centres; ///< of each triangle's bounding sphere
@@ -146,47 +142,44 @@ namespace dem
   void TriangleMesh::for_each_contact(const Vector &x, double radius, const int *candidates,
                                       int n_candidates, Visit &&visit) const
   {
-    constexpr int max_touching = 16;
-    ClosestPoint touching[max_touching];
+    constexpr int max_touching = 32;
+    constexpr double same_surface = 0.8660254037844386; // cos(30 degrees)
+    struct Touch
+    {
+      Vector point;
+      Vector normal;
+      double overlap;
+    } touching[max_touching];
     int n_touching = 0;
     for (int c = 0; c < n_candidates && n_touching < max_touching; ++c)
       {
-        const ClosestPoint closest = closest_point(x, candidates[c]);
-        if ((x - closest.point).squaredNorm() < radius * radius)
-          touching[n_touching++] = closest;
+        const Vector point = closest_point(x, candidates[c]);
+        const Vector offset = x - point;
+        const double distance_squared = offset.squaredNorm();
+        if (distance_squared < radius * radius && distance_squared > 0)
+          {
+            const double distance = std::sqrt(distance_squared);
+            touching[n_touching++] = {point, offset / distance, radius - distance};
+          }
       }
-
-    auto hidden = [&](const ClosestPoint &contact, int index) {
-      for (int other = 0; other < n_touching; ++other)
-        {
-          const ClosestPoint &o = touching[other];
-          if (contact.feature == Feature::face)
-            return false;
-          if (o.feature == Feature::face)
-            {
-              const bool shares = contact.feature == Feature::edge
-                                      ? triangle_has_vertex(o.key[0], contact.key[0]) &&
-                                            triangle_has_vertex(o.key[0], contact.key[1])
-                                      : triangle_has_vertex(o.key[0], contact.key[0]);
-              if (shares)
-                return true;
-            }
-          else if (o.feature == Feature::edge && contact.feature == Feature::vertex &&
-                   (o.key[0] == contact.key[0] || o.key[1] == contact.key[0]))
-            return true;
-          else if (o.feature == contact.feature && o.key == contact.key && other < index)
-            return true;
-        }
-      return false;
-    };
-
+    // Deepest first. A contact is part of the surface of a deeper one if its
+    // point lies on or behind that one's tangent plane (coplanar triangles,
+    // and the edges of a convex fold), or if their normals are within
+    // 30 degrees (the facets of a nearly flat concave fold).
+    std::sort(touching, touching + n_touching,
+              [](const Touch &a, const Touch &b) { return a.overlap > b.overlap; });
+    const double on_plane = 1e-9 * radius;
+    bool visible[max_touching];
     for (int c = 0; c < n_touching; ++c)
-      if (!hidden(touching[c], c))
-        {
-          const Vector offset = x - touching[c].point;
-          const double distance = offset.norm();
-          if (distance > 0)
-            visit(touching[c].point, Vector(offset / distance), radius - distance);
-        }
+      {
+        visible[c] = true;
+        for (int deeper = 0; deeper < c && visible[c]; ++deeper)
+          if (visible[deeper])
+            visible[c] = touching[deeper].normal.dot(touching[c].normal) <= same_surface &&
+                         (touching[c].point - touching[deeper].point).dot(touching[deeper].normal) >
+                             on_plane;
+        if (visible[c])
+          visit(touching[c].point, touching[c].normal, touching[c].overlap);
+      }
   }
 } // namespace dem

@@ -1,0 +1,170 @@
+// Contact detection: the multi-level neighbour search against brute force,
+// and triangle-mesh walls (one contact per surface, continuous forces).
+
+#include <dem/neighbor_search.h>
+#include <dem/simulation.h>
+#include <dem/walls.h>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <numeric>
+#include <random>
+
+TEST(NeighborSearch, FindsExactlyTheBruteForcePairsAtSizeRatioFive)
+{
+  for (unsigned seed : {1u, 2u, 3u})
+    {
+      std::mt19937_64 random(seed);
+      std::uniform_real_distribution<double> unit(0, 1);
+      const double d_min = 10e-6, skin = 3e-6;
+      std::vector<dem::Vector> position;
+      std::vector<double> radius;
+      for (int i = 0; i < 3000; ++i)
+        {
+          // Equal volume per class: most particles small, as in the seed's samples.
+          const double d = d_min / std::sqrt(1 - unit(random) * (1 - 1 / 25.0));
+          radius.push_back(0.5 * d);
+          position.emplace_back(unit(random) * 6e-4, unit(random) * 3e-4, unit(random) * 3e-4);
+        }
+      std::vector<dem::ParticlePair> brute_force;
+      for (std::uint32_t i = 0; i < position.size(); ++i)
+        for (std::uint32_t j = i + 1; j < position.size(); ++j)
+          {
+            const double reach = radius[i] + radius[j] + skin;
+            if ((position[i] - position[j]).squaredNorm() < reach * reach)
+              brute_force.push_back({i, j});
+          }
+      const auto found = dem::find_pairs_within(position, radius, skin);
+      EXPECT_GT(brute_force.size(), 1000u);
+      EXPECT_EQ(found, brute_force) << "seed " << seed;
+    }
+}
+
+namespace
+{
+  /// A flat plate z = 0 of 2 n^2 triangles over [-a, a]^2; every square is
+  /// cut along the same diagonal, so inner vertices are shared by six triangles.
+  dem::TriangleMesh plate(int n, double a)
+  {
+    std::vector<dem::Vector> vertices;
+    std::vector<std::array<int, 3>> triangles;
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i)
+        vertices.emplace_back(-a + 2 * a * i / n, -a + 2 * a * j / n, 0);
+    auto index = [n](int i, int j) { return j * (n + 1) + i; };
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        {
+          triangles.push_back({index(i, j), index(i + 1, j), index(i + 1, j + 1)});
+          triangles.push_back({index(i, j), index(i + 1, j + 1), index(i, j + 1)});
+        }
+    return dem::TriangleMesh(std::move(vertices), std::move(triangles));
+  }
+
+  /// The summed spring force k delta n of all contacts of a sphere with a mesh.
+  dem::Vector mesh_force(const dem::TriangleMesh &mesh, const dem::Vector &x, double radius,
+                         int *n_contacts = nullptr)
+  {
+    std::vector<int> all(mesh.n_triangles());
+    std::iota(all.begin(), all.end(), 0);
+    dem::Vector force = dem::Vector::Zero();
+    int count = 0;
+    mesh.for_each_contact(x, radius, all.data(), static_cast<int>(all.size()),
+                          [&](const dem::Vector &, const dem::Vector &normal, double overlap) {
+                            force += 100.0 * overlap * normal;
+                            ++count;
+                          });
+    if (n_contacts)
+      *n_contacts = count;
+    return force;
+  }
+} // namespace
+
+TEST(TriangleMesh, SphereRestingOnAPlateHasTheOverlapMgOverKOnFaceEdgeAndVertex)
+{
+  const double diameter = 50e-6, r = 0.5 * diameter, density = 3500;
+  const double cell = 20e-6; // triangles smaller than the sphere
+  for (const dem::Vector &spot : {dem::Vector(cell / 3, 2 * cell / 3, 0), // a face
+                                  dem::Vector(cell / 2, cell / 2, 0),     // a diagonal edge
+                                  dem::Vector(cell / 2, 0, 0),            // an axis-parallel edge
+                                  dem::Vector(0, 0, 0)})                  // a vertex of six
+    {
+      dem::ParticleSet particles;
+      particles.add(spot + dem::Vector(0, 0, r), r, density);
+      dem::Walls walls;
+      walls.mesh = plate(10, 5 * cell);
+      dem::SimulationSettings settings;
+      settings.time_step = 2e-8;
+      settings.skin = 0.3 * diameter;
+      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+      while (simulation.time() < 2e-3)
+        simulation.step();
+      const auto &p = simulation.particles();
+      const double expected = p.mass[0] * 9.81 / 100.0;
+      EXPECT_NEAR(r - p.position[0].z(), expected, 1e-6 * expected) << spot.transpose();
+      EXPECT_NEAR((p.position[0] - spot).head<2>().norm(), 0.0, 1e-6 * expected);
+      EXPECT_EQ(simulation.contact_statistics().n_wall_contacts, 1u);
+    }
+}
+
+TEST(TriangleMesh, ForceOnAPlateIsTheSameWhereverTheSphereSits)
+{
+  const double r = 25e-6, height = 0.8 * r;
+  const dem::TriangleMesh mesh = plate(8, 80e-6);
+  for (int k = 0; k <= 2000; ++k)
+    {
+      const dem::Vector x(-40e-6 + 80e-6 * k / 2000, -13e-6 + 31e-6 * k / 2000, height);
+      int n_contacts = 0;
+      const dem::Vector force = mesh_force(mesh, x, r, &n_contacts);
+      ASSERT_EQ(n_contacts, 1) << x.transpose();
+      EXPECT_NEAR(force.z(), 100.0 * (r - height), 1e-12 * 100.0 * r) << x.transpose();
+      EXPECT_NEAR(force.head<2>().norm(), 0.0, 1e-12 * 100.0 * r) << x.transpose();
+    }
+}
+
+TEST(TriangleMesh, ForceMagnitudeIsContinuousAcrossFacetsOfACurvedShell)
+{
+  // A sphere slides along the inside (concave facets) and the outside (convex
+  // edges) of a 24-segment shell, keeping its distance to the axis; each step
+  // moves it by 1/400 of a facet. A doubled or dropped contact would jump by
+  // the whole force.
+  const double radius = 1e-3, r = 50e-6;
+  const dem::TriangleMesh shell = dem::TriangleMesh::drum(radius, 1e-3, 24, false);
+  for (double from_axis : {radius - 0.8 * r, radius + 0.8 * r})
+    {
+      double previous = -1, smallest = INFINITY;
+      for (int k = 0; k <= 2000; ++k)
+        {
+          const double angle = 2 * M_PI / 24 * (-1.0 + 2.5 * k / 2000);
+          const dem::Vector x(from_axis * std::cos(angle), 0.1e-3, from_axis * std::sin(angle));
+          const double magnitude = mesh_force(shell, x, r).norm();
+          if (previous >= 0)
+            EXPECT_LT(std::abs(magnitude - previous), 0.01 * previous) << "angle " << angle;
+          previous = magnitude;
+          smallest = std::min(smallest, magnitude);
+        }
+      EXPECT_GT(smallest, 0.0); // never lost while crossing an edge
+    }
+}
+
+TEST(TriangleMesh, ReadsAsciiStlWeldingSharedVerticesAndRefusesBadFiles)
+{
+  const auto file = std::filesystem::temp_directory_path() / "drum_test_square.stl";
+  auto write = [&](const std::string &text) { std::ofstream(file) << text; };
+  const std::string facet_a = " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
+                              "   vertex 1e-3 0 0\n   vertex 1e-3 1e-3 0\n  endloop\n endfacet\n";
+  const std::string facet_b = " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
+                              "   vertex 1e-3 1e-3 0\n   vertex 0 1e-3 0\n  endloop\n endfacet\n";
+  write("solid square\n" + facet_a + facet_b + "endsolid square\n");
+  const dem::TriangleMesh square = dem::TriangleMesh::read_stl(file);
+  EXPECT_EQ(square.n_triangles(), 2u);
+  EXPECT_EQ(square.vertex_positions().size(), 4u); // the shared diagonal is welded
+
+  write("solid broken\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
+        "   vertex 1 0 0\n  endloop\n endfacet\nendsolid broken\n");
+  EXPECT_THROW(dem::TriangleMesh::read_stl(file), dem::InputError);
+  write("solid empty\nendsolid empty\n");
+  EXPECT_THROW(dem::TriangleMesh::read_stl(file), dem::InputError);
+  EXPECT_THROW(dem::TriangleMesh::read_stl(file.string() + ".missing"), dem::InputError);
+}

@@ -1,0 +1,210 @@
+// Single spheres and small systems against mechanics: rolling and sliding on
+// an incline, energy conservation, a sphere carried by a turning drum, and a
+// small sphere falling through the gap between large fixed ones.
+
+#include <dem/simulation.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace
+{
+  constexpr double g = 9.81;
+  constexpr double density = 3500;
+
+  dem::SimulationSettings seed_settings(double time_step, double diameter)
+  {
+    dem::SimulationSettings settings;
+    settings.time_step = time_step;
+    settings.skin = 0.3 * diameter;
+    return settings; // ContactParameters default to the seed's Table 1
+  }
+
+  /// The down-slope acceleration of a sphere on a plane inclined by @p angle,
+  /// from the velocity gained between 1 and 3 ms.
+  double incline_acceleration(double angle, bool spin_locked, dem::DashpotIntegration integration)
+  {
+    const double diameter = 50e-6;
+    const double r = 0.5 * diameter;
+    const dem::Vector normal(std::sin(angle), 0, std::cos(angle));
+    const dem::Vector downslope(std::cos(angle), 0, -std::sin(angle));
+
+    dem::ParticleSet particles;
+    particles.add(r * normal, r, density);
+    if (spin_locked)
+      particles.inverse_inertia[0] = 0;
+    dem::Walls walls;
+    walls.planes.push_back({dem::Vector::Zero(), normal});
+    auto settings = seed_settings(2e-8, diameter);
+    settings.contact.dashpot_integration = integration;
+    dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+
+    auto run_until = [&](double time) {
+      while (simulation.time() < time - 1e-12)
+        simulation.step();
+      return simulation.particles().velocity[0].dot(downslope);
+    };
+    const double early = run_until(1e-3);
+    const double late = run_until(3e-3);
+    return (late - early) / 2e-3;
+  }
+} // namespace
+
+TEST(Incline, RollsWithoutSlipBelowTheCriticalAngle)
+{
+  // tan(20 deg) = 0.36 < 7 mu / 2 = 1.75: a = 5/7 g sin(theta).
+  const double angle = 20 * M_PI / 180;
+  for (auto integration :
+       {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+    EXPECT_NEAR(incline_acceleration(angle, false, integration), 5.0 / 7.0 * g * std::sin(angle),
+                0.01 * 5.0 / 7.0 * g * std::sin(angle));
+}
+
+TEST(Incline, SlidesAboveTheCriticalAngle)
+{
+  // tan(65 deg) = 2.14 > 1.75: a = g (sin(theta) - mu cos(theta)).
+  const double angle = 65 * M_PI / 180;
+  const double expected = g * (std::sin(angle) - 0.5 * std::cos(angle));
+  EXPECT_NEAR(incline_acceleration(angle, false, dem::DashpotIntegration::implicit_update),
+              expected, 0.01 * expected);
+}
+
+TEST(Incline, WithItsSpinLockedStaysBelowTanThetaEqualsMuAndSlidesAbove)
+{
+  const double sticking = 25 * M_PI / 180; // tan = 0.47 < mu = 0.5
+  EXPECT_NEAR(incline_acceleration(sticking, true, dem::DashpotIntegration::implicit_update), 0.0,
+              1e-3 * g);
+  const double sliding = 35 * M_PI / 180; // tan = 0.70 > mu
+  const double expected = g * (std::sin(sliding) - 0.5 * std::cos(sliding));
+  EXPECT_NEAR(incline_acceleration(sliding, true, dem::DashpotIntegration::implicit_update),
+              expected, 0.01 * expected);
+}
+
+TEST(Energy, ConservedWithoutDampingOrFriction)
+{
+  // 27 polydisperse spheres in a box, moving fast enough to collide often, at
+  // 50 steps per contact time of the smallest pair.
+  const double d_min = 10e-6;
+  dem::ParticleSet particles;
+  std::mt19937_64 random(3);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k)
+        {
+          const double d = d_min * (1 + 0.5 * ((i + j + k) % 3));
+          particles.add(dem::Vector(i, j, k) * 2.2 * d_min, 0.5 * d, density);
+          particles.velocity.back() = 0.2 * dem::Vector(unit(random), unit(random), unit(random));
+        }
+  dem::Walls walls;
+  const double low = -1.5 * d_min, high = 5.9 * d_min;
+  for (int d = 0; d < 3; ++d)
+    {
+      dem::Vector normal = dem::Vector::Zero();
+      normal[d] = 1;
+      walls.planes.push_back({dem::Vector::Constant(low), normal});
+      walls.planes.push_back({dem::Vector::Constant(high), -normal});
+    }
+  const double reduced_mass = 0.5 * density * M_PI / 6 * std::pow(d_min, 3);
+  auto settings = seed_settings(M_PI * std::sqrt(reduced_mass / 100) / 50, d_min);
+  settings.contact.normal_damping = 0;
+  settings.contact.tangential_damping = 0;
+  settings.contact.friction_coefficient = 0;
+  dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+
+  const double initial = simulation.energy().total();
+  std::size_t contacts = 0;
+  double largest_deviation = 0;
+  for (int step = 0; step < 100000; ++step)
+    {
+      simulation.step();
+      contacts += simulation.contact_statistics().n_particle_contacts +
+                  simulation.contact_statistics().n_wall_contacts;
+      largest_deviation =
+          std::max(largest_deviation, std::abs(simulation.energy().total() / initial - 1));
+    }
+  EXPECT_GT(contacts, 20000u); // the particles did collide, many times
+  EXPECT_LT(std::abs(simulation.energy().total() / initial - 1), 1e-4);
+  EXPECT_LT(largest_deviation, 1e-3);
+  EXPECT_EQ(simulation.n_lost_particles(), 0);
+}
+
+TEST(TurningDrum, SphereWithSpinLockedMovesWithTheWall)
+{
+  // Omega R = 1 mm/s; the sphere is carried up while tan(angle) < mu.
+  const double diameter = 50e-6, radius = 1e-3, omega = 1.0;
+  dem::ParticleSet particles;
+  particles.add(dem::Vector(0, 0, -(radius - 0.5 * diameter)), 0.5 * diameter, density);
+  particles.inverse_inertia[0] = 0;
+  dem::Walls walls;
+  walls.cylinder = dem::CylinderWall{radius};
+  walls.angular_velocity = omega;
+  dem::Simulation simulation(std::move(particles), std::move(walls), seed_settings(5e-8, diameter));
+  while (simulation.time() < 0.2) // the wall turns by 0.2 rad: tan = 0.2 < mu
+    simulation.step();
+  // Without spin, the sphere translates with the wall at its contact point.
+  const dem::Vector &x = simulation.particles().position[0];
+  const dem::Vector contact = radius * dem::Vector(x.x(), 0, x.z()).normalized();
+  const dem::Vector wall_velocity = simulation.walls().velocity_at(contact);
+  EXPECT_NEAR((simulation.particles().velocity[0] - wall_velocity).norm(), 0.0,
+              0.01 * wall_velocity.norm());
+  const double polar = std::atan2(x.x(), -x.z()); // from the bottom, towards +x
+  EXPECT_NEAR(polar, -0.2, 0.01);
+}
+
+TEST(TurningDrum, RollingSphereHasNoSlipAtItsContact)
+{
+  const double diameter = 50e-6, radius = 1e-3, omega = 1.0;
+  dem::ParticleSet particles;
+  particles.add(dem::Vector(0, 0, -(radius - 0.5 * diameter)), 0.5 * diameter, density);
+  dem::Walls walls;
+  walls.cylinder = dem::CylinderWall{radius};
+  walls.angular_velocity = omega;
+  dem::Simulation simulation(std::move(particles), std::move(walls), seed_settings(5e-8, diameter));
+  while (simulation.time() < 0.05)
+    simulation.step();
+  const auto &p = simulation.particles();
+  const dem::Vector &x = p.position[0];
+  const dem::Vector outward = dem::Vector(x.x(), 0, x.z()).normalized();
+  const dem::Vector contact = radius * outward;
+  const dem::Vector surface_velocity = p.velocity[0] + p.angular_velocity[0].cross(contact - x);
+  EXPECT_NEAR((surface_velocity - simulation.walls().velocity_at(contact)).norm(), 0.0,
+              0.01 * omega * radius);
+  EXPECT_EQ(simulation.contact_statistics().n_sliding, 0u);
+}
+
+namespace
+{
+  /// Drops a small sphere, off-centre, onto three large fixed ones whose gap
+  /// it fits through (size ratio 5), and returns the time it takes to fall
+  /// below their centres.
+  double time_to_pass_gap(double time_step)
+  {
+    const double large = 25e-6, small = 5e-6;
+    const double ring = large + 1.02 * small; // the gap holds the small sphere with 2 % to spare
+    dem::ParticleSet particles;
+    for (int k = 0; k < 3; ++k)
+      {
+        const double angle = 2 * M_PI * k / 3;
+        particles.add(ring * dem::Vector(std::cos(angle), std::sin(angle), 0), large, density);
+        particles.freeze(k);
+      }
+    particles.add(dem::Vector(0.6 * small, 0.2 * small, 2.5 * small + large), small, density);
+    dem::Simulation simulation(std::move(particles), dem::Walls{},
+                               seed_settings(time_step, 2 * small));
+    while (simulation.particles().position[3].z() > -small && simulation.time() < 0.01)
+      simulation.step();
+    return simulation.time();
+  }
+} // namespace
+
+TEST(Gap, SmallSphereFallsThroughAsItDoesAtATenTimesSmallerStep)
+{
+  const double coarse = time_to_pass_gap(1e-8);
+  const double fine = time_to_pass_gap(1e-9);
+  EXPECT_LT(fine, 0.01) << "the small sphere never passed at dt = 1e-9 s";
+  EXPECT_LT(coarse, 0.01) << "the small sphere stuck at dt = 1e-8 s";
+  EXPECT_NEAR(coarse, fine, 0.05 * fine);
+}
