@@ -2,6 +2,7 @@
 add_library(coupling
   case_parameters.cc
   command_line.cc
+  dem_stage.cc
   pipeline.cc
 )
 # Plain signature: deal_ii_setup_target links with it.

@@ -83,6 +83,13 @@ namespace coupling
         "rotation rate Omega (seed: 0.25).");
     add("Rotations", drum.rotations, "1", drum.rotations_range,
         "Drum rotations after settling (seed: 20).");
+    add("Settling energy fraction", drum.settling_energy_fraction, "1",
+        drum.settling_energy_fraction_range,
+        "The bed counts as settled, and the drum starts to turn, once the kinetic energy per "
+        "particle is below this fraction of m(d_min) g d_min.");
+    add("Maximum settling time", drum.maximum_settling_time, "s", drum.maximum_settling_time_range,
+        "Simulated time after which the drum turns even if the bed has not settled (a warning "
+        "in summary.json says so).");
     leave();
 
     enter("DEM");
@@ -108,9 +115,33 @@ namespace coupling
         "explicit: the dashpot force from the current relative velocity, stable only for "
         "dt < 2 m*/gamma (3.7e-8 s for the seed's smallest pair); implicit: an update of the "
         "damped relative velocity that is stable for any dt.");
+    add("Damping model", simulation.contact.damping_model, dem::damping_model_names,
+        "absolute: gamma_n and gamma_t as given, the same for every pair (the seed's); "
+        "restitution: gamma_n of each pair from its reduced mass so that every pair has the "
+        "restitution coefficient below (LAMMPS' coeff_restitution), gamma_t scaled from it as "
+        "gamma_t/gamma_n above.");
+    add("Restitution coefficient", simulation.contact.restitution_coefficient, "1",
+        simulation.contact.restitution_range,
+        "Normal restitution of every pair with the restitution damping model, for the clipped "
+        "spring-dashpot (the contact ends when the force reaches zero).");
+    add("Allow unstable time step", simulation.allow_unstable_time_step,
+        "Run even when the time step exceeds a stability limit that would refuse it (to study "
+        "the failure); the run reports the limits it exceeded.");
+    add("Neighbour skin", simulation.neighbor_skin, "d_min", simulation.neighbor_skin_range,
+        "Verlet skin in units of d_min: pairs closer than this are tracked, and the lists are "
+        "rebuilt once a particle has moved half of it.");
+    add("Maximum overlap", simulation.maximum_overlap, "d_min", simulation.maximum_overlap_range,
+        "A blow-up: an overlap above this share of d_min stops the run with exit status 3 (the "
+        "seed keeps overlaps below 0.01 d_min).");
     add("Wall model", simulation.wall_model, dem::wall_model_names,
         "mesh: the drum shell as triangles, as the seed's tetrahedral drum; analytic: an exact "
-        "cylinder.");
+        "cylinder. Both with two flat lateral walls, all turning with the drum.");
+    add("Wall mesh segments", simulation.wall_mesh_segments, simulation.wall_mesh_segments_range,
+        "Segments around the generated shell (two triangles each).");
+    add("Wall mesh file", simulation.wall_mesh_file,
+        "STL file (ASCII or binary) of the whole drum, shell and end caps, axis along y through "
+        "the origin, used instead of the generated shell and lateral walls with the mesh wall "
+        "model; its size replaces Drum/Diameter and Drum/Length. Empty: generated.");
     leave();
 
     enter("Output");
@@ -167,6 +198,13 @@ namespace coupling
             dealii::Patterns::Integer(static_cast<int>(range.lower), static_cast<int>(range.upper)),
             Entry{{}, name, description, "", range.to_string(), "", Kind::integer},
             [&value](const std::string &text) { value = std::stoll(text); });
+  }
+
+  void CaseParameters::add(const std::string &name, bool &value, const std::string &description)
+  {
+    declare(name, value ? "true" : "false", dealii::Patterns::Bool(),
+            Entry{{}, name, description, "", "true|false", "", Kind::boolean},
+            [&value](const std::string &text) { value = text == "true" || text == "yes"; });
   }
 
   void CaseParameters::add(const std::string &name, std::string &value,

@@ -68,6 +68,7 @@ namespace coupling
     {
       real,
       integer,
+      boolean,
       text
     };
 
@@ -90,6 +91,7 @@ namespace coupling
              const dem::Range &range, const std::string &description);
     void add(const std::string &name, std::int64_t &value, const dem::Range &range,
              const std::string &description);
+    void add(const std::string &name, bool &value, const std::string &description);
     void add(const std::string &name, std::string &value, const std::string &description);
     template <typename Enum, std::size_t n>
     void add(const std::string &name, Enum &value, const dem::EnumNames<Enum, n> &names,

@@ -2,6 +2,7 @@
 
 #include <coupling/case_parameters.h>
 #include <coupling/command_line.h>
+#include <coupling/dem_stage.h>
 #include <coupling/exit_status.h>
 
 #include <continuum/library_versions.h>
@@ -143,17 +144,35 @@ namespace coupling
         summary["version"][library] = version;
       summary["parameters"] = parameters.to_json();
 
+      auto write_summary = [&] {
+        summary["wall_seconds"] =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        dem::write_text_file_atomically(output / "summary.json",
+                                        [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
+      };
+      const auto progress = dem::ProgressReporter::style_for_stderr(line.quiet);
       for (const auto &stage : stages_of(line.mode))
         {
+          if (stage == "dem")
+            {
+              summary["dem"] = run_dem_stage(parameters, output, progress);
+              if (summary["dem"].contains("blow_up"))
+                {
+                  summary["stages"][stage] = "blow-up";
+                  write_summary();
+                  err << "run_case: blow-up in the DEM stage: "
+                      << summary["dem"]["blow_up"].get<std::string>() << '\n';
+                  return blow_up;
+                }
+              summary["stages"][stage] = "done";
+              continue;
+            }
           summary["stages"][stage] = "not available in this version";
           if (!line.quiet)
             err << "run_case: stage '" << stage << "' is not available in this version yet\n";
         }
 
-      summary["wall_seconds"] =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-      dem::write_text_file_atomically(output / "summary.json",
-                                      [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
+      write_summary();
       if (!line.quiet)
         err << "run_case: wrote " << (output / "parameters.prm").string() << " and "
             << (output / "summary.json").string() << '\n';

@@ -2,12 +2,15 @@
 add_library(dem
   atomic_file.cc
   contact_law.cc
+  drum_run.cc
+  drum_setup.cc
   hdf5_file.cc
   neighbor_search.cc
   parameters.cc
   particle_set.cc
   progress_reporter.cc
   simulation.cc
+  stability.cc
   walls.cc
 )
 target_link_libraries(dem

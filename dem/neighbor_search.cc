@@ -42,10 +42,19 @@ namespace dem
           low = low.cwiseMin(position[p]);
           high = high.cwiseMax(position[p]);
         }
-      grid.cell_size = 2 * grid.largest_radius + skin;
+      // Cells no smaller than 2 r_max + skin, and no more of them than a few
+      // per particle: particles flung far apart (a blow-up, before it is
+      // detected) must not exhaust the memory.
+      const Vector extent = high - low;
+      const double n_minimum = extent.prod() / std::pow(2 * grid.largest_radius + skin, 3);
+      const double cell_limit = 8.0 * particles.size() + 1e6;
+      grid.cell_size = (2 * grid.largest_radius + skin) *
+                       std::max(1.0, std::cbrt(n_minimum / cell_limit)) * (1 + 1e-12);
+      for (int d = 0; d < 3; ++d)
+        grid.cell_size = std::max(grid.cell_size, extent[d] / cell_limit);
       grid.origin = low;
       for (int d = 0; d < 3; ++d)
-        grid.n_cells[d] = std::max(1L, static_cast<long>((high[d] - low[d]) / grid.cell_size) + 1);
+        grid.n_cells[d] = std::max(1L, static_cast<long>(extent[d] / grid.cell_size) + 1);
 
       const long n_cells = grid.n_cells[0] * grid.n_cells[1] * grid.n_cells[2];
       std::vector<long> cell_of(particles.size());

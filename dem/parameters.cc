@@ -58,6 +58,10 @@ namespace dem
                      length_to_diameter_ratio_range);
     require_in_range("Drum/Froude number", froude_number, froude_number_range);
     require_in_range("Drum/Rotations", rotations, rotations_range);
+    require_in_range("Drum/Settling energy fraction", settling_energy_fraction,
+                     settling_energy_fraction_range);
+    require_in_range("Drum/Maximum settling time", maximum_settling_time,
+                     maximum_settling_time_range);
   }
 
   void ContactParameters::validate() const
@@ -74,6 +78,9 @@ namespace dem
   {
     require_in_range("DEM/Time step", time_step, time_step_range);
     require_in_range("DEM/Density", density, density_range);
+    require_in_range("DEM/Neighbour skin", neighbor_skin, neighbor_skin_range);
+    require_in_range("DEM/Wall mesh segments", wall_mesh_segments, wall_mesh_segments_range);
+    require_in_range("DEM/Maximum overlap", maximum_overlap, maximum_overlap_range);
     contact.validate();
   }
 } // namespace dem

@@ -54,12 +54,17 @@ namespace dem
     static constexpr Range length_to_diameter_ratio_range{0, 100, true};
     static constexpr Range froude_number_range{0, 1, true, true};
     static constexpr Range rotations_range{0, 1e6};
+    static constexpr Range settling_energy_fraction_range{0, 1e6, true};
+    static constexpr Range maximum_settling_time_range{0, 1e3};
 
     double diameter = 0;                   ///< d_c [m]; 0: from N_p and the filling
     double length = 0;                     ///< 2L [m]; 0: from the diameter
     double length_to_diameter_ratio = 0.4; ///< 2L / d_c when the length is derived
     double froude_number = 0.25;           ///< Fr = Omega^2 d_c / g
     double rotations = 20;
+    double settling_energy_fraction =
+        0.1; ///< settled: kinetic energy per particle below this m g d_min
+    double maximum_settling_time = 0.2; ///< [s] simulated; the run goes on unsettled after it
 
     void validate() const;
   };
@@ -117,10 +122,18 @@ namespace dem
   {
     static constexpr Range time_step_range{0, 1, true};
     static constexpr Range density_range{0, 1e5, true};
+    static constexpr Range neighbor_skin_range{0, 10, true};
+    static constexpr Range wall_mesh_segments_range{8, 100000};
+    static constexpr Range maximum_overlap_range{0, 1, true};
 
     double time_step = 1e-7; ///< dt [s]
     double density = 3500;   ///< particle density [kg/m^3]
+    bool allow_unstable_time_step = false;
+    double neighbor_skin = 0.3; ///< Verlet skin in units of d_min
     WallModel wall_model = WallModel::mesh;
+    std::int64_t wall_mesh_segments = 96; ///< triangles around the generated shell: 2 per segment
+    std::string wall_mesh_file;   ///< STL of the whole drum (shell and end caps); empty: generated
+    double maximum_overlap = 0.1; ///< blow-up: an overlap above this share of d_min
     ContactParameters contact;
 
     void validate() const;

@@ -176,7 +176,9 @@ namespace dem
     ++n_steps;
     boundary.angle += boundary.angular_velocity * dt;
 
-    if (displacement_exceeds_half_skin())
+    // Lists are not rebuilt from a state that has lost its numbers: the run
+    // reports the blow-up at its next check.
+    if (displacement_exceeds_half_skin() && non_finite_state().empty())
       rebuild_neighbors();
 
     // Velocities predicted to t_{n+1} for the velocity-dependent forces.

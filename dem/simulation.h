@@ -131,12 +131,12 @@ namespace dem
     std::vector<Vector> pair_history;
     struct ContactState
     {
-      Vector normal;
-      Vector tangential_spring_force;
-      double normal_spring_force;
-      double overlap;
-      double lever_first;  ///< centre of the first body to the contact point
-      double lever_second; ///< centre of the second body to the contact point (0: wall)
+      Vector normal = Vector::Zero();
+      Vector tangential_spring_force = Vector::Zero();
+      double normal_spring_force = 0;
+      double overlap = 0;
+      double lever_first = 0;  ///< centre of the first body to the contact point
+      double lever_second = 0; ///< centre of the second body to the contact point (0: wall)
       bool touching = false;
       bool sliding = false;
       bool new_contact = false; ///< formed since the last force evaluation

@@ -107,8 +107,8 @@ TEST(RunCase, ValidatePrintsResolvedParametersAndWritesNothing)
                                      "' --preset quick --set 'DEM/Normal stiffness=50' --validate",
                                  work);
   EXPECT_EQ(result.status, 0) << result.output;
-  EXPECT_NE(result.output.find("set Number of particles    = 2000"), std::string::npos);
-  EXPECT_NE(result.output.find("set Normal stiffness     = 50"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(result.output, std::regex("set Number of particles += 2000\n")));
+  EXPECT_TRUE(std::regex_search(result.output, std::regex("set Normal stiffness += 50\n")));
   EXPECT_FALSE(fs::exists(work / "output"));
 }
 
@@ -183,7 +183,7 @@ TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
   EXPECT_EQ(summary["threads"], 1);
   EXPECT_EQ(summary["parameters"]["Drum"]["Froude number"], 0.3);
   EXPECT_EQ(summary["parameters"]["Sample"]["Number of particles"], 1000);
-  EXPECT_EQ(summary["parameters"]["DEM"]["Normal stiffness"], 100.0);
+  EXPECT_EQ(summary["parameters"]["DEM"]["Normal stiffness"], 1.0); // the ci preset's
 
   // parameters.prm alone repeats the run: as a case file it resolves to the same values.
   const fs::path repeat = work / "repeat";
@@ -201,4 +201,56 @@ TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
   EXPECT_EQ(read_file(work / "run" / "summary.json"), before);
   for (const auto &file : fs::directory_iterator(work / "run"))
     EXPECT_EQ(file.path().string().find(".tmp."), std::string::npos) << file.path();
+}
+
+TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)
+{
+  const fs::path work = fresh_directory("dem_refusals");
+  const std::string c = "'" + case_alpha5.string() + "' --mode dem";
+  expect_refused(run_case(c + " --set 'DEM/Dashpot integration=explicit' --output a", work),
+                 {"explicit normal dashpot", "3.66519e-08", "DEM/Dashpot integration = implicit",
+                  "Allow unstable time step"});
+  expect_refused(run_case(c + " --set 'DEM/Time step=2e-7' --output b", work),
+                 {"normal spring of the smallest pair", "1.91447e-07", "2e-07"});
+  EXPECT_FALSE(fs::exists(work / "a" / "summary.json"));
+}
+
+TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
+{
+  // The seed's explicit dashpots at the seed's dt, allowed on purpose: the
+  // smallest pairs' dashpots amplify instead of damping.
+  const fs::path work = fresh_directory("dem_blow_up");
+  const Result result = run_case(
+      "'" + case_alpha5.string() +
+          "' --mode dem --quiet --output run --set 'Sample/Number of particles=300' "
+          "--set 'DEM/Dashpot integration=explicit' --set 'DEM/Allow unstable time step=true' "
+          "--set 'Output/Interval=0.0005'",
+      work);
+  EXPECT_EQ(result.status, 3) << result.output;
+  EXPECT_NE(result.output.find("blow-up in the DEM stage"), std::string::npos);
+  const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
+  EXPECT_EQ(summary["stages"]["dem"], "blow-up");
+  EXPECT_TRUE(summary["dem"]["blow_up"].is_string());
+  EXPECT_LE(summary["dem"]["steps"].get<double>(), 0.0005 / 1e-7 + 1); // within one interval
+}
+
+TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
+{
+  const fs::path work = fresh_directory("dem_ci");
+  const Result result =
+      run_case("'" + case_alpha5.string() + "' --mode dem --preset ci --quiet --output run", work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
+  const auto &dem = summary["dem"];
+  EXPECT_EQ(summary["stages"]["dem"], "done");
+  EXPECT_EQ(dem["particles"], 1000);
+  EXPECT_EQ(dem["lost_particles"], 0);
+  EXPECT_TRUE(dem["settling"]["settled"].get<bool>());
+  EXPECT_NEAR(dem["rotations"].get<double>(), 1.0, 1e-4);
+  EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), 0.01);
+  EXPECT_GT(dem["particle_steps_per_second"].get<double>(), 0.0);
+  EXPECT_LT(dem["stability"]["normal_spring_pair"]["dt_fraction"].get<double>(), 1.0);
+  const std::string csv = read_file(work / "run" / "dem_statistics.csv");
+  EXPECT_EQ(csv.rfind("# step, time [s]", 0), 0u);
+  EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 8);
 }

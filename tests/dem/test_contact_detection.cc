@@ -140,7 +140,9 @@ TEST(TriangleMesh, ForceMagnitudeIsContinuousAcrossFacetsOfACurvedShell)
           const dem::Vector x(from_axis * std::cos(angle), 0.1e-3, from_axis * std::sin(angle));
           const double magnitude = mesh_force(shell, x, r).norm();
           if (previous >= 0)
-            EXPECT_LT(std::abs(magnitude - previous), 0.01 * previous) << "angle " << angle;
+            {
+              EXPECT_LT(std::abs(magnitude - previous), 0.01 * previous) << "angle " << angle;
+            }
           previous = magnitude;
           smallest = std::min(smallest, magnitude);
         }

@@ -1,0 +1,64 @@
+#include <coupling/dem_stage.h>
+
+#include <dem/drum_run.h>
+
+#include <omp.h>
+
+namespace coupling
+{
+  nlohmann::json run_dem_stage(const CaseParameters &parameters,
+                               const std::filesystem::path &output_directory,
+                               dem::ProgressReporter::Style progress_style)
+  {
+    const dem::DrumRunResult run =
+        dem::run_drum(parameters.sample, parameters.drum, parameters.simulation,
+                      parameters.output.interval, output_directory, progress_style);
+    const double dt = parameters.simulation.time_step;
+
+    nlohmann::json stability;
+    for (const auto &limit : run.limits)
+      stability[limit.name] = {{"limit_seconds", limit.value},
+                               {"dt_fraction", dt / limit.value},
+                               {"refuses", limit.refuses},
+                               {"applies", limit.applies},
+                               {"what", limit.description}};
+
+    nlohmann::json dem;
+    dem["particles"] = run.n_particles;
+    dem["size_classes"] = {{"diameter_m", run.classes.diameter},
+                           {"number_fraction", run.classes.number_fraction},
+                           {"count", run.classes.count}};
+    dem["drum"] = {{"diameter_m", run.geometry.diameter},
+                   {"length_m", run.geometry.length},
+                   {"angular_velocity_rad_per_s", run.geometry.angular_velocity},
+                   {"period_s", run.geometry.period}};
+    dem["time_step_s"] = dt;
+    dem["stability"] = stability;
+    dem["warnings"] = run.warnings;
+    dem["settling"] = {
+        {"settled", run.settled}, {"time_s", run.settling_time}, {"steps", run.settling_steps}};
+    dem["steps"] = run.settling_steps + run.rotation_steps;
+    dem["rotations"] = run.rotations_done;
+    dem["threads"] = omp_get_max_threads();
+    dem["wall_seconds"] = run.wall_seconds;
+    dem["particle_steps_per_second"] = run.particle_steps_per_second;
+    dem["neighbor_list_builds"] = run.neighbor_rebuilds;
+    dem["lost_particles"] = run.lost_particles;
+    dem["largest_overlap_over_d_min"] = run.largest_overlap_share;
+    dem["energy_J"] = {{"translational", run.final_energy.translational},
+                       {"rotational", run.final_energy.rotational},
+                       {"normal_spring", run.final_energy.normal_spring},
+                       {"tangential_spring", run.final_energy.tangential_spring}};
+    const auto &contacts = run.final_contacts;
+    const std::size_t n_contacts = contacts.n_particle_contacts + contacts.n_wall_contacts;
+    dem["contacts"] = {
+        {"particle", contacts.n_particle_contacts},
+        {"wall", contacts.n_wall_contacts},
+        {"sliding_share", n_contacts ? double(contacts.n_sliding) / n_contacts : 0.0},
+        {"coordination_number",
+         run.n_particles ? 2.0 * contacts.n_particle_contacts / run.n_particles : 0.0}};
+    if (!run.blow_up.empty())
+      dem["blow_up"] = run.blow_up;
+    return dem;
+  }
+} // namespace coupling

@@ -1,0 +1,53 @@
+#pragma once
+
+#include <dem/drum_setup.h>
+#include <dem/parameters.h>
+#include <dem/progress_reporter.h>
+#include <dem/simulation.h>
+#include <dem/stability.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace dem
+{
+  /// What a drum run produced, for summary.json.
+  struct DrumRunResult
+  {
+    DrumGeometry geometry;
+    SizeClasses classes;
+    std::size_t n_particles = 0;
+    std::vector<TimeStepLimit> limits;
+    std::vector<std::string> warnings;
+
+    bool settled = false;
+    double settling_time = 0; ///< [s] simulated
+    std::int64_t settling_steps = 0;
+    std::int64_t rotation_steps = 0;
+    double rotations_done = 0;
+
+    double wall_seconds = 0;
+    double particle_steps_per_second = 0;
+    std::int64_t neighbor_rebuilds = 0;
+
+    Energy final_energy;
+    ContactStatistics final_contacts;
+    double largest_overlap_share = 0; ///< the largest overlap of the run over d_min
+    std::int64_t lost_particles = 0;
+    std::string blow_up; ///< empty, or what failed: particle, quantity, time
+  };
+
+  /// The seed's drum, particle by particle: fill, check the time step against
+  /// the stability limits, settle with the drum at rest, turn it at Omega for
+  /// the set number of rotations. Every output interval it appends a row to
+  /// <output>/dem_statistics.csv and checks for a blow-up (a non-finite
+  /// value, an overlap above DEM/Maximum overlap of d_min, a particle outside
+  /// the drum), after which it stops and reports it.
+  ///
+  /// Throws InputError for a refused set-up (unstable dt, a drum too small).
+  DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
+                         const SimulationParameters &simulation, double output_interval,
+                         const std::filesystem::path &output_directory,
+                         ProgressReporter::Style progress_style);
+} // namespace dem

@@ -1,0 +1,177 @@
+#include <dem/drum_setup.h>
+#include <dem/input_error.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace dem
+{
+  namespace
+  {
+    constexpr double gravity = 9.81;
+    constexpr double bulk_solid_fraction = 0.6;
+  } // namespace
+
+  SizeClasses discrete_size_classes(const SampleParameters &sample)
+  {
+    SizeClasses classes;
+    const auto n = sample.n_size_classes;
+    const double d_min = sample.minimum_diameter;
+    const double d_max = sample.size_ratio * d_min;
+    double weight_sum = 0;
+    for (std::int64_t k = 0; k < n; ++k)
+      {
+        const double d = n == 1 ? d_min : d_min + (d_max - d_min) * k / (n - 1);
+        classes.diameter.push_back(d);
+        classes.number_fraction.push_back(std::pow(d, -3));
+        weight_sum += classes.number_fraction.back();
+      }
+    // Largest remainders: the counts sum to N_p exactly.
+    std::vector<double> remainder(n);
+    std::int64_t assigned = 0;
+    for (std::int64_t k = 0; k < n; ++k)
+      {
+        classes.number_fraction[k] /= weight_sum;
+        const double exact = classes.number_fraction[k] * sample.n_particles;
+        classes.count.push_back(static_cast<std::int64_t>(std::floor(exact)));
+        remainder[k] = exact - classes.count[k];
+        assigned += classes.count[k];
+      }
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return remainder[a] > remainder[b]; });
+    for (std::size_t k = 0; assigned < sample.n_particles; ++k, ++assigned)
+      ++classes.count[order[k % n]];
+    return classes;
+  }
+
+  DrumGeometry drum_geometry(const SampleParameters &sample, const DrumParameters &drum,
+                             const SizeClasses &classes)
+  {
+    double solid_volume = 0;
+    for (std::size_t k = 0; k < classes.diameter.size(); ++k)
+      solid_volume += classes.count[k] * M_PI / 6 * std::pow(classes.diameter[k], 3);
+    const double drum_volume = solid_volume / bulk_solid_fraction / sample.filling_degree;
+
+    DrumGeometry geometry;
+    if (drum.diameter > 0)
+      geometry.diameter = drum.diameter;
+    else if (drum.length > 0)
+      geometry.diameter = std::sqrt(4 * drum_volume / (M_PI * drum.length));
+    else
+      geometry.diameter = std::cbrt(4 * drum_volume / (M_PI * drum.length_to_diameter_ratio));
+    geometry.length =
+        drum.length > 0 ? drum.length : drum.length_to_diameter_ratio * geometry.diameter;
+    geometry.angular_velocity = std::sqrt(drum.froude_number * gravity / geometry.diameter);
+    geometry.period = 2 * M_PI / geometry.angular_velocity;
+    return geometry;
+  }
+
+  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry, double density,
+                        std::mt19937_64 &random)
+  {
+    const double d_max = *std::max_element(classes.diameter.begin(), classes.diameter.end());
+    const double cell = 1.02 * d_max;
+    const double radius = 0.5 * geometry.diameter;
+    const double half_length = 0.5 * geometry.length;
+
+    // Cells over the drum's bounding box, from the bottom up.
+    std::vector<Vector> cells;
+    const long n_across = static_cast<long>(geometry.diameter / cell);
+    const long n_along = static_cast<long>(geometry.length / cell);
+    const double margin_x = 0.5 * (geometry.diameter - n_across * cell);
+    const double margin_y = 0.5 * (geometry.length - n_along * cell);
+    for (long k = 0; k < n_across; ++k)
+      for (long i = 0; i < n_across; ++i)
+        for (long j = 0; j < n_along; ++j)
+          cells.emplace_back(-radius + margin_x + i * cell, -half_length + margin_y + j * cell,
+                             -radius + margin_x + k * cell);
+
+    // Particles of each class in random order.
+    std::vector<std::int32_t> order;
+    for (std::size_t k = 0; k < classes.count.size(); ++k)
+      order.insert(order.end(), classes.count[k], static_cast<std::int32_t>(k));
+    std::shuffle(order.begin(), order.end(), random);
+
+    // A cell holds per_side^3 slots for one class; a slot is used if its
+    // sphere lies inside the drum with a gap of 1 % of its diameter.
+    struct OpenCell
+    {
+      Vector low;
+      int per_side = 0;
+      int next_slot = 0;
+    };
+    std::vector<OpenCell> open(classes.diameter.size());
+    std::size_t next_cell = 0;
+    auto next_position = [&](std::int32_t k) -> Vector {
+      const double d = classes.diameter[k];
+      OpenCell &slot = open[k];
+      while (true)
+        {
+          if (slot.next_slot == slot.per_side * slot.per_side * slot.per_side)
+            {
+              if (next_cell == cells.size())
+                throw InputError(
+                    "the drum (diameter " + std::to_string(geometry.diameter) + " m, length " +
+                    std::to_string(geometry.length) + " m) cannot hold the " +
+                    std::to_string(order.size()) +
+                    " particles on a grid of cells of 1.02 d_max: lower Sample/Filling degree (a "
+                    "larger drum), set a larger Drum/Diameter or Drum/Length, or use fewer "
+                    "particles");
+              slot = {cells[next_cell++], std::max(1, static_cast<int>(cell / (1.01 * d))), 0};
+            }
+          const int n = slot.per_side;
+          const int s = slot.next_slot++;
+          const Vector x =
+              slot.low + cell / n * Vector(s % n + 0.5, (s / n) % n + 0.5, s / (n * n) + 0.5);
+          if (std::hypot(x.x(), x.z()) + 0.505 * d < radius &&
+              std::abs(x.y()) + 0.505 * d < half_length)
+            return x;
+        }
+    };
+
+    ParticleSet particles;
+    for (const std::int32_t k : order)
+      particles.add(next_position(k), 0.5 * classes.diameter[k], density, k);
+    return particles;
+  }
+
+  Walls drum_walls(DrumGeometry &geometry, const SimulationParameters &simulation)
+  {
+    Walls walls;
+    const double radius = 0.5 * geometry.diameter;
+    const double half_length = 0.5 * geometry.length;
+    if (simulation.wall_model == WallModel::mesh && !simulation.wall_mesh_file.empty())
+      {
+        // The file's drum as it is, end caps included.
+        walls.mesh = TriangleMesh::read_stl(simulation.wall_mesh_file);
+        double file_radius = 0, file_half_length = 0;
+        for (const Vector &v : walls.mesh->vertex_positions())
+          {
+            file_radius = std::max(file_radius, std::hypot(v.x(), v.z()));
+            file_half_length = std::max(file_half_length, std::abs(v.y()));
+          }
+        walls.containment_radius = file_radius;
+        walls.containment_half_length = file_half_length;
+        const double froude_number =
+            geometry.angular_velocity * geometry.angular_velocity * geometry.diameter / gravity;
+        geometry.diameter = 2 * file_radius;
+        geometry.length = 2 * file_half_length;
+        geometry.angular_velocity = std::sqrt(froude_number * gravity / geometry.diameter);
+        geometry.period = 2 * M_PI / geometry.angular_velocity;
+        return walls;
+      }
+    if (simulation.wall_model == WallModel::mesh)
+      walls.mesh = TriangleMesh::drum(radius, geometry.length,
+                                      static_cast<int>(simulation.wall_mesh_segments), false);
+    else
+      walls.cylinder = CylinderWall{radius};
+    walls.planes.push_back({Vector(0, -half_length, 0), Vector(0, 1, 0)});
+    walls.planes.push_back({Vector(0, half_length, 0), Vector(0, -1, 0)});
+    walls.containment_radius = radius;
+    walls.containment_half_length = half_length;
+    return walls;
+  }
+} // namespace dem

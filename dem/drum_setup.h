@@ -1,0 +1,53 @@
+#pragma once
+
+#include <dem/parameters.h>
+#include <dem/particle_set.h>
+#include <dem/walls.h>
+
+#include <random>
+#include <vector>
+
+namespace dem
+{
+  /// The discrete size distribution: classes equally spaced in d between
+  /// d_min and alpha d_min, with number fractions proportional to d^-3, so
+  /// that every class holds the same volume (the seed's eq. 4 in discrete
+  /// form, as the reference scene of shared/bench/liggghts_drum builds it).
+  struct SizeClasses
+  {
+    std::vector<double> diameter;
+    std::vector<double> number_fraction;
+    std::vector<std::int64_t> count; ///< particles per class, summing to N_p exactly
+  };
+  SizeClasses discrete_size_classes(const SampleParameters &sample);
+
+  /// The drum's size and motion.
+  struct DrumGeometry
+  {
+    double diameter;         ///< d_c [m]
+    double length;           ///< 2L [m]
+    double angular_velocity; ///< Omega = sqrt(Fr g / d_c) [rad/s]
+    double period;           ///< 2 pi / Omega [s]
+  };
+
+  /// d_c from the filling when Drum/Diameter is 0: the bed's bulk volume
+  /// V_solid / 0.6 is the filling degree times the drum volume
+  /// pi d_c^2/4 * 2L, with 2L = (Drum/Length to diameter ratio) d_c unless
+  /// Drum/Length is given. Omega from Fr = Omega^2 d_c / g.
+  DrumGeometry drum_geometry(const SampleParameters &sample, const DrumParameters &drum,
+                             const SizeClasses &classes);
+
+  /// Places the sample at rest inside the drum, mixed: the drum is cut into
+  /// cubic cells slightly larger than d_max, taken from the bottom up; a cell
+  /// holds m^3 particles of one class on a sub-grid, m = floor(cell / d), and
+  /// the particles, in random order, fill the next free slot of their kind,
+  /// so the classes are mixed on the scale of a cell. Throws InputError when
+  /// the drum cannot hold them.
+  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry, double density,
+                        std::mt19937_64 &random);
+
+  /// The drum's walls: the shell (triangles, or an exact cylinder) and two
+  /// flat lateral walls at y = -+L, or the STL file's drum as it is, whose
+  /// size then replaces that of @p geometry (at the same Froude number).
+  Walls drum_walls(DrumGeometry &geometry, const SimulationParameters &simulation);
+} // namespace dem

@@ -1,0 +1,75 @@
+#include <dem/contact_law.h>
+#include <dem/input_error.h>
+#include <dem/stability.h>
+
+#include <cmath>
+#include <sstream>
+
+namespace dem
+{
+  std::vector<TimeStepLimit> time_step_limits(const ContactParameters &contact,
+                                              double smallest_diameter, double density)
+  {
+    const double mass = density * M_PI / 6 * std::pow(smallest_diameter, 3);
+    const double pair_mass = 0.5 * mass;
+    const double k_n = contact.normal_stiffness;
+    const double k_t = contact.tangential_stiffness;
+    const ContactLaw law(contact);
+    const bool explicit_dashpots =
+        contact.dashpot_integration == DashpotIntegration::explicit_update;
+
+    std::vector<TimeStepLimit> limits{
+        {"normal_spring_pair", "normal spring of the smallest pair, 2 sqrt(m*/k_n)",
+         2 * std::sqrt(pair_mass / k_n), true},
+        {"normal_spring_wall", "normal spring of the smallest particle on a wall, 2 sqrt(m/k_n)",
+         2 * std::sqrt(mass / k_n), true},
+        {"tangential_spring_pair",
+         "tangential spring of the smallest pair with rotation, 2 sqrt((2/7) m*/k_t)",
+         2 * std::sqrt(2.0 / 7.0 * pair_mass / k_t), true},
+        {"normal_spring_cluster_6",
+         "normal springs of a packed cluster of the smallest class with 6 contacts, sqrt(m/k_n)",
+         std::sqrt(mass / k_n), false},
+        {"normal_spring_cluster_12",
+         "normal springs of a packed cluster of the smallest class with 12 contacts, "
+         "sqrt(m/(2 k_n))",
+         std::sqrt(mass / (2 * k_n)), false},
+    };
+    const double gamma_n = law.normal_damping_of(pair_mass);
+    const double gamma_t = law.tangential_damping_of(pair_mass);
+    limits.push_back(
+        {"normal_dashpot_pair", "explicit normal dashpot of the smallest pair, 2 m*/gamma_n",
+         gamma_n > 0 ? 2 * pair_mass / gamma_n : INFINITY, explicit_dashpots, explicit_dashpots});
+    limits.push_back({"tangential_dashpot_pair",
+                      "explicit tangential dashpot of the smallest pair, 2 (2/7) m*/gamma_t",
+                      gamma_t > 0 ? 2 * (2.0 / 7.0) * pair_mass / gamma_t : INFINITY,
+                      explicit_dashpots, explicit_dashpots});
+    return limits;
+  }
+
+  std::vector<std::string> check_time_step(const std::vector<TimeStepLimit> &limits,
+                                           double time_step, bool allow_unstable)
+  {
+    std::vector<std::string> warnings;
+    for (const auto &limit : limits)
+      {
+        if (time_step <= limit.value || !limit.applies)
+          continue;
+        std::ostringstream text;
+        text << "DEM/Time step = " << time_step << " s exceeds the " << limit.description << " = "
+             << limit.value << " s (dt is " << time_step / limit.value << " of it)";
+        if (limit.refuses && !allow_unstable)
+          {
+            text << ". Remedies: a time step below " << limit.value << " s";
+            if (limit.name.find("dashpot") != std::string::npos)
+              text << ", or DEM/Dashpot integration = implicit (stable for any dt)";
+            else
+              text << ", or a smaller stiffness (the speed-accuracy study measures what that "
+                      "changes)";
+            text << "; DEM/Allow unstable time step = true runs it anyway, to study the failure";
+            throw InputError(text.str());
+          }
+        warnings.push_back(text.str());
+      }
+    return warnings;
+  }
+} // namespace dem

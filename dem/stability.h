@@ -1,0 +1,37 @@
+#pragma once
+
+#include <dem/parameters.h>
+
+#include <string>
+#include <vector>
+
+namespace dem
+{
+  /// One limit on the time step of the explicit parts of the integrator.
+  struct TimeStepLimit
+  {
+    std::string name;        ///< key in summary.json: dem.stability.<name>
+    std::string description; ///< what it limits, for messages
+    double value;            ///< [s]
+    bool refuses;            ///< a dt above it is refused (unless allowed); else a warning
+    bool applies =
+        true; ///< false: reported only (the explicit dashpot limits with implicit dashpots)
+  };
+
+  /// The stability limits of physics_notes section 2 for the smallest
+  /// particles of a case (they have the smallest mass, hence the smallest
+  /// limits): the normal spring of one pair and of a particle on a wall,
+  /// dt < 2 sqrt(m*/k_n); a packed cluster of the smallest class, whose largest
+  /// eigenvalue is 4 k_n/m with 6 contacts (simple cubic) and 8 k_n/m with 12
+  /// (FCC), dt < 2 / sqrt(lambda); the tangential spring of one pair with its
+  /// rotation, effective mass 2/7 m*, dt < 2 sqrt(2/7 m*/k_t); and, for
+  /// explicit dashpots, dt < 2 m*/gamma_n and dt < 2 (2/7) m*/gamma_t.
+  std::vector<TimeStepLimit> time_step_limits(const ContactParameters &contact,
+                                              double smallest_diameter, double density);
+
+  /// Throws InputError if dt exceeds a refusing limit: the message names the
+  /// limit, its value, dt and the remedies. Returns the warnings for the
+  /// limits dt exceeds that only warn (or all, when @p allow_unstable).
+  std::vector<std::string> check_time_step(const std::vector<TimeStepLimit> &limits,
+                                           double time_step, bool allow_unstable);
+} // namespace dem

@@ -1,0 +1,111 @@
+#include <dem/drum_setup.h>
+#include <dem/input_error.h>
+#include <dem/neighbor_search.h>
+#include <dem/stability.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+TEST(DrumSetup, DiscreteClassesHoldEqualVolumesAndExactlyNParticles)
+{
+  dem::SampleParameters sample;
+  sample.n_particles = 10007;
+  const dem::SizeClasses classes = dem::discrete_size_classes(sample);
+  ASSERT_EQ(classes.diameter.size(), 5u);
+  EXPECT_DOUBLE_EQ(classes.diameter.front(), 10e-6);
+  EXPECT_DOUBLE_EQ(classes.diameter.back(), 50e-6);
+  std::int64_t total = 0;
+  for (std::size_t k = 0; k < 5; ++k)
+    {
+      total += classes.count[k];
+      // n_k d_k^3 is the same for every class (equal volume), up to rounding of n_k.
+      const double volume_ratio = classes.number_fraction[k] * std::pow(classes.diameter[k], 3) /
+                                  (classes.number_fraction[0] * std::pow(classes.diameter[0], 3));
+      EXPECT_NEAR(volume_ratio, 1.0, 1e-12);
+      EXPECT_NEAR(classes.count[k], classes.number_fraction[k] * sample.n_particles, 1.0);
+    }
+  EXPECT_EQ(total, sample.n_particles);
+}
+
+TEST(DrumSetup, DrumSizeFollowsFromTheFillingAndOmegaFromFroude)
+{
+  dem::SampleParameters sample;
+  dem::DrumParameters drum;
+  const auto classes = dem::discrete_size_classes(sample);
+  const dem::DrumGeometry geometry = dem::drum_geometry(sample, drum, classes);
+  double solid = 0;
+  for (std::size_t k = 0; k < 5; ++k)
+    solid += classes.count[k] * M_PI / 6 * std::pow(classes.diameter[k], 3);
+  const double drum_volume = M_PI / 4 * geometry.diameter * geometry.diameter * geometry.length;
+  EXPECT_NEAR(solid / 0.6 / drum_volume, 0.2, 1e-12);
+  EXPECT_NEAR(geometry.length / geometry.diameter, 0.4, 1e-12);
+  EXPECT_NEAR(geometry.angular_velocity * geometry.angular_velocity * geometry.diameter / 9.81,
+              0.25, 1e-12);
+  // The seed reports 1800 um at alpha = 5 and N_p = 50,000; the 2L it does not give sets ours.
+  EXPECT_GT(geometry.diameter, 1.0e-3);
+  EXPECT_LT(geometry.diameter, 2.0e-3);
+}
+
+TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
+{
+  dem::SampleParameters sample;
+  sample.n_particles = 2000;
+  dem::DrumParameters drum;
+  const auto classes = dem::discrete_size_classes(sample);
+  const auto geometry = dem::drum_geometry(sample, drum, classes);
+  std::mt19937_64 random(1);
+  const dem::ParticleSet particles = dem::fill_drum(classes, geometry, 3500, random);
+  ASSERT_EQ(particles.size(), 2000u);
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    {
+      const dem::Vector &x = particles.position[i];
+      EXPECT_LT(std::hypot(x.x(), x.z()) + particles.radius[i], 0.5 * geometry.diameter);
+      EXPECT_LT(std::abs(x.y()) + particles.radius[i], 0.5 * geometry.length);
+    }
+  EXPECT_TRUE(dem::find_pairs_within(particles.position, particles.radius, 0.0).empty());
+
+  // Mixed: the smallest and the largest class sit at about the same mean height.
+  double height[2] = {0, 0}, count[2] = {0, 0};
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    if (particles.size_class[i] == 0 || particles.size_class[i] == 4)
+      {
+        const int c = particles.size_class[i] == 0 ? 0 : 1;
+        height[c] += particles.position[i].z();
+        ++count[c];
+      }
+  EXPECT_NEAR(height[0] / count[0], height[1] / count[1], 0.15 * geometry.diameter);
+
+  sample.n_particles = 20000; // into the drum of 2,000
+  EXPECT_THROW(dem::fill_drum(dem::discrete_size_classes(sample), geometry, 3500, random),
+               dem::InputError);
+}
+
+TEST(Stability, LimitsOfThePhysicsNotesForTheSeedsSmallestPair)
+{
+  const dem::ContactParameters seed;
+  const auto limits = dem::time_step_limits(seed, 10e-6, 3500);
+  auto value = [&](const std::string &name) {
+    for (const auto &limit : limits)
+      if (limit.name == name)
+        return limit.value;
+    return -1.0;
+  };
+  EXPECT_NEAR(value("normal_spring_pair"), 1.91e-7, 0.01e-7);
+  EXPECT_NEAR(value("tangential_spring_pair"), 1.14e-7, 0.01e-7);
+  EXPECT_NEAR(value("normal_spring_cluster_6"), 1.35e-7, 0.01e-7);
+  EXPECT_NEAR(value("normal_spring_cluster_12"), 0.96e-7, 0.01e-7);
+  EXPECT_NEAR(value("normal_dashpot_pair"), 3.67e-8, 0.01e-8);
+  EXPECT_NEAR(value("tangential_dashpot_pair"), 1.05e-8, 0.01e-8);
+
+  // The seed's dt: accepted with implicit dashpots (a warning for the 12-contact
+  // cluster), refused with explicit ones.
+  EXPECT_EQ(dem::check_time_step(limits, 1e-7, false).size(), 1u);
+  dem::ContactParameters explicit_ = seed;
+  explicit_.dashpot_integration = dem::DashpotIntegration::explicit_update;
+  EXPECT_THROW(dem::check_time_step(dem::time_step_limits(explicit_, 10e-6, 3500), 1e-7, false),
+               dem::InputError);
+  EXPECT_THROW(dem::check_time_step(limits, 2e-7, false), dem::InputError);
+  EXPECT_EQ(dem::check_time_step(limits, 2e-7, true).size(),
+            4u); // both pair springs, both clusters
+}
