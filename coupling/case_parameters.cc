@@ -320,6 +320,9 @@ namespace coupling
           case Kind::integer:
             (*node)[entry.name] = std::stoll(text);
             break;
+          case Kind::boolean:
+            (*node)[entry.name] = text == "true" || text == "yes";
+            break;
           case Kind::text:
             (*node)[entry.name] = text;
             break;
