@@ -45,6 +45,7 @@ add_subdirectory(dem)
 add_subdirectory(continuum)
 add_subdirectory(coupling)
 add_subdirectory(apps)
+add_subdirectory(bench)
 
 include(CTest)
 if(BUILD_TESTING)

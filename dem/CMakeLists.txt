@@ -11,6 +11,7 @@ add_library(dem
   progress_reporter.cc
   simulation.cc
   stability.cc
+  test_scenes.cc
   walls.cc
 )
 target_link_libraries(dem

@@ -100,8 +100,6 @@ namespace dem
         std::max<std::int64_t>(1, std::llround(output_interval / dt));
     const std::int64_t settling_limit = std::llround(drum.maximum_settling_time / dt);
     const std::int64_t rotation_steps = std::llround(drum.rotations * result.geometry.period / dt);
-    ProgressReporter progress("DEM", settling_limit + rotation_steps, "steps", std::cerr,
-                              progress_style);
     StatisticsFile statistics(output_directory / "dem_statistics.csv");
     const double settled_energy = drum.settling_energy_fraction * simulation.density * M_PI / 6 *
                                   std::pow(d_min, 3) * gravity * d_min * result.n_particles;
@@ -122,16 +120,19 @@ namespace dem
     // Settling: the drum at rest until the kinetic energy per particle is
     // below the set fraction of m(d_min) g d_min.
     bool sound = true;
+    ProgressReporter settling_progress("DEM settling", settling_limit, "steps", std::cerr,
+                                       progress_style);
     while (sound && engine.step_count() < settling_limit)
       {
         sound = advance(std::min(steps_per_output, settling_limit - engine.step_count()), 0, 0);
-        progress.update(engine.step_count());
+        settling_progress.update(engine.step_count());
         if (engine.energy().kinetic() < settled_energy)
           {
             result.settled = true;
             break;
           }
       }
+    settling_progress.finish();
     result.settling_steps = engine.step_count();
     result.settling_time = engine.time();
     if (!result.settled)
@@ -140,13 +141,15 @@ namespace dem
     // Turning: the walls move at Omega about the y axis.
     engine.walls().angular_velocity = result.geometry.angular_velocity;
     const std::int64_t start = engine.step_count();
+    ProgressReporter turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
+                                      progress_style);
     while (sound && engine.step_count() - start < rotation_steps)
       {
         sound = advance(std::min(steps_per_output, rotation_steps - (engine.step_count() - start)),
                         1, start);
-        progress.update(settling_limit + engine.step_count() - start);
+        turning_progress.update(engine.step_count() - start);
       }
-    progress.finish();
+    turning_progress.finish();
 
     result.rotation_steps = engine.step_count() - start;
     result.rotations_done = result.rotation_steps * dt / result.geometry.period;

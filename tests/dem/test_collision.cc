@@ -1,64 +1,29 @@
 // Head-on collisions against the restitution of the clipped linear
 // spring-dashpot (Schwager & Poeschel 2007), for explicit and implicit dashpots.
 
-#include <dem/simulation.h>
+#include <dem/test_scenes.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace
 {
-  constexpr double density = 3500;
-  constexpr double stiffness = 100;
-
-  struct Collision
+  /// The worst restitution error over four contact onsets within a step.
+  double worst_relative_error(dem::DashpotIntegration integration, double zeta, double steps,
+                              bool &never_attractive)
   {
-    double restitution;
-    bool never_attractive;
-    int steps_in_contact;
-  };
-
-  /// Two equal spheres of diameter @p diameter approach at @p speed with
-  /// damping ratio @p zeta and @p steps_per_contact steps per t_c.
-  Collision collide(dem::DashpotIntegration integration, double zeta, double steps_per_contact,
-                    double diameter = 10e-6, double speed = 0.05)
-  {
-    dem::ParticleSet particles;
-    const double r = 0.5 * diameter;
-    particles.add(dem::Vector(-r - 1e-9, 0, 0), r, density);
-    particles.add(dem::Vector(r + 1e-9, 0, 0), r, density);
-    particles.velocity[0] = dem::Vector(0.5 * speed, 0, 0);
-    particles.velocity[1] = dem::Vector(-0.5 * speed, 0, 0);
-    const double reduced_mass = 0.5 * particles.mass[0];
-
-    dem::SimulationSettings settings;
-    settings.contact.normal_stiffness = stiffness;
-    settings.contact.tangential_stiffness = 0.8 * stiffness;
-    settings.contact.normal_damping = 2 * zeta * std::sqrt(reduced_mass * stiffness);
-    settings.contact.tangential_damping = settings.contact.normal_damping;
-    settings.contact.dashpot_integration = integration;
-    settings.gravity = dem::Vector::Zero();
-    settings.skin = 0.3 * diameter;
-    const double contact_time = M_PI * std::sqrt(reduced_mass / stiffness);
-    settings.time_step = contact_time / steps_per_contact;
-
-    dem::Simulation simulation(std::move(particles), dem::Walls{}, settings);
-    Collision result{0, true, 0};
-    double previous_separation_speed = -speed;
-    for (int step = 0; step < 20 * steps_per_contact; ++step)
+    const double expected = dem::clipped_restitution(zeta);
+    double worst = 0;
+    for (double phase : {0.0, 0.25, 0.5, 0.75})
       {
-        simulation.step();
-        const auto &v = simulation.particles().velocity;
-        const double separation_speed = v[1].x() - v[0].x();
-        // A repulsive-only contact can only increase the speed of separation.
-        if (separation_speed < previous_separation_speed - 1e-12 * speed)
-          result.never_attractive = false;
-        previous_separation_speed = separation_speed;
-        result.steps_in_contact += simulation.contact_statistics().n_particle_contacts;
+        const auto collision = dem::simulate_head_on_collision(integration, zeta, steps, phase);
+        worst = std::max(worst, std::abs(collision.restitution / expected - 1));
+        never_attractive = never_attractive && collision.never_attractive &&
+                           collision.steps_in_contact > 0.1 * steps;
       }
-    result.restitution = previous_separation_speed / speed;
-    return result;
+    return worst;
   }
 } // namespace
 
@@ -87,14 +52,12 @@ class HeadOnCollision
 TEST_P(HeadOnCollision, RestitutionWithinOnePercent)
 {
   const auto [integration, zeta, fewest_steps] = GetParam();
-  const double expected = dem::clipped_restitution(zeta);
   for (double steps : {fewest_steps, 2 * fewest_steps})
     {
-      const Collision collision = collide(integration, zeta, steps);
-      EXPECT_NEAR(collision.restitution, expected, 0.01 * expected)
+      bool never_attractive = true;
+      EXPECT_LT(worst_relative_error(integration, zeta, steps, never_attractive), 0.01)
           << "zeta " << zeta << ", " << steps << " steps per contact";
-      EXPECT_TRUE(collision.never_attractive);
-      EXPECT_GT(collision.steps_in_contact, 0.1 * steps);
+      EXPECT_TRUE(never_attractive);
     }
 }
 
@@ -111,16 +74,116 @@ TEST(HeadOnCollision, ImplicitDashpotStaysBoundedFarBeyondTheExplicitLimit)
   // the explicit limit, 3 steps per contact. The implicit update must stay
   // bounded (a rebound between 0 and 1, never attractive: coarse, not
   // accurate, at 3 steps); the explicit one must be seen to fail.
-  const double reduced_mass = 0.5 * density * M_PI / 6 * 1e-15;
-  const double zeta = 5e-5 / (2 * std::sqrt(reduced_mass * stiffness));
-  const double steps_per_contact = M_PI * std::sqrt(reduced_mass / stiffness) / 1e-7;
-  const Collision implicit =
-      collide(dem::DashpotIntegration::implicit_update, zeta, steps_per_contact);
+  const double reduced_mass = 0.5 * 3500 * M_PI / 6 * 1e-15;
+  const double zeta = 5e-5 / (2 * std::sqrt(reduced_mass * 100));
+  const double steps_per_contact = M_PI * std::sqrt(reduced_mass / 100) / 1e-7;
+  const auto implicit = dem::simulate_head_on_collision(dem::DashpotIntegration::implicit_update,
+                                                        zeta, steps_per_contact);
   EXPECT_GE(implicit.restitution, 0.0);
   EXPECT_LT(implicit.restitution, 0.5);
   EXPECT_TRUE(implicit.never_attractive);
-  const Collision explicit_ =
-      collide(dem::DashpotIntegration::explicit_update, zeta, steps_per_contact);
+  const auto explicit_ = dem::simulate_head_on_collision(dem::DashpotIntegration::explicit_update,
+                                                         zeta, steps_per_contact);
   EXPECT_TRUE(explicit_.restitution > 1 || !explicit_.never_attractive)
       << "explicit restitution " << explicit_.restitution;
+}
+
+namespace
+{
+  struct ClusterEnergy
+  {
+    double largest; ///< over the run, relative to the initial energy
+    double final;   ///< after 2,000 steps (0.2 ms), relative to the initial energy
+  };
+
+  /// The total energy, relative to the initial one, of a cluster of
+  /// the seed's smallest particles whose centre sphere touches @p n_neighbors
+  /// others (6: simple cubic, 12: FCC), compressed by 1 % of d between six
+  /// walls that keep every contact closed, set moving at random, with the
+  /// seed's contact law at the seed's dt, without gravity.
+  ClusterEnergy cluster_energy(dem::DashpotIntegration integration, int n_neighbors,
+                               double time_step = 1e-7, int n_steps = 2000)
+  {
+    const double d = 10e-6, spacing = 0.99 * d;
+    std::vector<dem::Vector> offsets;
+    if (n_neighbors == 6)
+      for (int axis = 0; axis < 3; ++axis)
+        for (double sign : {-1.0, 1.0})
+          {
+            dem::Vector offset = dem::Vector::Zero();
+            offset[axis] = sign * spacing;
+            offsets.push_back(offset);
+          }
+    else
+      for (int a = 0; a < 3; ++a)
+        for (double s1 : {-1.0, 1.0})
+          for (double s2 : {-1.0, 1.0})
+            {
+              dem::Vector offset = dem::Vector::Zero();
+              offset[a] = s1 * spacing / std::sqrt(2.0);
+              offset[(a + 1) % 3] = s2 * spacing / std::sqrt(2.0);
+              offsets.push_back(offset);
+            }
+    dem::ParticleSet particles;
+    particles.add(dem::Vector::Zero(), 0.5 * d, 3500);
+    for (const auto &offset : offsets)
+      particles.add(offset, 0.5 * d, 3500);
+    std::mt19937_64 random(5);
+    std::uniform_real_distribution<double> unit(-1, 1);
+    for (auto &v : particles.velocity)
+      v = 0.01 * dem::Vector(unit(random), unit(random), unit(random));
+    dem::Walls walls;
+    const double extent = offsets.front().cwiseAbs().maxCoeff() + 0.49 * d;
+    for (int axis = 0; axis < 3; ++axis)
+      for (double sign : {-1.0, 1.0})
+        {
+          dem::Vector normal = dem::Vector::Zero();
+          normal[axis] = -sign;
+          walls.planes.push_back({-extent * normal, normal});
+        }
+    dem::SimulationSettings settings;
+    settings.time_step = time_step;
+    settings.contact.dashpot_integration = integration;
+    settings.gravity = dem::Vector::Zero();
+    settings.skin = 0.3 * d;
+    dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+    const double initial = simulation.energy().kinetic();
+    double largest = 0;
+    for (int step = 0; step < n_steps; ++step)
+      {
+        simulation.step();
+        largest = std::max(largest, simulation.energy().kinetic() / initial);
+        if (!simulation.non_finite_state().empty())
+          return {INFINITY, INFINITY};
+      }
+    return {largest, simulation.energy().kinetic() / initial};
+  }
+} // namespace
+
+TEST(PackedCluster, ImplicitDashpotsStayBoundedWithSixOrTwelveContactsAtTheSeedsStep)
+{
+  // The contacts are damped one after another, each impulse removing kinetic
+  // energy, so the dashpots cannot drive a blow-up, as the explicit ones do.
+  // The springs stay explicit: at the seed's dt a 12-contact FCC cluster of
+  // the smallest class is at 1.04 of its spring limit (physics_notes
+  // section 2) and settles into a bounded limit cycle instead of coming to
+  // rest; at 0.84 of that limit it comes to rest. (The 6-contact cluster
+  // keeps floppy rolling modes between its walls; it must stay bounded.)
+  constexpr int n_steps = 10000; // 1 ms
+  const ClusterEnergy six =
+      cluster_energy(dem::DashpotIntegration::implicit_update, 6, 1e-7, n_steps);
+  EXPECT_LT(six.largest, 1e5);
+  const ClusterEnergy twelve =
+      cluster_energy(dem::DashpotIntegration::implicit_update, 12, 1e-7, n_steps);
+  EXPECT_LT(twelve.largest, 1e3);
+  EXPECT_GT(twelve.final, 1.0) << "the limit cycle at 1.04 of the spring limit is gone";
+  const ClusterEnergy twelve_below_limit =
+      cluster_energy(dem::DashpotIntegration::implicit_update, 12, 8e-8, n_steps);
+  EXPECT_LT(twelve_below_limit.final, 1e-6);
+
+  for (int n_neighbors : {6, 12})
+    EXPECT_FALSE(std::isfinite(
+        cluster_energy(dem::DashpotIntegration::explicit_update, n_neighbors, 1e-7, n_steps)
+            .largest))
+        << n_neighbors << " contacts";
 }

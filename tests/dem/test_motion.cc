@@ -3,6 +3,7 @@
 // small sphere falling through the gap between large fixed ones.
 
 #include <dem/simulation.h>
+#include <dem/test_scenes.h>
 
 #include <gtest/gtest.h>
 
@@ -84,36 +85,8 @@ TEST(Incline, WithItsSpinLockedStaysBelowTanThetaEqualsMuAndSlidesAbove)
 
 TEST(Energy, ConservedWithoutDampingOrFriction)
 {
-  // 27 polydisperse spheres in a box, moving fast enough to collide often, at
-  // 50 steps per contact time of the smallest pair.
-  const double d_min = 10e-6;
-  dem::ParticleSet particles;
-  std::mt19937_64 random(3);
-  std::uniform_real_distribution<double> unit(-1, 1);
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k)
-        {
-          const double d = d_min * (1 + 0.5 * ((i + j + k) % 3));
-          particles.add(dem::Vector(i, j, k) * 2.2 * d_min, 0.5 * d, density);
-          particles.velocity.back() = 0.2 * dem::Vector(unit(random), unit(random), unit(random));
-        }
-  dem::Walls walls;
-  const double low = -1.5 * d_min, high = 5.9 * d_min;
-  for (int d = 0; d < 3; ++d)
-    {
-      dem::Vector normal = dem::Vector::Zero();
-      normal[d] = 1;
-      walls.planes.push_back({dem::Vector::Constant(low), normal});
-      walls.planes.push_back({dem::Vector::Constant(high), -normal});
-    }
-  const double reduced_mass = 0.5 * density * M_PI / 6 * std::pow(d_min, 3);
-  auto settings = seed_settings(M_PI * std::sqrt(reduced_mass / 100) / 50, d_min);
-  settings.contact.normal_damping = 0;
-  settings.contact.tangential_damping = 0;
-  settings.contact.friction_coefficient = 0;
-  dem::Simulation simulation(std::move(particles), std::move(walls), settings);
-
+  // 27 polydisperse spheres in a box, at 50 steps per contact time of the smallest pair.
+  dem::Simulation simulation = dem::frictionless_box(3, 50);
   const double initial = simulation.energy().total();
   std::size_t contacts = 0;
   double largest_deviation = 0;

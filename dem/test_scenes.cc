@@ -1,0 +1,92 @@
+#include <dem/test_scenes.h>
+
+#include <cmath>
+#include <random>
+
+namespace dem
+{
+  namespace
+  {
+    constexpr double density = 3500;
+    constexpr double d_min = 10e-6;
+    constexpr double stiffness = 100;
+  } // namespace
+
+  HeadOnCollision simulate_head_on_collision(DashpotIntegration integration, double zeta,
+                                             double steps_per_contact, double onset_phase)
+  {
+    const double speed = 0.05;
+    const double r = 0.5 * d_min;
+    ParticleSet particles;
+    particles.add(Vector(-r, 0, 0), r, density);
+    particles.add(Vector(r, 0, 0), r, density);
+    const double reduced_mass = 0.5 * particles.mass[0];
+    const double contact_time = M_PI * std::sqrt(reduced_mass / stiffness);
+
+    SimulationSettings settings;
+    settings.time_step = contact_time / steps_per_contact;
+    settings.contact.normal_stiffness = stiffness;
+    settings.contact.tangential_stiffness = 0.8 * stiffness;
+    settings.contact.normal_damping = 2 * zeta * std::sqrt(reduced_mass * stiffness);
+    settings.contact.tangential_damping = settings.contact.normal_damping;
+    settings.contact.dashpot_integration = integration;
+    settings.gravity = Vector::Zero();
+    settings.skin = 0.3 * d_min;
+
+    // The gap closes in 2 + (1 - onset_phase) steps.
+    const double gap = (3 - onset_phase) * speed * settings.time_step;
+    particles.position[0].x() -= 0.5 * gap;
+    particles.position[1].x() += 0.5 * gap;
+    particles.velocity[0] = Vector(0.5 * speed, 0, 0);
+    particles.velocity[1] = Vector(-0.5 * speed, 0, 0);
+
+    Simulation simulation(std::move(particles), Walls{}, settings);
+    HeadOnCollision result{0, true, 0};
+    double separation_speed = -speed;
+    for (int step = 0; step < 20 * steps_per_contact + 10; ++step)
+      {
+        simulation.step();
+        const auto &v = simulation.particles().velocity;
+        const double now = v[1].x() - v[0].x();
+        // A repulsive-only contact can only increase the speed of separation.
+        if (now < separation_speed - 1e-12 * speed)
+          result.never_attractive = false;
+        separation_speed = now;
+        result.steps_in_contact += simulation.contact_statistics().n_particle_contacts;
+      }
+    result.restitution = separation_speed / speed;
+    return result;
+  }
+
+  Simulation frictionless_box(std::uint64_t seed, double steps_per_contact)
+  {
+    ParticleSet particles;
+    std::mt19937_64 random(seed);
+    std::uniform_real_distribution<double> unit(-1, 1);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k)
+          {
+            const double d = d_min * (1 + 0.5 * ((i + j + k) % 3));
+            particles.add(Vector(i, j, k) * 2.2 * d_min, 0.5 * d, density);
+            particles.velocity.back() = 0.2 * Vector(unit(random), unit(random), unit(random));
+          }
+    Walls walls;
+    const double low = -1.5 * d_min, high = 5.9 * d_min;
+    for (int d = 0; d < 3; ++d)
+      {
+        Vector normal = Vector::Zero();
+        normal[d] = 1;
+        walls.planes.push_back({Vector::Constant(low), normal});
+        walls.planes.push_back({Vector::Constant(high), -normal});
+      }
+    const double reduced_mass = 0.5 * density * M_PI / 6 * std::pow(d_min, 3);
+    SimulationSettings settings;
+    settings.time_step = M_PI * std::sqrt(reduced_mass / stiffness) / steps_per_contact;
+    settings.contact.normal_damping = 0;
+    settings.contact.tangential_damping = 0;
+    settings.contact.friction_coefficient = 0;
+    settings.skin = 0.3 * d_min;
+    return Simulation(std::move(particles), std::move(walls), settings);
+  }
+} // namespace dem
