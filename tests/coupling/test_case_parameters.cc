@@ -2,8 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <tests/support/input_error.h>
+
 #include <fstream>
 #include <sstream>
+
+using testing_support::input_error_of;
 
 namespace
 {
@@ -14,20 +18,6 @@ namespace
     const fs::path path = fs::temp_directory_path() / ("drum_test_" + name + ".prm");
     std::ofstream(path) << text;
     return path;
-  }
-
-  template <typename Action>
-  std::string input_error_of(Action action)
-  {
-    try
-      {
-        action();
-      }
-    catch (const dem::InputError &error)
-      {
-        return error.what();
-      }
-    return "";
   }
 } // namespace
 

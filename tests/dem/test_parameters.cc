@@ -2,23 +2,9 @@
 
 #include <gtest/gtest.h>
 
-namespace
-{
-  /// The message of the InputError that @p action throws, or "" if none.
-  template <typename Action>
-  std::string input_error_of(Action action)
-  {
-    try
-      {
-        action();
-      }
-    catch (const dem::InputError &error)
-      {
-        return error.what();
-      }
-    return "";
-  }
-} // namespace
+#include <tests/support/input_error.h>
+
+using testing_support::input_error_of;
 
 TEST(Range, OpenAndClosedEnds)
 {

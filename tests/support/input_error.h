@@ -1,0 +1,23 @@
+#pragma once
+
+#include <dem/input_error.h>
+
+#include <string>
+
+namespace testing_support
+{
+  /// The message of the dem::InputError that @p action throws, or "" if none.
+  template <typename Action>
+  std::string input_error_of(Action action)
+  {
+    try
+      {
+        action();
+      }
+    catch (const dem::InputError &error)
+      {
+        return error.what();
+      }
+    return "";
+  }
+} // namespace testing_support
