@@ -170,3 +170,60 @@ TEST(TriangleMesh, ReadsAsciiStlWeldingSharedVerticesAndRefusesBadFiles)
   EXPECT_THROW(dem::TriangleMesh::read_stl(file), dem::InputError);
   EXPECT_THROW(dem::TriangleMesh::read_stl(file.string() + ".missing"), dem::InputError);
 }
+
+TEST(TriangleMesh, SphereRollingAcrossManyTrianglesKeepsItsHistoryAndRollsWithoutSlip)
+{
+  // The incline of the rolling test as a plate of 2 x 24^2 triangles of 3 um,
+  // smaller than the sphere: it crosses a dozen of them. Were the tangential
+  // history lost from one triangle to the next, the contact would slip at
+  // each crossing: without a spring that remembers, the contact point creeps
+  // at f_t / (k_t dt), 2 % of the rolling speed here. No tangential dashpot:
+  // it would hold the contact alone.
+  const double angle = 20 * M_PI / 180, diameter = 50e-6, r = 0.5 * diameter;
+  const dem::Vector normal(std::sin(angle), 0, std::cos(angle));
+  const dem::Vector downslope(std::cos(angle), 0, -std::sin(angle));
+  const dem::TriangleMesh flat = plate(24, 36e-6);
+  std::vector<dem::Vector> vertices;
+  for (const auto &v : flat.vertex_positions())
+    vertices.push_back(dem::Walls::rotate(v + dem::Vector(30e-6, 0, 0), angle));
+  std::vector<std::array<int, 3>> triangles;
+  for (int j = 0; j < 24; ++j)
+    for (int i = 0; i < 24; ++i)
+      {
+        const int a = j * 25 + i;
+        triangles.push_back({a, a + 1, a + 26});
+        triangles.push_back({a, a + 26, a + 25});
+      }
+
+  auto acceleration = [&](bool meshed) {
+    dem::ParticleSet particles;
+    particles.add(r * normal, r, 3500);
+    dem::Walls walls;
+    if (meshed)
+      walls.mesh = dem::TriangleMesh(vertices, triangles);
+    else
+      walls.planes.push_back({dem::Vector::Zero(), normal});
+    dem::SimulationSettings settings;
+    settings.time_step = 2e-8;
+    settings.skin = 0.3 * diameter;
+    settings.contact.tangential_damping = 0;
+    dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+    auto speed_at = [&](double time) {
+      while (simulation.time() < time - 1e-12)
+        simulation.step();
+      return simulation.particles().velocity[0].dot(downslope);
+    };
+    const double early = speed_at(1e-3);
+    const double late = speed_at(3e-3);
+    const auto &p = simulation.particles();
+    EXPECT_GT(p.position[0].dot(downslope), 10e-6); // a dozen triangles
+    EXPECT_EQ(simulation.n_lost_particles(), 0);
+    const dem::Vector slip = p.velocity[0] + p.angular_velocity[0].cross(-r * normal);
+    EXPECT_LT(slip.norm(), 1e-3 * late) << (meshed ? "mesh" : "plane");
+    return (late - early) / 2e-3;
+  };
+  const double on_plane = acceleration(false);
+  const double on_mesh = acceleration(true);
+  EXPECT_NEAR(on_mesh, 5.0 / 7.0 * 9.81 * std::sin(angle), 0.01 * on_plane);
+  EXPECT_NEAR(on_mesh, on_plane, 1e-3 * on_plane);
+}
