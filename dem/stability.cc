@@ -33,6 +33,18 @@ namespace dem
          "normal springs of a packed cluster of the smallest class with 12 contacts, "
          "sqrt(m/(2 k_n))",
          std::sqrt(mass / (2 * k_n)), false},
+        // As the normal springs' largest eigenvalue grows from 2 k_n/m for a
+        // pair to z/3 of it in a cluster with z contacts, so, by the same
+        // count, does the tangential one from 7 k_t/m (translation and
+        // rotation together).
+        {"tangential_spring_cluster_6",
+         "tangential springs of a packed cluster of the smallest class with 6 contacts, "
+         "2 sqrt(m/(14 k_t))",
+         2 * std::sqrt(mass / (14 * k_t)), false},
+        {"tangential_spring_cluster_12",
+         "tangential springs of a packed cluster of the smallest class with 12 contacts, "
+         "2 sqrt(m/(28 k_t))",
+         2 * std::sqrt(mass / (28 * k_t)), false},
     };
     const double gamma_n = law.normal_damping_of(pair_mass);
     const double gamma_t = law.tangential_damping_of(pair_mass);

@@ -24,7 +24,8 @@ namespace dem
   /// dt < 2 sqrt(m*/k_n); a packed cluster of the smallest class, whose largest
   /// eigenvalue is 4 k_n/m with 6 contacts (simple cubic) and 8 k_n/m with 12
   /// (FCC), dt < 2 / sqrt(lambda); the tangential spring of one pair with its
-  /// rotation, effective mass 2/7 m*, dt < 2 sqrt(2/7 m*/k_t); and, for
+  /// rotation, effective mass 2/7 m*, dt < 2 sqrt(2/7 m*/k_t), and of the
+  /// clusters, whose eigenvalue grows by z/3 as the normal one does; and, for
   /// explicit dashpots, dt < 2 m*/gamma_n and dt < 2 (2/7) m*/gamma_t.
   std::vector<TimeStepLimit> time_step_limits(const ContactParameters &contact,
                                               double smallest_diameter, double density);

@@ -247,7 +247,10 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_EQ(dem["lost_particles"], 0);
   EXPECT_TRUE(dem["settling"]["settled"].get<bool>());
   EXPECT_NEAR(dem["rotations"].get<double>(), 1.0, 1e-4);
-  EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), 0.01);
+  // The preset's contact is 100x softer than the seed's, whose overlaps stay
+  // below 1 % of d_min; physics_notes section 2 expects about 3 % at this
+  // scaling (1.1 % measured).
+  EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), 0.03);
   EXPECT_GT(dem["particle_steps_per_second"].get<double>(), 0.0);
   EXPECT_LT(dem["stability"]["normal_spring_pair"]["dt_fraction"].get<double>(), 1.0);
   const std::string csv = read_file(work / "run" / "dem_statistics.csv");

@@ -95,17 +95,19 @@ TEST(Stability, LimitsOfThePhysicsNotesForTheSeedsSmallestPair)
   EXPECT_NEAR(value("tangential_spring_pair"), 1.14e-7, 0.01e-7);
   EXPECT_NEAR(value("normal_spring_cluster_6"), 1.35e-7, 0.01e-7);
   EXPECT_NEAR(value("normal_spring_cluster_12"), 0.96e-7, 0.01e-7);
+  EXPECT_NEAR(value("tangential_spring_cluster_6"), 0.81e-7, 0.01e-7);
+  EXPECT_NEAR(value("tangential_spring_cluster_12"), 0.57e-7, 0.01e-7);
   EXPECT_NEAR(value("normal_dashpot_pair"), 3.67e-8, 0.01e-8);
   EXPECT_NEAR(value("tangential_dashpot_pair"), 1.05e-8, 0.01e-8);
 
-  // The seed's dt: accepted with implicit dashpots (a warning for the 12-contact
-  // cluster), refused with explicit ones.
-  EXPECT_EQ(dem::check_time_step(limits, 1e-7, false).size(), 1u);
+  // The seed's dt: accepted with implicit dashpots (warnings for the clusters:
+  // normal with 12 contacts, tangential with 6 and 12), refused with explicit ones.
+  EXPECT_EQ(dem::check_time_step(limits, 1e-7, false).size(), 3u);
   dem::ContactParameters explicit_ = seed;
   explicit_.dashpot_integration = dem::DashpotIntegration::explicit_update;
   EXPECT_THROW(dem::check_time_step(dem::time_step_limits(explicit_, 10e-6, 3500), 1e-7, false),
                dem::InputError);
   EXPECT_THROW(dem::check_time_step(limits, 2e-7, false), dem::InputError);
-  EXPECT_EQ(dem::check_time_step(limits, 2e-7, true).size(),
-            4u); // both pair springs, both clusters
+  // Both pair springs and all four clusters.
+  EXPECT_EQ(dem::check_time_step(limits, 2e-7, true).size(), 6u);
 }
