@@ -8,6 +8,7 @@
 #include <continuum/library_versions.h>
 #include <dem/atomic_file.h>
 #include <dem/input_error.h>
+#include <dem/stability.h>
 
 #include <algorithm>
 #include <chrono>
@@ -66,6 +67,13 @@ namespace coupling
       for (const auto &assignment : line.overrides)
         parameters.parse_override(assignment);
       parameters.validate();
+      // A time step above a refusing stability limit is bad input too, so
+      // that --validate refuses it as the run would.
+      dem::check_time_step(dem::time_step_limits(parameters.simulation.contact,
+                                                 parameters.sample.minimum_diameter,
+                                                 parameters.simulation.density),
+                           parameters.simulation.time_step,
+                           parameters.simulation.allow_unstable_time_step);
     }
 
     std::string case_name(const CommandLine &line)

@@ -212,6 +212,8 @@ TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)
                   "Allow unstable time step"});
   expect_refused(run_case(c + " --set 'DEM/Time step=2e-7' --output b", work),
                  {"normal spring of the smallest pair", "1.91447e-07", "2e-07"});
+  expect_refused(run_case(c + " --set 'DEM/Time step=2e-7' --validate", work),
+                 {"normal spring of the smallest pair"});
   EXPECT_FALSE(fs::exists(work / "a" / "summary.json"));
 }
 
