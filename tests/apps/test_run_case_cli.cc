@@ -104,11 +104,11 @@ TEST(RunCase, ValidatePrintsResolvedParametersAndWritesNothing)
 {
   const fs::path work = fresh_directory("validate");
   const Result result = run_case("'" + case_alpha5.string() +
-                                     "' --preset quick --set 'DEM/Normal stiffness=50' --validate",
+                                     "' --preset quick --set 'DEM/Normal stiffness=0.5' --validate",
                                  work);
   EXPECT_EQ(result.status, 0) << result.output;
   EXPECT_TRUE(std::regex_search(result.output, std::regex("set Number of particles += 2000\n")));
-  EXPECT_TRUE(std::regex_search(result.output, std::regex("set Normal stiffness += 50\n")));
+  EXPECT_TRUE(std::regex_search(result.output, std::regex("set Normal stiffness += 0.5\n")));
   EXPECT_FALSE(fs::exists(work / "output"));
 }
 
