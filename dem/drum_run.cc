@@ -23,10 +23,12 @@ namespace dem
       {
         rows << "# step, time [s], phase (0 settling, 1 turning), rotations [1], "
                 "kinetic energy [J], particle contacts, wall contacts, sliding share [1], "
-                "largest overlap / d_min [1], lost particles, neighbour-list builds\n";
+                "largest overlap / d_min [1], lost particles, neighbour-list builds, "
+                "contacts in solid-body rotation, sliding share there [1]\n";
       }
 
-      void append(const Simulation &simulation, int phase, double rotations, double d_min)
+      void append(const Simulation &simulation, int phase, double rotations, double d_min,
+                  double angular_velocity, double drum_radius)
       {
         const ContactStatistics &contacts = simulation.contact_statistics();
         const std::size_t n_contacts = contacts.n_particle_contacts + contacts.n_wall_contacts;
@@ -35,7 +37,19 @@ namespace dem
              << contacts.n_particle_contacts << ", " << contacts.n_wall_contacts << ", "
              << (n_contacts ? double(contacts.n_sliding) / n_contacts : 0.0) << ", "
              << contacts.largest_overlap / d_min << ", " << simulation.n_lost_particles() << ", "
-             << simulation.n_neighbor_rebuilds() << '\n';
+             << simulation.n_neighbor_rebuilds() << ", ";
+        // Particles that move with the wall within 10 % of its speed: the bed
+        // in solid-body rotation (at rest while settling), where a sound
+        // contact law keeps contacts from sliding.
+        const auto &p = simulation.particles();
+        const double tolerance = 0.1 * angular_velocity * drum_radius;
+        const auto region = simulation.contacts_where([&](std::size_t i) {
+          const Vector wall(angular_velocity * p.position[i].z(), 0,
+                            -angular_velocity * p.position[i].x());
+          return (p.velocity[i] - (phase == 1 ? wall : Vector::Zero())).norm() < tolerance;
+        });
+        rows << region.n_contacts << ", "
+             << (region.n_contacts ? double(region.n_sliding) / region.n_contacts : 0.0) << '\n';
         write_text_file_atomically(path, [&](std::ostream &out) { out << rows.str(); });
       }
 
@@ -110,7 +124,8 @@ namespace dem
         engine.step();
       const double rotations =
           phase == 1 ? (engine.step_count() - offset) * dt / result.geometry.period : 0.0;
-      statistics.append(engine, phase, rotations, d_min);
+      statistics.append(engine, phase, rotations, d_min, result.geometry.angular_velocity,
+                        0.5 * result.geometry.diameter);
       result.largest_overlap_share = std::max(result.largest_overlap_share,
                                               engine.contact_statistics().largest_overlap / d_min);
       result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);

@@ -86,6 +86,26 @@ namespace dem
     Energy energy() const;
     const ContactStatistics &contact_statistics() const { return statistics; }
 
+    /// Particle contacts of the last force evaluation between two particles
+    /// for which @p in_region holds, and how many of them slide.
+    struct RegionContacts
+    {
+      std::size_t n_contacts = 0;
+      std::size_t n_sliding = 0;
+    };
+    template <typename Predicate>
+    RegionContacts contacts_where(Predicate &&in_region) const
+    {
+      RegionContacts result;
+      for (std::size_t c = 0; c < pairs.size(); ++c)
+        if (pair_state[c].touching && in_region(pairs[c].first) && in_region(pairs[c].second))
+          {
+            ++result.n_contacts;
+            result.n_sliding += pair_state[c].sliding;
+          }
+      return result;
+    }
+
     /// Particles whose centre has left the walls, counted every step.
     std::int64_t n_lost_particles() const { return n_lost; }
     /// The first lost particle, -1 if none.
