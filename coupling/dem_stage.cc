@@ -43,6 +43,7 @@ namespace coupling
     dem["wall_seconds"] = run.wall_seconds;
     dem["particle_steps_per_second"] = run.particle_steps_per_second;
     dem["neighbor_list_builds"] = run.neighbor_rebuilds;
+    dem["neighbor_pairs"] = run.tracked_pairs;
     dem["lost_particles"] = run.lost_particles;
     dem["largest_overlap_over_d_min"] = run.largest_overlap_share;
     dem["energy_J"] = {{"translational", run.final_energy.translational},

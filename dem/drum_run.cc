@@ -175,6 +175,7 @@ namespace dem
             ? engine.step_count() * double(result.n_particles) / result.wall_seconds
             : 0;
     result.neighbor_rebuilds = engine.n_neighbor_rebuilds();
+    result.tracked_pairs = engine.n_tracked_pairs();
     result.final_energy = engine.energy();
     result.final_contacts = engine.contact_statistics();
     result.lost_particles = engine.n_lost_particles();

@@ -30,6 +30,7 @@ namespace dem
     double wall_seconds = 0;
     double particle_steps_per_second = 0;
     std::int64_t neighbor_rebuilds = 0;
+    std::size_t tracked_pairs = 0; ///< pairs within the skin at the end: the neighbour list's size
 
     Energy final_energy;
     ContactStatistics final_contacts;

@@ -79,7 +79,6 @@ namespace dem
 
     double time() const { return current_time; }
     std::int64_t step_count() const { return n_steps; }
-    double time_step() const { return dt; }
     std::int64_t n_neighbor_rebuilds() const { return n_rebuilds; }
     std::size_t n_tracked_pairs() const { return pairs.size(); }
 
