@@ -100,7 +100,8 @@ namespace dem
           "the drum is shorter than 10 d_max: the lateral walls hold the bed");
 
     std::mt19937_64 random(static_cast<std::uint64_t>(sample.random_seed));
-    ParticleSet particles = fill_drum(result.classes, result.geometry, simulation.density, random);
+    ParticleSet particles = fill_drum(result.classes, result.geometry, wall_inner_radius(walls),
+                                      simulation.density, random);
     result.n_particles = particles.size();
 
     SimulationSettings settings;

@@ -69,8 +69,8 @@ namespace dem
     return geometry;
   }
 
-  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry, double density,
-                        std::mt19937_64 &random)
+  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry,
+                        double shell_inner_radius, double density, std::mt19937_64 &random)
   {
     const double d_max = *std::max_element(classes.diameter.begin(), classes.diameter.end());
     const double cell = 1.02 * d_max;
@@ -126,7 +126,7 @@ namespace dem
           const int s = slot.next_slot++;
           const Vector x =
               slot.low + cell / n * Vector(s % n + 0.5, (s / n) % n + 0.5, s / (n * n) + 0.5);
-          if (std::hypot(x.x(), x.z()) + 0.505 * d < radius &&
+          if (std::hypot(x.x(), x.z()) + 0.505 * d < shell_inner_radius &&
               std::abs(x.y()) + 0.505 * d < half_length)
             return x;
         }
@@ -173,5 +173,21 @@ namespace dem
     walls.containment_radius = radius;
     walls.containment_half_length = half_length;
     return walls;
+  }
+
+  double wall_inner_radius(const Walls &walls)
+  {
+    if (walls.cylinder)
+      return walls.cylinder->radius;
+    double inner = INFINITY;
+    const auto &vertices = walls.mesh->vertex_positions();
+    for (const auto &t : walls.mesh->triangle_vertices())
+      {
+        const Vector normal =
+            (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]).normalized();
+        if (std::abs(normal.y()) < 0.5) // a shell facet, not an end cap
+          inner = std::min(inner, std::abs(normal.dot(vertices[t[0]])));
+      }
+    return inner;
   }
 } // namespace dem

@@ -41,13 +41,20 @@ namespace dem
   /// cubic cells slightly larger than d_max, taken from the bottom up; a cell
   /// holds m^3 particles of one class on a sub-grid, m = floor(cell / d), and
   /// the particles, in random order, fill the next free slot of their kind,
-  /// so the classes are mixed on the scale of a cell. Throws InputError when
-  /// the drum cannot hold them.
-  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry, double density,
-                        std::mt19937_64 &random);
+  /// so the classes are mixed on the scale of a cell. No sphere comes closer
+  /// than 1 % of its diameter to the shell, whose flat facets lie at
+  /// @p shell_inner_radius from the axis (wall_inner_radius). Throws
+  /// InputError when the drum cannot hold them.
+  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry,
+                        double shell_inner_radius, double density, std::mt19937_64 &random);
 
   /// The drum's walls: the shell (triangles, or an exact cylinder) and two
   /// flat lateral walls at y = -+L, or the STL file's drum as it is, whose
   /// size then replaces that of @p geometry (at the same Froude number).
   Walls drum_walls(DrumGeometry &geometry, const SimulationParameters &simulation);
+
+  /// The distance from the axis to the nearest point of the shell: the
+  /// cylinder's radius, or that of the planes of the mesh's shell facets
+  /// (R cos(pi/n) for a generated shell of n segments).
+  double wall_inner_radius(const Walls &walls);
 } // namespace dem

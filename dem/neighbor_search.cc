@@ -46,10 +46,12 @@ namespace dem
       // per particle: particles flung far apart (a blow-up, before it is
       // detected) must not exhaust the memory.
       const Vector extent = high - low;
-      const double n_minimum = extent.prod() / std::pow(2 * grid.largest_radius + skin, 3);
+      const double base = 2 * grid.largest_radius + skin;
+      double n_minimum = 1;
+      for (int d = 0; d < 3; ++d)
+        n_minimum *= extent[d] / base + 1;
       const double cell_limit = 8.0 * particles.size() + 1e6;
-      grid.cell_size = (2 * grid.largest_radius + skin) *
-                       std::max(1.0, std::cbrt(n_minimum / cell_limit)) * (1 + 1e-12);
+      grid.cell_size = base * std::max(1.0, std::cbrt(n_minimum / cell_limit)) * (1 + 1e-12);
       for (int d = 0; d < 3; ++d)
         grid.cell_size = std::max(grid.cell_size, extent[d] / cell_limit);
       grid.origin = low;

@@ -143,6 +143,7 @@ namespace dem
             : compute_forces<DashpotIntegration::implicit_update, DampingModel::restitution>();
         break;
       }
+    count_sliding();
   }
 
   void Simulation::step()
@@ -202,6 +203,7 @@ namespace dem
 
     if constexpr (integration_ == DashpotIntegration::implicit_update)
       apply_dashpot_impulses<damping>();
+    count_sliding();
 
     for (std::size_t i = 0; i < n; ++i)
       count_lost(i);
@@ -218,7 +220,6 @@ namespace dem
       }
     statistics = ContactStatistics{};
     auto record = [&](const ContactState &state, std::size_t particle) {
-      statistics.n_sliding += state.sliding;
       if (state.overlap > statistics.largest_overlap)
         {
           statistics.largest_overlap = state.overlap;
@@ -271,7 +272,7 @@ namespace dem
     for (std::size_t i = 0; i < n; ++i)
       {
         collect_wall_contacts(i, wall_contact_scratch);
-        WallSlot *slots = &wall_slot[i * wall_slots];
+        WallSlot *slots = &wall_slot[i * std::size_t(wall_slots)];
         WallSlot matched[wall_slots];
         int n_matched = 0;
         for (const WallContact &contact : wall_contact_scratch)
@@ -292,9 +293,11 @@ namespace dem
                 }
 
             const double lever = set.radius[i] - 0.5 * contact.overlap;
+            // Both velocities at the particle's contact point, so that a bed
+            // turning with the drum does not slip on its wall.
             const Vector velocity = predicted_velocity[i] -
                                     lever * predicted_angular_velocity[i].cross(contact.normal) -
-                                    boundary.velocity_at(contact.point);
+                                    boundary.velocity_at(set.position[i] - lever * contact.normal);
             const double normal_mass = set.mass[i];
             const ContactForces forces = contact_forces<integration_>(
                 law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
@@ -306,8 +309,7 @@ namespace dem
             const ContactState state{
                 contact.normal, forces.tangential, forces.normal, contact.overlap, lever, 0.0,
                 true,           forces.sliding,    new_contact};
-            wall_contacts.push_back(
-                {static_cast<std::uint32_t>(i), n_matched, contact.point, state});
+            wall_contacts.push_back({static_cast<std::uint32_t>(i), n_matched, state});
             ++n_matched;
             ++statistics.n_wall_contacts;
             record(state, i);
@@ -355,14 +357,14 @@ namespace dem
       {
         const std::uint32_t i = contact.particle;
         ContactState &state = contact.state;
-        const Vector velocity = set.velocity[i] -
-                                state.lever_first * set.angular_velocity[i].cross(state.normal) -
-                                boundary.velocity_at(contact.point);
+        const Vector velocity =
+            set.velocity[i] - state.lever_first * set.angular_velocity[i].cross(state.normal) -
+            boundary.velocity_at(set.position[i] - state.lever_first * state.normal);
         const double normal_mass = set.mass[i];
         const double tangential_mass =
             1.0 /
             (set.inverse_mass[i] + state.lever_first * state.lever_first * set.inverse_inertia[i]);
-        Vector &history = wall_slot[i * wall_slots + contact.slot].history;
+        Vector &history = wall_slot[i * std::size_t(wall_slots) + contact.slot].history;
         const Vector impulse = dashpot_impulse(
             law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
             normal_mass, tangential_mass, state.new_contact, state.normal, state.overlap,
@@ -372,6 +374,16 @@ namespace dem
         set.angular_velocity[i] -=
             state.lever_first * set.inverse_inertia[i] * state.normal.cross(impulse);
       }
+  }
+
+  void Simulation::count_sliding()
+  {
+    // After the dashpot impulses, which can bring a contact to the cap too.
+    statistics.n_sliding = 0;
+    for (std::size_t c = 0; c < pairs.size(); ++c)
+      statistics.n_sliding += pair_state[c].touching && pair_state[c].sliding;
+    for (const auto &contact : wall_contacts)
+      statistics.n_sliding += contact.state.sliding;
   }
 
   void Simulation::collect_wall_contacts(std::size_t i, std::vector<WallContact> &contacts) const
@@ -480,7 +492,8 @@ namespace dem
     for (std::size_t c = 0; c < pairs.size(); ++c)
       add_springs(pair_state[c], pair_history[c]);
     for (const auto &contact : wall_contacts)
-      add_springs(contact.state, wall_slot[contact.particle * wall_slots + contact.slot].history);
+      add_springs(contact.state,
+                  wall_slot[contact.particle * std::size_t(wall_slots) + contact.slot].history);
     return energy;
   }
 

@@ -128,6 +128,7 @@ namespace dem
     bool displacement_exceeds_half_skin() const;
     void collect_wall_contacts(std::size_t i, std::vector<WallContact> &contacts) const;
     void count_lost(std::size_t i);
+    void count_sliding();
 
     ParticleSet set;
     Walls boundary;
@@ -176,7 +177,6 @@ namespace dem
     {
       std::uint32_t particle;
       int slot;
-      Vector point;
       ContactState state;
     };
     std::vector<WallContactState> wall_contacts;

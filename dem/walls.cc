@@ -129,8 +129,15 @@ namespace dem
     if (!in)
       throw InputError("cannot read wall mesh file " + file.string());
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // Some exporters start binary files with "solid" too: a file whose size
+    // matches the facet count in its header is binary.
+    std::uint32_t n_binary_facets = 0;
+    if (bytes.size() >= 84)
+      std::memcpy(&n_binary_facets, bytes.data() + 80, 4);
+    const bool binary =
+        bytes.size() >= 84 && bytes.size() == 84 + 50 * std::size_t(n_binary_facets);
     const bool ascii =
-        bytes.compare(0, 5, "solid") == 0 && bytes.find("facet") != std::string::npos;
+        !binary && bytes.compare(0, 5, "solid") == 0 && bytes.find("facet") != std::string::npos;
     if (!ascii && bytes.size() < 84)
       throw InputError(file.string() + " is not an STL file");
     std::istringstream text(bytes);

@@ -51,13 +51,15 @@ namespace dem
   /// whatever their edges and vertices, and the edges of a convex fold), and
   /// its normal must differ by more than 30 degrees (which merges the facets
   /// of a nearly flat concave fold, as inside the drum, into their deepest).
-  /// Each triangle's overlap, r minus the distance to its closest point, is
-  /// continuous in the particle's position, and the contacts change only where
-  /// two are equally deep: the force magnitude is continuous across facet
-  /// boundaries and exact on a flat plate wherever the sphere sits. Between
-  /// facets at an angle phi its direction turns by phi where the deepest
-  /// changes (3.75 degrees for a drum of 96 segments). A corner between walls
-  /// at 30 degrees or more, such as shell and end cap, keeps one contact per wall.
+  /// The merged group's overlap is its deepest member's, its normal the
+  /// overlap-weighted mean of the members' normals. Each triangle's overlap,
+  /// r minus the distance to its closest point, is continuous in the
+  /// particle's position, and members join or leave a group with a vanishing
+  /// overlap: force magnitude and direction are continuous across facet
+  /// boundaries, exact on a flat plate wherever the sphere sits, and radial
+  /// at the bottom of a concave fold, where a sphere turning with the drum
+  /// rests. A corner between walls at 30 degrees or more, such as shell and
+  /// end cap, keeps one contact per wall.
   class TriangleMesh
   {
   public:
@@ -82,6 +84,7 @@ namespace dem
 
     std::size_t n_triangles() const { return triangles.size(); }
     const std::vector<Vector> &vertex_positions() const { return vertices; }
+    const std::vector<std::array<int, 3>> &triangle_vertices() const { return triangles; }
 
     /// The point of @p triangle closest to @p x.
     Vector closest_point(const Vector &x, int triangle) const;
@@ -151,35 +154,60 @@ namespace dem
       double overlap;
     } touching[max_touching];
     int n_touching = 0;
-    for (int c = 0; c < n_candidates && n_touching < max_touching; ++c)
+    for (int c = 0; c < n_candidates; ++c)
       {
         const Vector point = closest_point(x, candidates[c]);
         const Vector offset = x - point;
         const double distance_squared = offset.squaredNorm();
-        if (distance_squared < radius * radius && distance_squared > 0)
+        if (distance_squared >= radius * radius || distance_squared == 0)
+          continue;
+        const double distance = std::sqrt(distance_squared);
+        const Touch touch{point, offset / distance, radius - distance};
+        if (n_touching < max_touching)
+          touching[n_touching++] = touch;
+        else
           {
-            const double distance = std::sqrt(distance_squared);
-            touching[n_touching++] = {point, offset / distance, radius - distance};
+            // More touching triangles than room (the fan of an end cap): keep the deepest.
+            Touch *shallowest = std::min_element(
+                touching, touching + max_touching,
+                [](const Touch &a, const Touch &b) { return a.overlap < b.overlap; });
+            if (touch.overlap > shallowest->overlap)
+              *shallowest = touch;
           }
       }
     // Deepest first. A contact is part of the surface of a deeper one if its
     // point lies on or behind that one's tangent plane (coplanar triangles,
-    // and the edges of a convex fold), or if their normals are within
-    // 30 degrees (the facets of a nearly flat concave fold).
+    // and the edges of a convex fold): it is dropped. Within 30 degrees of a
+    // deeper one (the facets of a nearly flat concave fold) it joins that
+    // one's group, whose normal is the overlap-weighted mean of its members'.
     std::sort(touching, touching + n_touching,
               [](const Touch &a, const Touch &b) { return a.overlap > b.overlap; });
     const double on_plane = 1e-9 * radius;
-    bool visible[max_touching];
+    Vector group_normal[max_touching];
+    bool leads[max_touching];
     for (int c = 0; c < n_touching; ++c)
       {
-        visible[c] = true;
-        for (int deeper = 0; deeper < c && visible[c]; ++deeper)
-          if (visible[deeper])
-            visible[c] = touching[deeper].normal.dot(touching[c].normal) <= same_surface &&
-                         (touching[c].point - touching[deeper].point).dot(touching[deeper].normal) >
-                             on_plane;
-        if (visible[c])
-          visit(touching[c].point, touching[c].normal, touching[c].overlap);
+        int group = -1;
+        bool dropped = false;
+        for (int deeper = 0; deeper < c && !dropped; ++deeper)
+          if (leads[deeper])
+            {
+              dropped = (touching[c].point - touching[deeper].point).dot(touching[deeper].normal) <=
+                        on_plane;
+              if (group < 0 && touching[deeper].normal.dot(touching[c].normal) > same_surface)
+                group = deeper;
+            }
+        leads[c] = !dropped && group < 0;
+        if (leads[c])
+          group_normal[c] = touching[c].overlap * touching[c].normal;
+        else if (!dropped)
+          group_normal[group] += touching[c].overlap * touching[c].normal;
       }
+    for (int c = 0; c < n_touching; ++c)
+      if (leads[c])
+        {
+          const Vector normal = group_normal[c].normalized();
+          visit(Vector(x - (radius - touching[c].overlap) * normal), normal, touching[c].overlap);
+        }
   }
 } // namespace dem

@@ -55,7 +55,8 @@ TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
   const auto classes = dem::discrete_size_classes(sample);
   const auto geometry = dem::drum_geometry(sample, drum, classes);
   std::mt19937_64 random(1);
-  const dem::ParticleSet particles = dem::fill_drum(classes, geometry, 3500, random);
+  const dem::ParticleSet particles =
+      dem::fill_drum(classes, geometry, 0.5 * geometry.diameter, 3500, random);
   ASSERT_EQ(particles.size(), 2000u);
   for (std::size_t i = 0; i < particles.size(); ++i)
     {
@@ -77,7 +78,8 @@ TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
   EXPECT_NEAR(height[0] / count[0], height[1] / count[1], 0.15 * geometry.diameter);
 
   sample.n_particles = 20000; // into the drum of 2,000
-  EXPECT_THROW(dem::fill_drum(dem::discrete_size_classes(sample), geometry, 3500, random),
+  EXPECT_THROW(dem::fill_drum(dem::discrete_size_classes(sample), geometry, 0.5 * geometry.diameter,
+                              3500, random),
                dem::InputError);
 }
 

@@ -181,3 +181,46 @@ TEST(Gap, SmallSphereFallsThroughAsItDoesAtATenTimesSmallerStep)
   EXPECT_LT(coarse, 0.01) << "the small sphere stuck at dt = 1e-8 s";
   EXPECT_NEAR(coarse, fine, 0.05 * fine);
 }
+
+TEST(TurningDrum, SphereTurningWithTheDrumNeverSlipsOnItsWall)
+{
+  // No gravity: the sphere co-rotates, pressed onto the wall by the
+  // centrifugal force, and must stay in rigid rotation with the drum without
+  // its contact sliding, on the exact cylinder and at the bottom of a valley
+  // of the faceted shell (where a contact normal taken from one facet alone
+  // would tilt by 1.9 degrees and push it sideways).
+  for (const bool meshed : {false, true})
+    {
+      const double diameter = 50e-6, radius = 1e-3, omega = 200.0;
+      // Touching the wall: in the mesh's case both facets of the valley at
+      // its lowest vertex, whose planes lie at R cos(pi/96) from the axis.
+      const double gap = meshed ? 0.5 * diameter / std::cos(M_PI / 96) : 0.5 * diameter;
+      const dem::Vector x(0, 0, -(radius - gap));
+      dem::ParticleSet particles;
+      particles.add(x, 0.5 * diameter, density);
+      particles.velocity[0] = dem::Vector(omega * x.z(), 0, -omega * x.x());
+      particles.angular_velocity[0] = dem::Vector(0, omega, 0);
+      dem::Walls walls;
+      if (meshed)
+        walls.mesh = dem::TriangleMesh::drum(radius, 4e-4, 96, false);
+      else
+        walls.cylinder = dem::CylinderWall{radius};
+      walls.angular_velocity = omega;
+      auto settings = seed_settings(5e-8, diameter);
+      settings.gravity = dem::Vector::Zero();
+      settings.contact.tangential_damping = 0; // it would absorb the slip the spring must not see
+      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+      std::size_t sliding_steps = 0;
+      while (simulation.time() < 2 * M_PI / omega)
+        {
+          simulation.step();
+          sliding_steps += simulation.contact_statistics().n_sliding;
+        }
+      const auto &p = simulation.particles();
+      const dem::Vector wall_velocity =
+          dem::Vector(omega * p.position[0].z(), 0, -omega * p.position[0].x());
+      EXPECT_EQ(sliding_steps, 0u) << (meshed ? "mesh" : "cylinder");
+      EXPECT_LT((p.velocity[0] - wall_velocity).norm(), 1e-3 * omega * radius)
+          << (meshed ? "mesh" : "cylinder");
+    }
+}
