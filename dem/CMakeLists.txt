@@ -10,6 +10,7 @@ add_library(dem
   particle_set.cc
   progress_reporter.cc
   simulation.cc
+  simulation_checkpoint.cc
   stability.cc
   test_scenes.cc
   walls.cc

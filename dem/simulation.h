@@ -1,6 +1,7 @@
 #pragma once
 
 #include <dem/contact_law.h>
+#include <dem/hdf5_file.h>
 #include <dem/neighbor_search.h>
 #include <dem/particle_set.h>
 #include <dem/walls.h>
@@ -113,6 +114,19 @@ namespace dem
     /// An empty string if every position and velocity is finite, else the
     /// first particle that is not, with its state.
     std::string non_finite_state() const;
+
+    /// Writes everything the next steps depend on under @p group: the
+    /// particles (with the forces of the last evaluation, which the next half
+    /// kick uses), time, step, the drum's angle and rate, the neighbour lists
+    /// with their reference positions, every contact's history and state, and
+    /// the lost-particle count; so that restoring it and stepping on gives the
+    /// same numbers, bit for bit, as never having stopped.
+    void write_checkpoint(Hdf5Writer &file, const std::string &group) const;
+
+    /// Replaces the state of this simulation, built with the same walls and
+    /// settings, by the one in @p group. Throws std::runtime_error if the
+    /// checkpoint does not fit (another particle count, a missing dataset).
+    void read_checkpoint(const Hdf5Reader &file, const std::string &group);
 
   private:
     template <DashpotIntegration integration, DampingModel damping>

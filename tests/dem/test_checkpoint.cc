@@ -1,0 +1,98 @@
+// A checkpointed Simulation continues bit for bit.
+
+#include <dem/drum_setup.h>
+#include <dem/simulation.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace
+{
+  /// A turning drum of 400 particles at alpha = 5 with the ci preset's
+  /// contact law, the mesh wall, and the seed's implicit dashpots.
+  dem::Simulation turning_drum()
+  {
+    dem::SampleParameters sample;
+    sample.n_particles = 400;
+    dem::DrumParameters drum;
+    dem::SimulationParameters simulation;
+    simulation.time_step = 4e-7;
+    simulation.contact.normal_stiffness = 1;
+    simulation.contact.tangential_stiffness = 0.8;
+    simulation.contact.normal_damping = 5e-6;
+    simulation.contact.tangential_damping = 5e-6;
+    const auto classes = dem::discrete_size_classes(sample);
+    auto geometry = dem::drum_geometry(sample, drum, classes);
+    dem::Walls walls = dem::drum_walls(geometry, simulation);
+    walls.angular_velocity = geometry.angular_velocity;
+    std::mt19937_64 random(7);
+    dem::ParticleSet particles =
+        dem::fill_drum(classes, geometry, dem::wall_inner_radius(walls), 3500, random);
+    dem::SimulationSettings settings;
+    settings.time_step = simulation.time_step;
+    settings.contact = simulation.contact;
+    settings.skin = 3e-6;
+    return dem::Simulation(std::move(particles), std::move(walls), settings);
+  }
+
+  void expect_identical(const dem::Simulation &a, const dem::Simulation &b)
+  {
+    ASSERT_EQ(a.step_count(), b.step_count());
+    EXPECT_EQ(a.time(), b.time());
+    EXPECT_EQ(a.walls().angle, b.walls().angle);
+    EXPECT_EQ(a.n_neighbor_rebuilds(), b.n_neighbor_rebuilds());
+    const auto &p = a.particles(), &q = b.particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      {
+        ASSERT_EQ(p.position[i], q.position[i]) << "particle " << i;
+        ASSERT_EQ(p.velocity[i], q.velocity[i]) << "particle " << i;
+        ASSERT_EQ(p.angular_velocity[i], q.angular_velocity[i]) << "particle " << i;
+      }
+    EXPECT_EQ(a.energy().total(), b.energy().total());
+  }
+} // namespace
+
+TEST(Checkpoint, NStepsThenRestoreThenNStepsEqualsTwoNStepsBitForBit)
+{
+  const auto file = std::filesystem::temp_directory_path() / "drum_test_checkpoint.h5";
+  constexpr int n = 3000; // 1.2 ms: settling and the first contacts with the turning wall
+
+  dem::Simulation uninterrupted = turning_drum();
+  for (int s = 0; s < n; ++s)
+    uninterrupted.step();
+  {
+    dem::Hdf5Writer writer(file);
+    uninterrupted.write_checkpoint(writer, "dem");
+    writer.commit();
+  }
+  for (int s = 0; s < n; ++s)
+    uninterrupted.step();
+  ASSERT_GT(uninterrupted.contact_statistics().n_particle_contacts, 0u);
+  ASSERT_GT(uninterrupted.n_neighbor_rebuilds(), 2);
+
+  dem::Simulation resumed = turning_drum();
+  resumed.read_checkpoint(dem::Hdf5Reader(file), "dem");
+  for (int s = 0; s < n; ++s)
+    resumed.step();
+  expect_identical(uninterrupted, resumed);
+}
+
+TEST(Checkpoint, ACheckpointOfAnotherSceneIsRefused)
+{
+  const auto file = std::filesystem::temp_directory_path() / "drum_test_checkpoint_other.h5";
+  dem::ParticleSet two;
+  two.add(dem::Vector::Zero(), 5e-6, 3500);
+  two.add(dem::Vector(2e-5, 0, 0), 5e-6, 3500);
+  dem::SimulationSettings settings;
+  settings.time_step = 1e-8;
+  settings.skin = 3e-6;
+  const dem::Simulation small(std::move(two), dem::Walls{}, settings);
+  {
+    dem::Hdf5Writer writer(file);
+    small.write_checkpoint(writer, "dem");
+    writer.commit();
+  }
+  dem::Simulation drum = turning_drum();
+  EXPECT_THROW(drum.read_checkpoint(dem::Hdf5Reader(file), "dem"), std::runtime_error);
+}
