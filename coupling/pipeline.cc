@@ -221,5 +221,11 @@ namespace coupling
         err << "run_case: error: " << error.what() << '\n';
         return bad_input;
       }
+    catch (const std::exception &error)
+      {
+        // Not the input's fault (a file system or library failure): say so.
+        err << "run_case: failed: " << error.what() << '\n';
+        return failure;
+      }
   }
 } // namespace coupling
