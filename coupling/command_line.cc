@@ -39,7 +39,8 @@ options:
   --help                    this text
 
 exit status: 0 done; 2 bad input or a refused set-up; 3 a blow-up detected
-during the run; 4 stopped at the wall-time limit with a checkpoint.
+during the run; 4 stopped at the wall-time limit with a checkpoint; 1 any
+other failure (a file system or library error).
 )";
   }
 
