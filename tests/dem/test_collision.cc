@@ -187,3 +187,32 @@ TEST(PackedCluster, ImplicitDashpotsStayBoundedWithSixOrTwelveContactsAtTheSeeds
             .largest))
         << n_neighbors << " contacts";
 }
+
+TEST(RestitutionDamping, EveryPairBouncesWithTheSetRestitution)
+{
+  // With a fixed gamma (the seed's), a 10 um pair and a 50 um pair bounce
+  // differently (zeta differs by 11x); with the restitution model both give
+  // the set e, here at 100 steps per contact time of the smaller pair.
+  dem::ParticleSet particles;
+  for (const double d : {10e-6, 50e-6})
+    {
+      const double y = d == 10e-6 ? 0.0 : 1e-3;
+      particles.add(dem::Vector(-0.5 * d - 1e-7, y, 0), 0.5 * d, 3500);
+      particles.add(dem::Vector(0.5 * d + 1e-7, y, 0), 0.5 * d, 3500);
+      particles.velocity[particles.size() - 2] = dem::Vector(0.025, 0, 0);
+      particles.velocity[particles.size() - 1] = dem::Vector(-0.025, 0, 0);
+    }
+  const double small_pair_mass = 0.5 * particles.mass[0];
+  dem::SimulationSettings settings;
+  settings.contact.damping_model = dem::DampingModel::restitution;
+  settings.contact.restitution_coefficient = 0.5;
+  settings.time_step = M_PI * std::sqrt(small_pair_mass / 100) / 100;
+  settings.gravity = dem::Vector::Zero();
+  settings.skin = 3e-6;
+  dem::Simulation simulation(std::move(particles), dem::Walls{}, settings);
+  for (int s = 0; s < 50000; ++s) // the large pair's contact lasts 1,100 steps
+    simulation.step();
+  const auto &v = simulation.particles().velocity;
+  EXPECT_NEAR((v[1].x() - v[0].x()) / 0.05, 0.5, 0.005) << "10 um pair";
+  EXPECT_NEAR((v[3].x() - v[2].x()) / 0.05, 0.5, 0.005) << "50 um pair";
+}

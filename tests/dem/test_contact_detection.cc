@@ -227,3 +227,36 @@ TEST(TriangleMesh, SphereRollingAcrossManyTrianglesKeepsItsHistoryAndRollsWithou
   EXPECT_NEAR(on_mesh, 5.0 / 7.0 * 9.81 * std::sin(angle), 0.01 * on_plane);
   EXPECT_NEAR(on_mesh, on_plane, 1e-3 * on_plane);
 }
+
+TEST(NeighborSearch, PairHistorySurvivesEveryRebuild)
+{
+  // A sphere of 20 um with its spin locked rests on a fixed one of 50 um,
+  // 20 degrees from its top (tan 20 = 0.36 < mu): only the tangential spring
+  // holds it (no tangential dashpot). A third sphere far away flies at 1 m/s
+  // and forces a rebuild of the lists every 300 steps. Were the history lost
+  // at a rebuild, the resting sphere would slip each time and creep down.
+  const double big = 25e-6, small = 10e-6, angle = 20 * M_PI / 180;
+  const double reach = big + small - 2.2e-12; // the overlap m g cos(20) / k_n, about
+  dem::ParticleSet particles;
+  particles.add(dem::Vector::Zero(), big, 3500);
+  particles.freeze(0);
+  particles.add(reach * dem::Vector(std::sin(angle), 0, std::cos(angle)), small, 3500);
+  particles.inverse_inertia[1] = 0;
+  particles.add(dem::Vector(1e-3, 0, 0), small, 3500);
+  particles.velocity[2] = dem::Vector(0, 1.0, 0);
+  dem::SimulationSettings settings;
+  settings.time_step = 1e-8;
+  settings.skin = 0.3 * 2 * small;
+  settings.contact.tangential_damping = 0;
+  dem::Simulation simulation(std::move(particles), dem::Walls{}, settings);
+
+  for (int s = 0; s < 50000; ++s) // 0.5 ms: the normal oscillation damps out
+    simulation.step();
+  const dem::Vector settled = simulation.particles().position[1];
+  const auto rebuilds_before = simulation.n_neighbor_rebuilds();
+  for (int s = 0; s < 150000; ++s)
+    simulation.step();
+  EXPECT_GE(simulation.n_neighbor_rebuilds() - rebuilds_before, 400);
+  EXPECT_LT((simulation.particles().position[1] - settled).norm(), 1e-4 * small);
+  EXPECT_EQ(simulation.contact_statistics().n_sliding, 0u);
+}
