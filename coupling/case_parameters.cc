@@ -42,6 +42,8 @@ namespace coupling
   void OutputParameters::validate() const
   {
     dem::require_in_range("Output/Interval", interval, interval_range);
+    dem::require_in_range("Output/Checkpoint interval", checkpoint_interval,
+                          checkpoint_interval_range);
   }
 
   CaseParameters::CaseParameters()
@@ -150,6 +152,9 @@ namespace coupling
         "directory. The command line's --output replaces it.");
     add("Interval", output.interval, "s", output.interval_range,
         "Simulated time between two outputs of observables and snapshots.");
+    add("Checkpoint interval", output.checkpoint_interval, "s", output.checkpoint_interval_range,
+        "Wall time between two checkpoints (<output>/checkpoint.h5, written at an output time, "
+        "atomically), from which --resume continues; 0: at every output.");
     leave();
   }
 

@@ -16,9 +16,11 @@ namespace coupling
   struct OutputParameters
   {
     static constexpr dem::Range interval_range{0, 1e6, true};
+    static constexpr dem::Range checkpoint_interval_range{0, 1e9};
 
-    std::string directory;  ///< empty: output/<case folder name> in the working directory
-    double interval = 0.01; ///< simulated time between outputs [s]
+    std::string directory;            ///< empty: output/<case folder name> in the working directory
+    double interval = 0.01;           ///< simulated time between outputs [s]
+    double checkpoint_interval = 900; ///< wall time between checkpoints [s]; 0: every output
 
     void validate() const;
   };

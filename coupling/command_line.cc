@@ -29,7 +29,9 @@ options:
   --from DIR                stored DEM output to start from (with --mode fit)
   --output DIR              output folder (default: Output/Directory, or
                             output/<case folder name>)
-  --resume                  continue from the last checkpoint in the output folder
+  --resume                  continue from the checkpoint in the output folder
+  --max-wall-time SECONDS   write a checkpoint and stop (exit status 4) once
+                            this much wall time has passed; go on with --resume
   --threads N               OpenMP threads (default: OMP_NUM_THREADS, or all cores)
   --validate                check the case, preset and overrides, print the
                             resolved parameters, and exit without running
@@ -70,6 +72,23 @@ other failure (a file system or library error).
         throw dem::InputError("--threads " + text + ": expected a whole number of at least 1");
       return threads;
     }
+
+    double parse_seconds(const std::string &text)
+    {
+      std::size_t used = 0;
+      double seconds = 0;
+      try
+        {
+          seconds = std::stod(text, &used);
+        }
+      catch (const std::exception &)
+        {
+          used = 0;
+        }
+      if (used != text.size() || !(seconds > 0))
+        throw dem::InputError("--max-wall-time " + text + ": expected a number of seconds above 0");
+      return seconds;
+    }
   } // namespace
 
   CommandLine parse_command_line(const std::vector<std::string> &arguments)
@@ -98,6 +117,8 @@ other failure (a file system or library error).
           line.from_directory = value_of(arguments, i);
         else if (argument == "--output")
           line.output_directory = value_of(arguments, i);
+        else if (argument == "--max-wall-time")
+          line.max_wall_time = parse_seconds(value_of(arguments, i));
         else if (argument == "--threads")
           line.threads = parse_threads(value_of(arguments, i));
         else if (!argument.empty() && argument[0] == '-')

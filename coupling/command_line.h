@@ -2,6 +2,7 @@
 
 #include <dem/enum_names.h>
 
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@ namespace coupling
     std::string from_directory;
     std::string output_directory;
     std::optional<int> threads;
+    double max_wall_time = INFINITY; ///< [s]: then a checkpoint, and exit status 4
     bool resume = false;
     bool validate_only = false;
     bool quiet = false;

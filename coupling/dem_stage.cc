@@ -6,13 +6,11 @@
 
 namespace coupling
 {
-  nlohmann::json run_dem_stage(const CaseParameters &parameters,
-                               const std::filesystem::path &output_directory,
-                               dem::ProgressReporter::Style progress_style)
+  nlohmann::json run_dem_stage(const CaseParameters &parameters, const dem::DrumRunControl &control)
   {
     const dem::DrumRunResult run =
         dem::run_drum(parameters.sample, parameters.drum, parameters.simulation,
-                      parameters.output.interval, output_directory, progress_style);
+                      parameters.output.interval, control);
     const double dt = parameters.simulation.time_step;
 
     nlohmann::json stability;
@@ -58,8 +56,11 @@ namespace coupling
         {"sliding_share", n_contacts ? double(contacts.n_sliding) / n_contacts : 0.0},
         {"coordination_number",
          run.n_particles ? 2.0 * contacts.n_particle_contacts / run.n_particles : 0.0}};
+    dem["resumed"] = run.resumed;
     if (!run.blow_up.empty())
       dem["blow_up"] = run.blow_up;
+    if (run.stopped_at_wall_time)
+      dem["stopped_at_wall_time"] = true;
     return dem;
   }
 } // namespace coupling

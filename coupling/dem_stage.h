@@ -2,7 +2,7 @@
 
 #include <coupling/case_parameters.h>
 
-#include <dem/progress_reporter.h>
+#include <dem/drum_run.h>
 
 #include <nlohmann/json.hpp>
 
@@ -12,8 +12,8 @@ namespace coupling
 {
   /// The DEM stage of run_case: the drum run of dem::run_drum, reported as the
   /// "dem" section of summary.json (DESIGN.md's output contract). A blow-up
-  /// is reported there under "blow_up"; the caller turns it into exit status 3.
+  /// is reported there under "blow_up", a stop at the wall-time limit as
+  /// "stopped_at_wall_time"; the caller turns them into exit statuses 3 and 4.
   nlohmann::json run_dem_stage(const CaseParameters &parameters,
-                               const std::filesystem::path &output_directory,
-                               dem::ProgressReporter::Style progress_style);
+                               const dem::DrumRunControl &control);
 } // namespace coupling

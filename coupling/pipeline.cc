@@ -69,11 +69,10 @@ namespace coupling
       parameters.validate();
       // A time step above a refusing stability limit is bad input too, so
       // that --validate refuses it as the run would.
-      dem::check_time_step(dem::time_step_limits(parameters.simulation.contact,
-                                                 parameters.sample.minimum_diameter,
-                                                 parameters.simulation.density),
-                           parameters.simulation.time_step,
-                           parameters.simulation.allow_unstable_time_step);
+      dem::check_time_step(
+          dem::time_step_limits(parameters.simulation.contact, parameters.sample.minimum_diameter,
+                                parameters.simulation.density),
+          parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step);
     }
 
     std::string case_name(const CommandLine &line)
@@ -128,7 +127,7 @@ namespace coupling
       const auto started = std::chrono::steady_clock::now();
       const fs::path output = prepare_output_directory(line, parameters);
 
-      if (line.resume)
+      if (line.resume && !fs::exists(output / "checkpoint.h5"))
         throw dem::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
                               ", nothing to resume");
       if (!line.from_directory.empty() && !fs::is_directory(line.from_directory))
@@ -163,7 +162,26 @@ namespace coupling
         {
           if (stage == "dem")
             {
-              summary["dem"] = run_dem_stage(parameters, output, progress);
+              dem::DrumRunControl control;
+              control.output_directory = output;
+              control.progress_style = progress;
+              control.checkpoint_interval = parameters.output.checkpoint_interval;
+              control.max_wall_time = line.max_wall_time;
+              control.resume = line.resume;
+              // The checkpoint must belong to the same run: every parameter
+              // but how often it is written.
+              nlohmann::json fingerprint = parameters.to_json();
+              fingerprint["Output"].erase("Checkpoint interval");
+              control.parameters = fingerprint.dump(1);
+              summary["dem"] = run_dem_stage(parameters, control);
+              if (summary["dem"].contains("stopped_at_wall_time"))
+                {
+                  summary["stages"][stage] = "stopped at the wall-time limit";
+                  write_summary();
+                  err << "run_case: stopped at --max-wall-time with a checkpoint in "
+                      << (output / "checkpoint.h5").string() << "; go on with --resume\n";
+                  return wall_time_limit;
+                }
               if (summary["dem"].contains("blow_up"))
                 {
                   summary["stages"][stage] = "blow-up";

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -18,9 +19,20 @@ namespace dem
     class StatisticsFile
     {
     public:
-      explicit StatisticsFile(std::filesystem::path path)
+      /// A new file, or with @p keep_until_step >= 0 the rows of the existing
+      /// one up to that step (a resumed run).
+      StatisticsFile(std::filesystem::path path, std::int64_t keep_until_step)
           : path(std::move(path))
       {
+        if (keep_until_step >= 0)
+          {
+            std::ifstream existing(this->path);
+            std::string line;
+            while (std::getline(existing, line))
+              if (line.rfind("#", 0) == 0 || std::stoll(line) <= keep_until_step)
+                rows << line << '\n';
+            return;
+          }
         rows << "# step, time [s], phase (0 settling, 1 turning), rotations [1], "
                 "kinetic energy [J], particle contacts, wall contacts, sliding share [1], "
                 "largest overlap / d_min [1], lost particles, neighbour-list builds, "
@@ -81,10 +93,84 @@ namespace dem
     }
   } // namespace
 
+  namespace
+  {
+    constexpr const char *checkpoint_format = "drum-segregation drum run";
+    constexpr std::int64_t checkpoint_version = 1;
+
+    /// Where a drum run stands, beyond the engine's own state.
+    struct RunState
+    {
+      std::int64_t phase = 0; ///< 0 settling, 1 turning
+      bool settled = false;
+      std::int64_t settling_steps = 0;
+      double settling_time = 0;
+      std::int64_t rotation_start = 0;
+      double largest_overlap_share = 0;
+    };
+
+    void write_checkpoint(const std::filesystem::path &path, const Simulation &engine,
+                          const RunState &state, const std::mt19937_64 &random,
+                          const std::string &parameters)
+    {
+      Hdf5Writer file(path);
+      engine.write_checkpoint(file, "dem");
+      file.write("run/phase", std::vector<std::int64_t>{state.phase});
+      file.write("run/settled", std::vector<std::int64_t>{state.settled});
+      file.write("run/settling_steps", std::vector<std::int64_t>{state.settling_steps});
+      file.write("run/settling_time", std::vector<double>{state.settling_time});
+      file.write("run/rotation_start", std::vector<std::int64_t>{state.rotation_start});
+      file.write("run/largest_overlap_share", std::vector<double>{state.largest_overlap_share});
+      std::ostringstream random_state;
+      random_state << random;
+      file.write_attribute("/", "format", std::string(checkpoint_format));
+      file.write_attribute("/", "version", checkpoint_version);
+      file.write_attribute("/", "parameters", parameters);
+      file.write_attribute("/", "random_state", random_state.str());
+      file.commit();
+    }
+
+    RunState read_checkpoint(const std::filesystem::path &path, Simulation &engine,
+                             std::mt19937_64 &random, const std::string &parameters)
+    {
+      try
+        {
+          const Hdf5Reader file(path);
+          if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
+              file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
+            throw std::runtime_error("it is not a checkpoint of version " +
+                                     std::to_string(checkpoint_version) + " of a drum run");
+          if (file.read_attribute<std::string>("/", "parameters") != parameters)
+            throw std::runtime_error("it was written with other parameters (its own are in its "
+                                     "attribute 'parameters')");
+          engine.read_checkpoint(file, "dem");
+          std::istringstream random_state(file.read_attribute<std::string>("/", "random_state"));
+          random_state >> random;
+          auto one_integer = [&](const std::string &name) {
+            return file.read<std::int64_t>(name).values.at(0);
+          };
+          auto one_double = [&](const std::string &name) {
+            return file.read<double>(name).values.at(0);
+          };
+          RunState state;
+          state.phase = one_integer("run/phase");
+          state.settled = one_integer("run/settled");
+          state.settling_steps = one_integer("run/settling_steps");
+          state.settling_time = one_double("run/settling_time");
+          state.rotation_start = one_integer("run/rotation_start");
+          state.largest_overlap_share = one_double("run/largest_overlap_share");
+          return state;
+        }
+      catch (const std::exception &error)
+        {
+          throw InputError("cannot resume from " + path.string() + ": " + error.what());
+        }
+    }
+  } // namespace
+
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation, double output_interval,
-                         const std::filesystem::path &output_directory,
-                         ProgressReporter::Style progress_style)
+                         const DrumRunControl &control)
   {
     DrumRunResult result;
     const double d_min = sample.minimum_diameter;
@@ -110,76 +196,108 @@ namespace dem
     settings.skin = simulation.neighbor_skin * d_min;
     Simulation engine(std::move(particles), std::move(walls), settings);
 
+    const std::filesystem::path checkpoint = control.output_directory / "checkpoint.h5";
+    RunState state;
+    if (control.resume)
+      {
+        state = read_checkpoint(checkpoint, engine, random, control.parameters);
+        result.resumed = true;
+      }
+
     const double dt = simulation.time_step;
     const std::int64_t steps_per_output =
         std::max<std::int64_t>(1, std::llround(output_interval / dt));
     const std::int64_t settling_limit = std::llround(drum.maximum_settling_time / dt);
     const std::int64_t rotation_steps = std::llround(drum.rotations * result.geometry.period / dt);
-    StatisticsFile statistics(output_directory / "dem_statistics.csv");
+    StatisticsFile statistics(control.output_directory / "dem_statistics.csv",
+                              control.resume ? engine.step_count() : -1);
     const double settled_energy = drum.settling_energy_fraction * simulation.density * M_PI / 6 *
                                   std::pow(d_min, 3) * gravity * d_min * result.n_particles;
 
-    const auto started = std::chrono::steady_clock::now();
-    auto advance = [&](std::int64_t n_steps, int phase, std::int64_t offset) {
-      for (std::int64_t s = 0; s < n_steps; ++s)
-        engine.step();
-      const double rotations =
-          phase == 1 ? (engine.step_count() - offset) * dt / result.geometry.period : 0.0;
-      statistics.append(engine, phase, rotations, d_min, result.geometry.angular_velocity,
-                        0.5 * result.geometry.diameter);
-      result.largest_overlap_share = std::max(result.largest_overlap_share,
-                                              engine.contact_statistics().largest_overlap / d_min);
-      result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);
-      return result.blow_up.empty();
-    };
-
-    // Settling: the drum at rest until the kinetic energy per particle is
-    // below the set fraction of m(d_min) g d_min.
-    bool sound = true;
     ProgressReporter settling_progress("DEM settling", settling_limit, "steps", std::cerr,
-                                       progress_style);
-    while (sound && engine.step_count() < settling_limit)
-      {
-        sound = advance(std::min(steps_per_output, settling_limit - engine.step_count()), 0, 0);
-        settling_progress.update(engine.step_count());
-        if (engine.energy().kinetic() < settled_energy)
-          {
-            result.settled = true;
-            break;
-          }
-      }
-    settling_progress.finish();
-    result.settling_steps = engine.step_count();
-    result.settling_time = engine.time();
-    if (!result.settled)
-      result.warnings.push_back("the bed did not settle within Drum/Maximum settling time");
-
-    // Turning: the walls move at Omega about the y axis.
-    engine.walls().angular_velocity = result.geometry.angular_velocity;
-    const std::int64_t start = engine.step_count();
+                                       control.progress_style);
     ProgressReporter turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
-                                      progress_style);
-    while (sound && engine.step_count() - start < rotation_steps)
+                                      control.progress_style);
+    const auto started = std::chrono::steady_clock::now();
+    auto elapsed = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    };
+    double last_checkpoint = 0;
+    const std::int64_t first_step = engine.step_count();
+
+    // Settling with the drum at rest until the kinetic energy per particle is
+    // below the set fraction of m(d_min) g d_min; then turning at Omega.
+    while (true)
       {
-        sound = advance(std::min(steps_per_output, rotation_steps - (engine.step_count() - start)),
-                        1, start);
-        turning_progress.update(engine.step_count() - start);
+        if (state.phase == 0 && (state.settled || engine.step_count() >= settling_limit))
+          {
+            settling_progress.finish();
+            state.phase = 1;
+            state.settling_steps = engine.step_count();
+            state.settling_time = engine.time();
+            state.rotation_start = engine.step_count();
+          }
+        if (state.phase == 1 && engine.step_count() - state.rotation_start >= rotation_steps)
+          break;
+
+        if (state.phase == 1)
+          engine.walls().angular_velocity = result.geometry.angular_velocity;
+        const std::int64_t n_steps =
+            state.phase == 0
+                ? std::min(steps_per_output, settling_limit - engine.step_count())
+                : std::min(steps_per_output,
+                           rotation_steps - (engine.step_count() - state.rotation_start));
+        for (std::int64_t s = 0; s < n_steps; ++s)
+          engine.step();
+
+        const double rotations = state.phase == 1 ? (engine.step_count() - state.rotation_start) *
+                                                        dt / result.geometry.period
+                                                  : 0.0;
+        statistics.append(engine, static_cast<int>(state.phase), rotations, d_min,
+                          result.geometry.angular_velocity, 0.5 * result.geometry.diameter);
+        state.largest_overlap_share = std::max(state.largest_overlap_share,
+                                               engine.contact_statistics().largest_overlap / d_min);
+        if (state.phase == 0)
+          {
+            settling_progress.update(engine.step_count());
+            state.settled = engine.energy().kinetic() < settled_energy;
+          }
+        else
+          turning_progress.update(engine.step_count() - state.rotation_start);
+
+        result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);
+        if (!result.blow_up.empty())
+          break;
+        result.stopped_at_wall_time = elapsed() >= control.max_wall_time;
+        if (result.stopped_at_wall_time ||
+            elapsed() - last_checkpoint >= control.checkpoint_interval)
+          {
+            write_checkpoint(checkpoint, engine, state, random, control.parameters);
+            last_checkpoint = elapsed();
+          }
+        if (result.stopped_at_wall_time)
+          break;
       }
     turning_progress.finish();
 
-    result.rotation_steps = engine.step_count() - start;
+    result.settled = state.settled;
+    result.settling_steps = state.phase == 1 ? state.settling_steps : engine.step_count();
+    result.settling_time = state.phase == 1 ? state.settling_time : engine.time();
+    if (state.phase == 1 && !state.settled)
+      result.warnings.push_back("the bed did not settle within Drum/Maximum settling time");
+    result.rotation_steps = state.phase == 1 ? engine.step_count() - state.rotation_start : 0;
     result.rotations_done = result.rotation_steps * dt / result.geometry.period;
-    result.wall_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    result.wall_seconds = elapsed();
     result.particle_steps_per_second =
         result.wall_seconds > 0
-            ? engine.step_count() * double(result.n_particles) / result.wall_seconds
+            ? (engine.step_count() - first_step) * double(result.n_particles) / result.wall_seconds
             : 0;
     result.neighbor_rebuilds = engine.n_neighbor_rebuilds();
     result.tracked_pairs = engine.n_tracked_pairs();
     result.final_energy = engine.energy();
     result.final_contacts = engine.contact_statistics();
     result.lost_particles = engine.n_lost_particles();
+    result.largest_overlap_share = state.largest_overlap_share;
     return result;
   }
 } // namespace dem

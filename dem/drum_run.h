@@ -36,7 +36,20 @@ namespace dem
     ContactStatistics final_contacts;
     double largest_overlap_share = 0; ///< the largest overlap of the run over d_min
     std::int64_t lost_particles = 0;
-    std::string blow_up; ///< empty, or what failed: particle, quantity, time
+    std::string blow_up;               ///< empty, or what failed: particle, quantity, time
+    bool stopped_at_wall_time = false; ///< the run wrote a checkpoint and stopped: resume it
+    bool resumed = false;              ///< it started from <output>/checkpoint.h5
+  };
+
+  /// How a drum run is driven besides its physics.
+  struct DrumRunControl
+  {
+    std::filesystem::path output_directory;
+    ProgressReporter::Style progress_style = ProgressReporter::Style::quiet;
+    double checkpoint_interval = 900; ///< [s] of wall time between checkpoints; 0: every output
+    double max_wall_time = INFINITY;  ///< [s]; then a checkpoint, and the run stops
+    bool resume = false;              ///< continue from <output>/checkpoint.h5
+    std::string parameters; ///< what identifies the run: a checkpoint of another is refused
   };
 
   /// The seed's drum, particle by particle: fill, check the time step against
@@ -46,9 +59,16 @@ namespace dem
   /// value, an overlap above DEM/Maximum overlap of d_min, a particle outside
   /// the drum), after which it stops and reports it.
   ///
-  /// Throws InputError for a refused set-up (unstable dt, a drum too small).
+  /// At output times it writes <output>/checkpoint.h5 (atomically) once
+  /// control.checkpoint_interval of wall time has passed since the last one,
+  /// and when control.max_wall_time is reached, after which it stops. With
+  /// control.resume it continues from that checkpoint, keeping the rows of
+  /// dem_statistics.csv up to the checkpoint's step, so that a resumed run
+  /// writes what an uninterrupted one would.
+  ///
+  /// Throws InputError for a refused set-up (unstable dt, a drum too small) or
+  /// a checkpoint that does not belong to these parameters or cannot be read.
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation, double output_interval,
-                         const std::filesystem::path &output_directory,
-                         ProgressReporter::Style progress_style);
+                         const DrumRunControl &control);
 } // namespace dem

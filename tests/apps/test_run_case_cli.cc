@@ -259,3 +259,83 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_EQ(csv.rfind("# step, time [s]", 0), 0u);
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 8);
 }
+
+namespace
+{
+  /// A short turning drum (300 particles, a tenth of a turn, the ci preset's
+  /// contact) that writes a row of dem_statistics.csv every 2 ms.
+  std::string short_drum(double rotations = 0.1)
+  {
+    return "'" + case_alpha5.string() +
+           "' --mode dem --preset ci --quiet --set 'Sample/Number of particles=300' "
+           "--set 'Drum/Rotations=" +
+           std::to_string(rotations) + "' --set 'Output/Interval=0.002'";
+  }
+} // namespace
+
+TEST(RunCaseRestart, StopAtTheWallTimeLimitThenResumeWritesWhatAnUninterruptedRunWrites)
+{
+  const fs::path work = fresh_directory("restart_wall_time");
+  ASSERT_EQ(run_case(short_drum() + " --output whole", work).status, 0);
+
+  const Result stopped = run_case(short_drum() + " --output parts --max-wall-time 1", work);
+  ASSERT_EQ(stopped.status, 4) << stopped.output;
+  EXPECT_NE(stopped.output.find("go on with --resume"), std::string::npos);
+  const auto halfway = nlohmann::json::parse(read_file(work / "parts" / "summary.json"));
+  EXPECT_EQ(halfway["stages"]["dem"], "stopped at the wall-time limit");
+  EXPECT_LT(read_file(work / "parts" / "dem_statistics.csv").size(),
+            read_file(work / "whole" / "dem_statistics.csv").size());
+
+  const Result resumed = run_case(short_drum() + " --output parts --resume", work);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_EQ(read_file(work / "parts" / "dem_statistics.csv"),
+            read_file(work / "whole" / "dem_statistics.csv"));
+  const auto whole = nlohmann::json::parse(read_file(work / "whole" / "summary.json"));
+  const auto parts = nlohmann::json::parse(read_file(work / "parts" / "summary.json"));
+  EXPECT_TRUE(parts["dem"]["resumed"].get<bool>());
+  for (const std::string key : {"steps", "rotations", "settling", "energy_J", "contacts",
+                                "neighbor_list_builds", "largest_overlap_over_d_min"})
+    EXPECT_EQ(parts["dem"][key], whole["dem"][key]) << key;
+}
+
+TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
+{
+  const fs::path work = fresh_directory("restart_sigkill");
+  ASSERT_EQ(run_case(short_drum(0.3) + " --output whole", work).status, 0);
+
+  // Checkpoint at every output; kill the run with SIGKILL once one exists.
+  const std::string command = "(cd '" + work.string() + "' && exec '" RUN_CASE_EXECUTABLE "' " +
+                              short_drum(0.3) +
+                              " --output killed --set 'Output/Checkpoint interval=0' "
+                              "> /dev/null 2>&1) & echo $! > '" +
+                              (work / "pid").string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const fs::path checkpoint = work / "killed" / "checkpoint.h5";
+  for (int wait = 0; wait < 600 && !fs::exists(checkpoint); ++wait)
+    std::system("sleep 0.05");
+  ASSERT_TRUE(fs::exists(checkpoint));
+  std::system("sleep 0.5");
+  ASSERT_EQ(std::system(("kill -9 $(cat '" + (work / "pid").string() + "')").c_str()), 0)
+      << "the run ended before it was killed";
+  std::system("sleep 0.2");
+
+  const Result resumed = run_case(short_drum(0.3) + " --output killed --resume", work);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_EQ(read_file(work / "killed" / "dem_statistics.csv"),
+            read_file(work / "whole" / "dem_statistics.csv"));
+}
+
+TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)
+{
+  const fs::path work = fresh_directory("restart_refusals");
+  ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
+  expect_refused(
+      run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'", work),
+      {"cannot resume from", "other parameters"});
+  fs::resize_file(work / "run" / "checkpoint.h5",
+                  fs::file_size(work / "run" / "checkpoint.h5") / 2);
+  expect_refused(run_case(short_drum() + " --output run --resume", work),
+                 {"cannot resume from", "truncated"});
+  expect_refused(run_case(short_drum() + " --output empty --resume", work),
+                 {"no checkpoint", "nothing to resume"});
+}
