@@ -175,7 +175,7 @@ namespace dem
       }
     current_time += dt;
     ++n_steps;
-    boundary.angle += boundary.angular_velocity * dt;
+    boundary.set_angle(boundary.angle() + boundary.angular_velocity * dt);
 
     // Lists are not rebuilt from a state that has lost its numbers: the run
     // reports the blow-up at its next check.

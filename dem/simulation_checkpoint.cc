@@ -67,7 +67,7 @@ namespace dem
     file.write(g + "clock/time", std::vector<double>{current_time});
     file.write(g + "clock/step", std::vector<std::int64_t>{n_steps});
     file.write(g + "clock/neighbor_rebuilds", std::vector<std::int64_t>{n_rebuilds});
-    file.write(g + "drum/angle", std::vector<double>{boundary.angle});
+    file.write(g + "drum/angle", std::vector<double>{boundary.angle()});
     file.write(g + "drum/angular_velocity", std::vector<double>{boundary.angular_velocity});
 
     std::vector<std::int64_t> first, second, flags;
@@ -135,7 +135,7 @@ namespace dem
     current_time = read_values<double>(file, g + "clock/time", 1)[0];
     n_steps = read_values<std::int64_t>(file, g + "clock/step", 1)[0];
     n_rebuilds = read_values<std::int64_t>(file, g + "clock/neighbor_rebuilds", 1)[0];
-    boundary.angle = read_values<double>(file, g + "drum/angle", 1)[0];
+    boundary.set_angle(read_values<double>(file, g + "drum/angle", 1)[0]);
     boundary.angular_velocity = read_values<double>(file, g + "drum/angular_velocity", 1)[0];
 
     const auto first = read_values<std::int64_t>(file, g + "pairs/first");

@@ -19,7 +19,7 @@ namespace dem
 
   std::optional<WallContact> CylinderWall::contact(const Vector &x, double r, int wall) const
   {
-    const double from_axis = std::hypot(x.x(), x.z());
+    const double from_axis = std::sqrt(x.x() * x.x() + x.z() * x.z());
     if (from_axis + r <= radius || from_axis == 0)
       return std::nullopt;
     const Vector outward(x.x() / from_axis, 0, x.z() / from_axis);

@@ -106,7 +106,6 @@ namespace dem
     std::optional<CylinderWall> cylinder;
     std::optional<TriangleMesh> mesh;
     double angular_velocity = 0; ///< Omega [rad/s], positive about +y
-    double angle = 0;            ///< the drum's angle [rad]: lab = R_y(angle) drum
 
     /// A particle whose centre is farther than this from the axis, or farther
     /// than containment_half_length from the middle along y, or behind a
@@ -119,8 +118,17 @@ namespace dem
       for (const auto &plane : planes)
         if ((x - plane.point).dot(plane.normal) < 0)
           return false;
-      return std::hypot(x.x(), x.z()) < containment_radius &&
+      return x.x() * x.x() + x.z() * x.z() < containment_radius * containment_radius &&
              std::abs(x.y()) < containment_half_length;
+    }
+
+    /// The drum's angle [rad]: lab = R_y(angle) drum.
+    double angle() const { return drum_angle; }
+    void set_angle(double angle)
+    {
+      drum_angle = angle;
+      cosine = std::cos(angle);
+      sine = std::sin(angle);
     }
 
     int cylinder_index() const { return static_cast<int>(planes.size()); }
@@ -130,8 +138,14 @@ namespace dem
     {
       return {angular_velocity * p.z(), 0.0, -angular_velocity * p.x()};
     }
-    Vector to_drum_frame(const Vector &x) const { return rotate(x, -angle); }
-    Vector to_lab_frame(const Vector &x) const { return rotate(x, angle); }
+    Vector to_drum_frame(const Vector &x) const
+    {
+      return {cosine * x.x() - sine * x.z(), x.y(), sine * x.x() + cosine * x.z()};
+    }
+    Vector to_lab_frame(const Vector &x) const
+    {
+      return {cosine * x.x() + sine * x.z(), x.y(), -sine * x.x() + cosine * x.z()};
+    }
 
     static Vector rotate(const Vector &x, double angle)
     {
@@ -139,6 +153,13 @@ namespace dem
       const double s = std::sin(angle);
       return {c * x.x() + s * x.z(), x.y(), -s * x.x() + c * x.z()};
     }
+
+  private:
+    // The angle with its cosine and sine, which every particle's turn into
+    // the drum frame needs, once per step rather than once per particle.
+    double drum_angle = 0;
+    double cosine = 1;
+    double sine = 0;
   };
 
   template <typename Visit>

@@ -40,7 +40,7 @@ namespace
   {
     ASSERT_EQ(a.step_count(), b.step_count());
     EXPECT_EQ(a.time(), b.time());
-    EXPECT_EQ(a.walls().angle, b.walls().angle);
+    EXPECT_EQ(a.walls().angle(), b.walls().angle());
     EXPECT_EQ(a.n_neighbor_rebuilds(), b.n_neighbor_rebuilds());
     const auto &p = a.particles(), &q = b.particles();
     for (std::size_t i = 0; i < p.size(); ++i)
