@@ -19,3 +19,8 @@ target_link_libraries(dem
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX MPI::MPI_C ${HDF5_C_LIBRARIES})
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dem PUBLIC ${HDF5_C_DEFINITIONS})
+# No fused multiply-adds chosen by the optimiser: with them the rounding of a
+# contact force depends on how the compiler inlined the loop around it, so a
+# change of code layout (or of the thread count's schedule) would change the
+# bits of a run.
+target_compile_options(dem PRIVATE -ffp-contract=off)

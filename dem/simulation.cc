@@ -1,6 +1,7 @@
 #include <dem/simulation.h>
 
 #include <cmath>
+#include <omp.h>
 #include <sstream>
 
 namespace dem
@@ -35,6 +36,40 @@ namespace dem
     {
       const double approach = -normal_velocity * dt;
       return new_contact && approach > 0 ? std::min(overlap / approach, 1.0) + 0.5 : 1.0;
+    }
+
+    /// Calls @p body(i) for every i < n, on the OpenMP threads when
+    /// @p threaded. Entering a parallel region costs tens of microseconds
+    /// here, even on one thread: more than a step of a few particles.
+    template <typename Body>
+    void for_each_index(bool threaded, std::size_t n, Body &&body)
+    {
+      if (!threaded)
+        {
+          for (std::size_t i = 0; i < n; ++i)
+            body(i);
+          return;
+        }
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < n; ++i)
+        body(i);
+    }
+
+    /// The sum of @p body(i) over i < n: a count, the same whatever the threads.
+    template <typename Body>
+    std::size_t sum_over_indices(bool threaded, std::size_t n, Body &&body)
+    {
+      std::size_t sum = 0;
+      if (!threaded)
+        {
+          for (std::size_t i = 0; i < n; ++i)
+            sum += body(i);
+          return sum;
+        }
+#pragma omp parallel for schedule(static) reduction(+ : sum)
+      for (std::size_t i = 0; i < n; ++i)
+        sum += body(i);
+      return sum;
     }
 
     struct ContactForces
@@ -123,6 +158,8 @@ namespace dem
       , skin(settings.skin)
       , lost(set.size(), 0)
       , wall_slot(set.size() * wall_slots)
+      , wall_state(set.size() * wall_slots)
+      , wall_contact_count(set.size(), 0)
   {
     rebuild_neighbors();
     for (std::size_t i = 0; i < set.size(); ++i)
@@ -167,12 +204,11 @@ namespace dem
     const double half_dt = 0.5 * dt;
 
     // v_{n+1/2} = v_n + dt/2 a_n, x_{n+1} = x_n + dt v_{n+1/2}
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        set.velocity[i] += half_dt * set.inverse_mass[i] * set.force[i];
-        set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * set.torque[i];
-        set.position[i] += dt * set.velocity[i];
-      }
+    for_each_index(threaded(), n, [&](std::size_t i) {
+      set.velocity[i] += half_dt * set.inverse_mass[i] * set.force[i];
+      set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * set.torque[i];
+      set.position[i] += dt * set.velocity[i];
+    });
     current_time += dt;
     ++n_steps;
     boundary.set_angle(boundary.angle() + boundary.angular_velocity * dt);
@@ -185,138 +221,198 @@ namespace dem
     // Velocities predicted to t_{n+1} for the velocity-dependent forces.
     predicted_velocity.resize(n);
     predicted_angular_velocity.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        predicted_velocity[i] = set.velocity[i] + half_dt * set.inverse_mass[i] * set.force[i];
-        predicted_angular_velocity[i] =
-            set.angular_velocity[i] + half_dt * set.inverse_inertia[i] * set.torque[i];
-      }
+    for_each_index(threaded(), n, [&](std::size_t i) {
+      predicted_velocity[i] = set.velocity[i] + half_dt * set.inverse_mass[i] * set.force[i];
+      predicted_angular_velocity[i] =
+          set.angular_velocity[i] + half_dt * set.inverse_inertia[i] * set.torque[i];
+    });
 
     compute_forces<integration_, damping>();
 
     // v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        set.velocity[i] += half_dt * set.inverse_mass[i] * set.force[i];
-        set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * set.torque[i];
-      }
+    for_each_index(threaded(), n, [&](std::size_t i) {
+      set.velocity[i] += half_dt * set.inverse_mass[i] * set.force[i];
+      set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * set.torque[i];
+    });
 
     if constexpr (integration_ == DashpotIntegration::implicit_update)
       apply_dashpot_impulses<damping>();
     count_sliding();
 
-    for (std::size_t i = 0; i < n; ++i)
-      count_lost(i);
+    // Particles are counted every step; the rare one outside is logged in
+    // index order, whatever the threads.
+    const std::size_t n_outside = sum_over_indices(threaded(), n, [&](std::size_t i) {
+      return std::size_t(!lost[i] && !boundary.contains(set.position[i]));
+    });
+    if (n_outside > 0)
+      for (std::size_t i = 0; i < n; ++i)
+        count_lost(i);
   }
 
   template <DashpotIntegration integration_, DampingModel damping>
   void Simulation::compute_forces()
   {
     const std::size_t n = set.size();
-    for (std::size_t i = 0; i < n; ++i)
+    const std::size_t n_pairs = pairs.size();
+    pair_force.resize(n_pairs);
+    pair_torque.resize(n_pairs);
+    std::size_t n_touching_pairs = 0;
+    std::size_t n_touching_walls = 0;
+    // The largest overlap and its particle; ties go to the smaller index, so
+    // that the result does not depend on the threads.
+    struct Largest
+    {
+      double overlap = 0;
+      std::int64_t particle = -1;
+      void take(double candidate, std::int64_t i)
       {
-        set.force[i] = set.mass[i] * gravity;
-        set.torque[i].setZero();
+        if (candidate > overlap || (candidate == overlap && candidate > 0 && i < particle))
+          {
+            overlap = candidate;
+            particle = i;
+          }
       }
-    statistics = ContactStatistics{};
-    auto record = [&](const ContactState &state, std::size_t particle) {
-      if (state.overlap > statistics.largest_overlap)
-        {
-          statistics.largest_overlap = state.overlap;
-          statistics.largest_overlap_particle = static_cast<std::int64_t>(particle);
-        }
     };
+    Largest largest;
 
-    for (std::size_t c = 0; c < pairs.size(); ++c)
-      {
-        const std::uint32_t i = pairs[c].first;
-        const std::uint32_t j = pairs[c].second;
-        ContactState &state = pair_state[c];
-        const Vector offset = set.position[i] - set.position[j];
-        const double reach = set.radius[i] + set.radius[j];
-        const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
-        if (offset.squaredNorm() >= reach * reach || inverse_mass == 0)
-          {
-            state.touching = false;
-            pair_history[c].setZero();
-            continue;
-          }
-        const double distance = offset.norm();
-        const Vector normal = offset / distance;
-        const double overlap = reach - distance;
-        const double lever_i = set.radius[i] - 0.5 * overlap;
-        const double lever_j = set.radius[j] - 0.5 * overlap;
-        const Vector velocity =
-            predicted_velocity[i] - predicted_velocity[j] -
-            (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
-                .cross(normal);
-        const double normal_mass = 1.0 / inverse_mass;
-        const bool new_contact = !state.touching;
-        const ContactForces forces = contact_forces<integration_>(
-            law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
-            new_contact, normal, overlap, velocity, pair_history[c]);
+    // Run by every thread of the team, or alone (see for_each_index); the
+    // counts and the largest overlap are combined once per thread.
+    auto work = [&] {
+      Largest local;
+      std::size_t local_pairs = 0;
+      std::size_t local_walls = 0;
+#pragma omp for schedule(static)
+      for (std::size_t c = 0; c < n_pairs; ++c)
+        {
+          const std::uint32_t i = pairs[c].first;
+          const std::uint32_t j = pairs[c].second;
+          ContactState &state = pair_state[c];
+          const Vector offset = set.position[i] - set.position[j];
+          const double reach = set.radius[i] + set.radius[j];
+          const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
+          if (offset.squaredNorm() >= reach * reach || inverse_mass == 0)
+            {
+              state.touching = false;
+              pair_history[c].setZero();
+              pair_force[c].setZero();
+              pair_torque[c].setZero();
+              continue;
+            }
+          const double distance = offset.norm();
+          const Vector normal = offset / distance;
+          const double overlap = reach - distance;
+          const double lever_i = set.radius[i] - 0.5 * overlap;
+          const double lever_j = set.radius[j] - 0.5 * overlap;
+          const Vector velocity =
+              predicted_velocity[i] - predicted_velocity[j] -
+              (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
+                  .cross(normal);
+          const double normal_mass = 1.0 / inverse_mass;
+          const bool new_contact = !state.touching;
+          const ContactForces forces = contact_forces<integration_>(
+              law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
+              new_contact, normal, overlap, velocity, pair_history[c]);
+          pair_force[c] = forces.normal * normal + forces.tangential;
+          pair_torque[c] = -normal.cross(forces.tangential);
+          state = {normal, forces.tangential, forces.normal, overlap, lever_i, lever_j,
+                   true,   forces.sliding,    new_contact};
+          ++local_pairs;
+          local.take(overlap, i);
+        }
 
-        const Vector force = forces.normal * normal + forces.tangential;
-        const Vector torque = -normal.cross(forces.tangential);
-        set.force[i] += force;
-        set.force[j] -= force;
-        set.torque[i] += lever_i * torque;
-        set.torque[j] += lever_j * torque;
-        state = {normal, forces.tangential, forces.normal, overlap, lever_i, lever_j,
-                 true,   forces.sliding,    new_contact};
-        ++statistics.n_particle_contacts;
-        record(state, i);
-      }
-
-    wall_contacts.clear();
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        collect_wall_contacts(i, wall_contact_scratch);
-        WallSlot *slots = &wall_slot[i * std::size_t(wall_slots)];
-        WallSlot matched[wall_slots];
-        int n_matched = 0;
-        for (const WallContact &contact : wall_contact_scratch)
-          {
-            if (n_matched == wall_slots || set.inverse_mass[i] == 0)
-              break;
-            // The same wall, a normal within about 25 degrees: the same
-            // contact, which keeps its history as it slides across facets.
-            WallSlot slot{contact.wall, contact.normal, Vector::Zero()};
-            bool new_contact = true;
-            for (int s = 0; s < wall_slots; ++s)
-              if (slots[s].wall == contact.wall && slots[s].normal.dot(contact.normal) > 0.9)
+        // Per particle: gravity, its pairs in pair order, then its walls.
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i)
+        {
+          Vector force = set.mass[i] * gravity;
+          Vector torque = Vector::Zero();
+          for (auto k = pairs_of_particle_start[i]; k < pairs_of_particle_start[i + 1]; ++k)
+            {
+              const std::uint32_t entry = pairs_of_particle[k];
+              const std::uint32_t c = entry >> 1;
+              if (entry & 1)
                 {
-                  slot.history = slots[s].history;
-                  slots[s].wall = -1;
-                  new_contact = false;
-                  break;
+                  force -= pair_force[c];
+                  torque += pair_state[c].lever_second * pair_torque[c];
                 }
+              else
+                {
+                  force += pair_force[c];
+                  torque += pair_state[c].lever_first * pair_torque[c];
+                }
+            }
 
-            const double lever = set.radius[i] - 0.5 * contact.overlap;
-            // Both velocities at the particle's contact point, so that a bed
-            // turning with the drum does not slip on its wall.
-            const Vector velocity = predicted_velocity[i] -
-                                    lever * predicted_angular_velocity[i].cross(contact.normal) -
-                                    boundary.velocity_at(set.position[i] - lever * contact.normal);
-            const double normal_mass = set.mass[i];
-            const ContactForces forces = contact_forces<integration_>(
-                law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
-                new_contact, contact.normal, contact.overlap, velocity, slot.history);
+          constexpr int capacity = 40;
+          WallContact contacts[capacity];
+          const int n_contacts = collect_wall_contacts(i, contacts, capacity);
+          WallSlot *slots = &wall_slot[i * std::size_t(wall_slots)];
+          WallSlot matched[wall_slots];
+          int n_matched = 0;
+          for (int k = 0; k < n_contacts && n_matched < wall_slots && set.inverse_mass[i] != 0; ++k)
+            {
+              const WallContact &contact = contacts[k];
+              // The same wall, a normal within about 25 degrees: the same
+              // contact, which keeps its history as it slides across facets.
+              WallSlot slot{contact.wall, contact.normal, Vector::Zero()};
+              bool new_contact = true;
+              for (int s = 0; s < wall_slots; ++s)
+                if (slots[s].wall == contact.wall && slots[s].normal.dot(contact.normal) > 0.9)
+                  {
+                    slot.history = slots[s].history;
+                    slots[s].wall = -1;
+                    new_contact = false;
+                    break;
+                  }
 
-            set.force[i] += forces.normal * contact.normal + forces.tangential;
-            set.torque[i] -= lever * contact.normal.cross(forces.tangential);
-            matched[n_matched] = slot;
-            const ContactState state{
-                contact.normal, forces.tangential, forces.normal, contact.overlap, lever, 0.0,
-                true,           forces.sliding,    new_contact};
-            wall_contacts.push_back({static_cast<std::uint32_t>(i), n_matched, state});
-            ++n_matched;
-            ++statistics.n_wall_contacts;
-            record(state, i);
-          }
-        for (int s = 0; s < wall_slots; ++s)
-          slots[s] = s < n_matched ? matched[s] : WallSlot{};
+              const double lever = set.radius[i] - 0.5 * contact.overlap;
+              // Both velocities at the particle's contact point, so that a bed
+              // turning with the drum does not slip on its wall.
+              const Vector velocity =
+                  predicted_velocity[i] -
+                  lever * predicted_angular_velocity[i].cross(contact.normal) -
+                  boundary.velocity_at(set.position[i] - lever * contact.normal);
+              const double normal_mass = set.mass[i];
+              const ContactForces forces = contact_forces<integration_>(
+                  law, dt, law.normal_damping_of(normal_mass),
+                  law.tangential_damping_of(normal_mass), new_contact, contact.normal,
+                  contact.overlap, velocity, slot.history);
+
+              force += forces.normal * contact.normal + forces.tangential;
+              torque -= lever * contact.normal.cross(forces.tangential);
+              matched[n_matched] = slot;
+              wall_state[i * std::size_t(wall_slots) + n_matched] = {
+                  contact.normal, forces.tangential, forces.normal, contact.overlap, lever, 0.0,
+                  true,           forces.sliding,    new_contact};
+              ++n_matched;
+              local.take(contact.overlap, static_cast<std::int64_t>(i));
+            }
+          for (int s = 0; s < wall_slots; ++s)
+            slots[s] = s < n_matched ? matched[s] : WallSlot{};
+          wall_contact_count[i] = static_cast<unsigned char>(n_matched);
+          local_walls += n_matched;
+          set.force[i] = force;
+          set.torque[i] = torque;
+        }
+#pragma omp critical
+      {
+        largest.take(local.overlap, local.particle);
+        n_touching_pairs += local_pairs;
+        n_touching_walls += local_walls;
       }
+    };
+    if (threaded())
+      {
+#pragma omp parallel
+        work();
+      }
+    else
+      work();
+
+    statistics = ContactStatistics{};
+    statistics.n_particle_contacts = n_touching_pairs;
+    statistics.n_wall_contacts = n_touching_walls;
+    statistics.largest_overlap = largest.overlap;
+    statistics.largest_overlap_particle = largest.particle;
   }
 
   template <DampingModel damping>
@@ -353,50 +449,56 @@ namespace dem
         set.angular_velocity[j] += state.lever_second * set.inverse_inertia[j] * angular;
       }
 
-    for (WallContactState &contact : wall_contacts)
-      {
-        const std::uint32_t i = contact.particle;
-        ContactState &state = contact.state;
-        const Vector velocity =
-            set.velocity[i] - state.lever_first * set.angular_velocity[i].cross(state.normal) -
-            boundary.velocity_at(set.position[i] - state.lever_first * state.normal);
-        const double normal_mass = set.mass[i];
-        const double tangential_mass =
-            1.0 /
-            (set.inverse_mass[i] + state.lever_first * state.lever_first * set.inverse_inertia[i]);
-        Vector &history = wall_slot[i * std::size_t(wall_slots) + contact.slot].history;
-        const Vector impulse = dashpot_impulse(
-            law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
-            normal_mass, tangential_mass, state.new_contact, state.normal, state.overlap,
-            state.normal_spring_force, state.tangential_spring_force, velocity, history,
-            state.sliding);
-        set.velocity[i] += set.inverse_mass[i] * impulse;
-        set.angular_velocity[i] -=
-            state.lever_first * set.inverse_inertia[i] * state.normal.cross(impulse);
-      }
+    for (std::size_t i = 0; i < set.size(); ++i)
+      for (int k = 0; k < wall_contact_count[i]; ++k)
+        {
+          ContactState &state = wall_state[i * std::size_t(wall_slots) + k];
+          const Vector velocity =
+              set.velocity[i] - state.lever_first * set.angular_velocity[i].cross(state.normal) -
+              boundary.velocity_at(set.position[i] - state.lever_first * state.normal);
+          const double normal_mass = set.mass[i];
+          const double tangential_mass =
+              1.0 / (set.inverse_mass[i] +
+                     state.lever_first * state.lever_first * set.inverse_inertia[i]);
+          Vector &history = wall_slot[i * std::size_t(wall_slots) + k].history;
+          const Vector impulse = dashpot_impulse(
+              law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
+              normal_mass, tangential_mass, state.new_contact, state.normal, state.overlap,
+              state.normal_spring_force, state.tangential_spring_force, velocity, history,
+              state.sliding);
+          set.velocity[i] += set.inverse_mass[i] * impulse;
+          set.angular_velocity[i] -=
+              state.lever_first * set.inverse_inertia[i] * state.normal.cross(impulse);
+        }
   }
 
   void Simulation::count_sliding()
   {
     // After the dashpot impulses, which can bring a contact to the cap too.
-    statistics.n_sliding = 0;
-    for (std::size_t c = 0; c < pairs.size(); ++c)
-      statistics.n_sliding += pair_state[c].touching && pair_state[c].sliding;
-    for (const auto &contact : wall_contacts)
-      statistics.n_sliding += contact.state.sliding;
+    std::size_t n_sliding = sum_over_indices(threaded(), pairs.size(), [&](std::size_t c) {
+      return std::size_t(pair_state[c].touching && pair_state[c].sliding);
+    });
+    for (std::size_t i = 0; i < set.size(); ++i)
+      for (int k = 0; k < wall_contact_count[i]; ++k)
+        n_sliding += wall_state[i * std::size_t(wall_slots) + k].sliding;
+    statistics.n_sliding = n_sliding;
   }
 
-  void Simulation::collect_wall_contacts(std::size_t i, std::vector<WallContact> &contacts) const
+  int Simulation::collect_wall_contacts(std::size_t i, WallContact *contacts, int capacity) const
   {
-    contacts.clear();
+    int n = 0;
+    auto add = [&](const WallContact &contact) {
+      if (n < capacity)
+        contacts[n++] = contact;
+    };
     const Vector &x = set.position[i];
     const double r = set.radius[i];
     for (std::size_t p = 0; p < boundary.planes.size(); ++p)
       if (auto contact = boundary.planes[p].contact(x, r, static_cast<int>(p)))
-        contacts.push_back(*contact);
+        add(*contact);
     if (boundary.cylinder)
       if (auto contact = boundary.cylinder->contact(x, r, boundary.cylinder_index()))
-        contacts.push_back(*contact);
+        add(*contact);
     if (boundary.mesh)
       {
         const std::uint32_t begin = mesh_candidate_start[i];
@@ -404,10 +506,11 @@ namespace dem
         boundary.mesh->for_each_contact(
             boundary.to_drum_frame(x), r, mesh_candidates.data() + begin, n_candidates,
             [&](const Vector &point, const Vector &normal, double overlap) {
-              contacts.push_back({boundary.to_lab_frame(normal), overlap,
-                                  boundary.to_lab_frame(point), boundary.mesh_index()});
+              add({boundary.to_lab_frame(normal), overlap, boundary.to_lab_frame(point),
+                   boundary.mesh_index()});
             });
       }
+    return n;
   }
 
   void Simulation::count_lost(std::size_t i)
@@ -422,16 +525,12 @@ namespace dem
   bool Simulation::displacement_exceeds_half_skin() const
   {
     const double limit = 0.25 * skin * skin;
-    for (std::size_t i = 0; i < set.size(); ++i)
-      {
-        if ((set.position[i] - position_at_rebuild[i]).squaredNorm() > limit)
-          return true;
-        if (boundary.mesh &&
-            (boundary.to_drum_frame(set.position[i]) - drum_position_at_rebuild[i]).squaredNorm() >
-                limit)
-          return true;
-      }
-    return false;
+    return sum_over_indices(threaded(), set.size(), [&](std::size_t i) {
+             return std::size_t((set.position[i] - position_at_rebuild[i]).squaredNorm() > limit ||
+                                (boundary.mesh && (boundary.to_drum_frame(set.position[i]) -
+                                                   drum_position_at_rebuild[i])
+                                                          .squaredNorm() > limit));
+           }) > 0;
   }
 
   void Simulation::rebuild_neighbors()
@@ -454,22 +553,59 @@ namespace dem
     pairs = std::move(found);
     pair_history = std::move(history);
     pair_state = std::move(state);
+    index_pairs_by_particle();
 
     position_at_rebuild = set.position;
     if (boundary.mesh)
       {
-        drum_position_at_rebuild.resize(set.size());
-        mesh_candidate_start.assign(1, 0);
+        // Each thread collects the candidates of a contiguous block of
+        // particles; the blocks are joined in particle order.
+        const std::size_t n = set.size();
+        drum_position_at_rebuild.resize(n);
+        std::vector<std::uint32_t> count(n);
+        std::vector<std::vector<int>> found_by_thread(omp_get_max_threads());
+#pragma omp parallel if (threaded())
+        {
+          std::vector<int> &found = found_by_thread[omp_get_thread_num()];
+          found.clear();
+#pragma omp for schedule(static)
+          for (std::size_t i = 0; i < n; ++i)
+            {
+              drum_position_at_rebuild[i] = boundary.to_drum_frame(set.position[i]);
+              const std::size_t before = found.size();
+              boundary.mesh->find_candidates(drum_position_at_rebuild[i], set.radius[i] + skin,
+                                             found);
+              count[i] = static_cast<std::uint32_t>(found.size() - before);
+            }
+        }
+        mesh_candidate_start.assign(n + 1, 0);
+        for (std::size_t i = 0; i < n; ++i)
+          mesh_candidate_start[i + 1] = mesh_candidate_start[i] + count[i];
         mesh_candidates.clear();
-        for (std::size_t i = 0; i < set.size(); ++i)
-          {
-            drum_position_at_rebuild[i] = boundary.to_drum_frame(set.position[i]);
-            boundary.mesh->find_candidates(drum_position_at_rebuild[i], set.radius[i] + skin,
-                                           mesh_candidates);
-            mesh_candidate_start.push_back(static_cast<std::uint32_t>(mesh_candidates.size()));
-          }
+        for (const auto &found : found_by_thread)
+          mesh_candidates.insert(mesh_candidates.end(), found.begin(), found.end());
       }
     ++n_rebuilds;
+  }
+
+  void Simulation::index_pairs_by_particle()
+  {
+    pairs_of_particle_start.assign(set.size() + 1, 0);
+    for (const auto &pair : pairs)
+      {
+        ++pairs_of_particle_start[pair.first + 1];
+        ++pairs_of_particle_start[pair.second + 1];
+      }
+    for (std::size_t i = 0; i < set.size(); ++i)
+      pairs_of_particle_start[i + 1] += pairs_of_particle_start[i];
+    pairs_of_particle.resize(2 * pairs.size());
+    std::vector<std::uint32_t> fill(pairs_of_particle_start.begin(),
+                                    pairs_of_particle_start.end() - 1);
+    for (std::uint32_t c = 0; c < pairs.size(); ++c)
+      {
+        pairs_of_particle[fill[pairs[c].first]++] = 2 * c;
+        pairs_of_particle[fill[pairs[c].second]++] = 2 * c + 1;
+      }
   }
 
   Energy Simulation::energy() const
@@ -491,9 +627,10 @@ namespace dem
     };
     for (std::size_t c = 0; c < pairs.size(); ++c)
       add_springs(pair_state[c], pair_history[c]);
-    for (const auto &contact : wall_contacts)
-      add_springs(contact.state,
-                  wall_slot[contact.particle * std::size_t(wall_slots) + contact.slot].history);
+    for (std::size_t i = 0; i < set.size(); ++i)
+      for (int k = 0; k < wall_contact_count[i]; ++k)
+        add_springs(wall_state[i * std::size_t(wall_slots) + k],
+                    wall_slot[i * std::size_t(wall_slots) + k].history);
     return energy;
   }
 

@@ -138,9 +138,14 @@ namespace dem
     template <DampingModel damping>
     void apply_dashpot_impulses();
 
+    /// Whether the particle loops run on OpenMP threads: below 1,000
+    /// particles a step is too short for a parallel region to pay.
+    bool threaded() const { return set.size() >= 1000; }
+
     void rebuild_neighbors();
     bool displacement_exceeds_half_skin() const;
-    void collect_wall_contacts(std::size_t i, std::vector<WallContact> &contacts) const;
+    /// The contacts of particle @p i with the walls, at most @p capacity.
+    int collect_wall_contacts(std::size_t i, WallContact *contacts, int capacity) const;
     void count_lost(std::size_t i);
     void count_sliding();
 
@@ -187,14 +192,20 @@ namespace dem
       Vector history = Vector::Zero();
     };
     std::vector<WallSlot> wall_slot;
-    struct WallContactState
-    {
-      std::uint32_t particle;
-      int slot;
-      ContactState state;
-    };
-    std::vector<WallContactState> wall_contacts;
-    std::vector<WallContact> wall_contact_scratch;
+    // The wall contacts of the last force evaluation: up to wall_slots per
+    // particle, in the slots' order.
+    std::vector<ContactState> wall_state;
+    std::vector<unsigned char> wall_contact_count;
+
+    // Per pair, the force on its first particle and the torque direction
+    // -n x f_t (times each lever on each particle), gathered per particle
+    // through pairs_of_particle in pair order: the sums come in the same
+    // order whatever the number of threads.
+    std::vector<Vector> pair_force;
+    std::vector<Vector> pair_torque;
+    std::vector<std::uint32_t> pairs_of_particle_start;
+    std::vector<std::uint32_t> pairs_of_particle; ///< 2 c + 1 if the particle is the pair's second
+    void index_pairs_by_particle();
 
     // Mesh triangles near each particle (CSR), and the positions at the last rebuild.
     std::vector<std::uint32_t> mesh_candidate_start;

@@ -153,6 +153,7 @@ namespace dem
         pair_state[c].touching = flags[c] & 1;
         pair_state[c].sliding = flags[c] & 2;
       }
+    index_pairs_by_particle();
 
     const auto slot_walls =
         read_values<std::int64_t>(file, g + "wall_slots/wall", wall_slot.size());

@@ -1,8 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# One OpenMP thread per test: ctest -j2 runs two at once on two cores, and
+# OpenMP threads that spin at barriers on shared cores slow each other 100-fold.
 set(DRUM_TEST_ENVIRONMENT
-  "OMP_NUM_THREADS=2;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
 # drum_add_test(NAME LABEL unit|physics|case SOURCES ... LIBRARIES ... [DEAL_II])
 # One GoogleTest executable; each of its tests becomes a CTest test with LABEL.

@@ -170,9 +170,11 @@ TEST(RunCase, MissingCaseUnknownPresetUnknownModeAndUnwritableOutput)
 TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
 {
   const fs::path work = fresh_directory("run");
+  // A short run: this test is about the files, not the physics.
   const Result result = run_case("'" + case_alpha5.string() +
                                      "' --mode dem --preset ci --set 'Drum/Froude number=0.3' "
-                                     "--output run --threads 1 --quiet",
+                                     "--set 'Drum/Maximum settling time=0.002' "
+                                     "--set 'Drum/Rotations=0.01' --output run --threads 1 --quiet",
                                  work);
   ASSERT_EQ(result.status, 0) << result.output;
 
