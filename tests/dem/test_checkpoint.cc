@@ -7,14 +7,16 @@
 
 #include <filesystem>
 
+#include <omp.h>
+
 namespace
 {
   /// A turning drum of 400 particles at alpha = 5 with the ci preset's
   /// contact law, the mesh wall, and the seed's implicit dashpots.
-  dem::Simulation turning_drum()
+  dem::Simulation turning_drum(std::int64_t n_particles = 400)
   {
     dem::SampleParameters sample;
-    sample.n_particles = 400;
+    sample.n_particles = n_particles;
     dem::DrumParameters drum;
     dem::SimulationParameters simulation;
     simulation.time_step = 4e-7;
@@ -95,4 +97,23 @@ TEST(Checkpoint, ACheckpointOfAnotherSceneIsRefused)
   }
   dem::Simulation drum = turning_drum();
   EXPECT_THROW(drum.read_checkpoint(dem::Hdf5Reader(file), "dem"), std::runtime_error);
+}
+
+TEST(Threads, OneAndTwoThreadsGiveTheSameBits)
+{
+  // 1,200 particles: enough for the particle loops to run on the threads.
+  // Forces are gathered per particle in pair order, so the sums do not
+  // depend on how the pairs are shared out.
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    dem::Simulation simulation = turning_drum(1200);
+    for (int s = 0; s < 5000; ++s) // 2 ms: falling, first contacts, the wall turning
+      simulation.step();
+    return simulation;
+  };
+  const dem::Simulation one = run(1);
+  const dem::Simulation two = run(2);
+  omp_set_num_threads(1);
+  ASSERT_GT(one.contact_statistics().n_particle_contacts, 0u);
+  expect_identical(one, two);
 }
