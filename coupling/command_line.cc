@@ -2,6 +2,8 @@
 
 #include <dem/input_error.h>
 
+#include <type_traits>
+
 namespace coupling
 {
   std::string usage()
@@ -56,38 +58,25 @@ other failure (a file system or library error).
       return arguments[++index];
     }
 
-    int parse_threads(const std::string &text)
+    /// @p text as a positive number (whole if @p T is), or an error naming
+    /// @p option and what it expects.
+    template <typename T>
+    T parse_positive(const std::string &text, const std::string &option,
+                     const std::string &expected)
     {
       std::size_t used = 0;
-      int threads = 0;
+      T value = 0;
       try
         {
-          threads = std::stoi(text, &used);
+          value = std::is_integral_v<T> ? T(std::stoi(text, &used)) : T(std::stod(text, &used));
         }
       catch (const std::exception &)
         {
           used = 0;
         }
-      if (used != text.size() || threads < 1)
-        throw dem::InputError("--threads " + text + ": expected a whole number of at least 1");
-      return threads;
-    }
-
-    double parse_seconds(const std::string &text)
-    {
-      std::size_t used = 0;
-      double seconds = 0;
-      try
-        {
-          seconds = std::stod(text, &used);
-        }
-      catch (const std::exception &)
-        {
-          used = 0;
-        }
-      if (used != text.size() || !(seconds > 0))
-        throw dem::InputError("--max-wall-time " + text + ": expected a number of seconds above 0");
-      return seconds;
+      if (used != text.size() || !(value > 0))
+        throw dem::InputError(option + " " + text + ": expected " + expected);
+      return value;
     }
   } // namespace
 
@@ -118,9 +107,11 @@ other failure (a file system or library error).
         else if (argument == "--output")
           line.output_directory = value_of(arguments, i);
         else if (argument == "--max-wall-time")
-          line.max_wall_time = parse_seconds(value_of(arguments, i));
+          line.max_wall_time = parse_positive<double>(value_of(arguments, i), argument,
+                                                      "a number of seconds above 0");
         else if (argument == "--threads")
-          line.threads = parse_threads(value_of(arguments, i));
+          line.threads =
+              parse_positive<int>(value_of(arguments, i), argument, "a whole number of at least 1");
         else if (!argument.empty() && argument[0] == '-')
           throw dem::InputError("unknown option " + argument + " (see run_case --help)");
         else if (line.case_directory.empty())
