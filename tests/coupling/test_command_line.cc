@@ -42,6 +42,8 @@ TEST(CommandLine, ContradictionsAndTyposAreRefused)
                                              {"c", "--from", "d"},
                                              {"c", "--threads", "0"},
                                              {"c", "--threads", "2x"},
+                                             {"c", "--max-wall-time", "0"},
+                                             {"c", "--max-wall-time", "1h"},
                                              {"c", "--presets", "quick"},
                                              {"c", "d"}})
     EXPECT_THROW(parse_command_line(arguments), dem::InputError)
