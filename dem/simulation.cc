@@ -10,7 +10,8 @@ namespace dem
   {
     /// Keeps a tangential displacement in the current tangent plane as the
     /// pair rolls: drop its normal part and restore its length.
-    Vector rotate_into_tangent_plane(const Vector &history, const Vector &normal)
+    [[gnu::always_inline]] inline Vector rotate_into_tangent_plane(const Vector &history,
+                                                                   const Vector &normal)
     {
       const double length_squared = history.squaredNorm();
       if (length_squared == 0)
@@ -32,44 +33,27 @@ namespace dem
     /// impulse has an O(dt) error that depends on where in the step the
     /// contact began: up to 15 % of the restitution at 50 steps per contact
     /// for the seed's smallest, overdamped pair (zeta = 2.6).
-    double onset_fraction(bool new_contact, double overlap, double normal_velocity, double dt)
+    [[gnu::always_inline]] inline double onset_fraction(bool new_contact, double overlap,
+                                                        double normal_velocity, double dt)
     {
       const double approach = -normal_velocity * dt;
       return new_contact && approach > 0 ? std::min(overlap / approach, 1.0) + 0.5 : 1.0;
     }
 
-    /// Calls @p body(i) for every i < n, on the OpenMP threads when
-    /// @p threaded. Entering a parallel region costs tens of microseconds
-    /// here, even on one thread: more than a step of a few particles.
-    template <typename Body>
-    void for_each_index(bool threaded, std::size_t n, Body &&body)
+    /// Runs @p work on every thread of an OpenMP team, whose loops share
+    /// their iterations through orphaned `omp for`, or alone when not
+    /// @p threaded: entering a parallel region costs tens of microseconds
+    /// here, even for a team of one, more than a step of a few particles.
+    template <typename Work>
+    void run_in_team(bool threaded, Work &&work)
     {
-      if (!threaded)
+      if (threaded)
         {
-          for (std::size_t i = 0; i < n; ++i)
-            body(i);
-          return;
+#pragma omp parallel
+          work();
         }
-#pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i)
-        body(i);
-    }
-
-    /// The sum of @p body(i) over i < n: a count, the same whatever the threads.
-    template <typename Body>
-    std::size_t sum_over_indices(bool threaded, std::size_t n, Body &&body)
-    {
-      std::size_t sum = 0;
-      if (!threaded)
-        {
-          for (std::size_t i = 0; i < n; ++i)
-            sum += body(i);
-          return sum;
-        }
-#pragma omp parallel for schedule(static) reduction(+ : sum)
-      for (std::size_t i = 0; i < n; ++i)
-        sum += body(i);
-      return sum;
+      else
+        work();
     }
 
     struct ContactForces
@@ -86,9 +70,10 @@ namespace dem
     /// dashpots - gamma_t u_t), capped at mu f_n; at the cap xi is reset to the
     /// sliding value -f_t / k_t.
     template <DashpotIntegration integration>
-    ContactForces contact_forces(const ContactLaw &law, double dt, double gamma_n, double gamma_t,
-                                 bool new_contact, const Vector &normal, double overlap,
-                                 const Vector &velocity, Vector &history)
+    [[gnu::always_inline]] inline ContactForces
+    contact_forces(const ContactLaw &law, double dt, double gamma_n, double gamma_t,
+                   bool new_contact, const Vector &normal, double overlap, const Vector &velocity,
+                   Vector &history)
     {
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
@@ -171,16 +156,15 @@ namespace dem
       {
       case DampingModel::absolute:
         integration == DashpotIntegration::explicit_update
-            ? compute_forces<DashpotIntegration::explicit_update, DampingModel::absolute>()
-            : compute_forces<DashpotIntegration::implicit_update, DampingModel::absolute>();
+            ? compute_forces<DashpotIntegration::explicit_update, DampingModel::absolute>(false)
+            : compute_forces<DashpotIntegration::implicit_update, DampingModel::absolute>(false);
         break;
       case DampingModel::restitution:
         integration == DashpotIntegration::explicit_update
-            ? compute_forces<DashpotIntegration::explicit_update, DampingModel::restitution>()
-            : compute_forces<DashpotIntegration::implicit_update, DampingModel::restitution>();
+            ? compute_forces<DashpotIntegration::explicit_update, DampingModel::restitution>(false)
+            : compute_forces<DashpotIntegration::implicit_update, DampingModel::restitution>(false);
         break;
       }
-    count_sliding();
   }
 
   void Simulation::step()
@@ -197,67 +181,78 @@ namespace dem
           : advance<DashpotIntegration::implicit_update, DampingModel::restitution>();
   }
 
+  inline bool Simulation::displacement_exceeds_half_skin(std::size_t i) const
+  {
+    const double limit = 0.25 * skin * skin;
+    return (set.position[i] - position_at_rebuild[i]).squaredNorm() > limit ||
+           (boundary.mesh &&
+            (boundary.to_drum_frame(set.position[i]) - drum_position_at_rebuild[i]).squaredNorm() >
+                limit);
+  }
+
   template <DashpotIntegration integration_, DampingModel damping>
   void Simulation::advance()
   {
     const std::size_t n = set.size();
     const double half_dt = 0.5 * dt;
-
-    // v_{n+1/2} = v_n + dt/2 a_n, x_{n+1} = x_n + dt v_{n+1/2}
-    for_each_index(threaded(), n, [&](std::size_t i) {
-      set.velocity[i] += half_dt * set.inverse_mass[i] * set.force[i];
-      set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * set.torque[i];
-      set.position[i] += dt * set.velocity[i];
-    });
     current_time += dt;
     ++n_steps;
     boundary.set_angle(boundary.angle() + boundary.angular_velocity * dt);
 
-    // Lists are not rebuilt from a state that has lost its numbers: the run
-    // reports the blow-up at its next check.
-    if (displacement_exceeds_half_skin() && non_finite_state().empty())
-      rebuild_neighbors();
-
-    // Velocities predicted to t_{n+1} for the velocity-dependent forces.
+    // One pass: v_{n+1/2} = v_n + dt/2 a_n, x_{n+1} = x_n + dt v_{n+1/2},
+    // the velocities predicted to t_{n+1} for the velocity-dependent forces,
+    // and the checks of the new positions.
     predicted_velocity.resize(n);
     predicted_angular_velocity.resize(n);
-    for_each_index(threaded(), n, [&](std::size_t i) {
-      predicted_velocity[i] = set.velocity[i] + half_dt * set.inverse_mass[i] * set.force[i];
-      predicted_angular_velocity[i] =
-          set.angular_velocity[i] + half_dt * set.inverse_inertia[i] * set.torque[i];
+    std::size_t n_moved_far = 0;
+    std::size_t n_outside = 0;
+    run_in_team(threaded(), [&] {
+      std::size_t local_moved_far = 0;
+      std::size_t local_outside = 0;
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i)
+        {
+          const Vector acceleration = set.inverse_mass[i] * set.force[i];
+          const Vector angular_acceleration = set.inverse_inertia[i] * set.torque[i];
+          set.velocity[i] += half_dt * acceleration;
+          set.angular_velocity[i] += half_dt * angular_acceleration;
+          set.position[i] += dt * set.velocity[i];
+          predicted_velocity[i] = set.velocity[i] + half_dt * acceleration;
+          predicted_angular_velocity[i] = set.angular_velocity[i] + half_dt * angular_acceleration;
+          local_moved_far += displacement_exceeds_half_skin(i);
+          local_outside += !lost[i] && !boundary.contains(set.position[i]);
+        }
+#pragma omp atomic
+      n_moved_far += local_moved_far;
+#pragma omp atomic
+      n_outside += local_outside;
     });
 
-    compute_forces<integration_, damping>();
+    // Lists are not rebuilt from a state that has lost its numbers: the run
+    // reports the blow-up at its next check.
+    if (n_moved_far > 0 && non_finite_state().empty())
+      rebuild_neighbors();
 
-    // v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}
-    for_each_index(threaded(), n, [&](std::size_t i) {
-      set.velocity[i] += half_dt * set.inverse_mass[i] * set.force[i];
-      set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * set.torque[i];
-    });
-
+    compute_forces<integration_, damping>(true);
     if constexpr (integration_ == DashpotIntegration::implicit_update)
       apply_dashpot_impulses<damping>();
-    count_sliding();
 
-    // Particles are counted every step; the rare one outside is logged in
-    // index order, whatever the threads.
-    const std::size_t n_outside = sum_over_indices(threaded(), n, [&](std::size_t i) {
-      return std::size_t(!lost[i] && !boundary.contains(set.position[i]));
-    });
+    // The rare particle outside is logged in index order, whatever the threads.
     if (n_outside > 0)
       for (std::size_t i = 0; i < n; ++i)
         count_lost(i);
   }
 
   template <DashpotIntegration integration_, DampingModel damping>
-  void Simulation::compute_forces()
+  void Simulation::compute_forces(bool finish_step)
   {
     const std::size_t n = set.size();
     const std::size_t n_pairs = pairs.size();
-    pair_force.resize(n_pairs);
-    pair_torque.resize(n_pairs);
+    const double half_dt = 0.5 * dt;
+    pair_load.resize(n_pairs);
     std::size_t n_touching_pairs = 0;
     std::size_t n_touching_walls = 0;
+    std::size_t n_sliding = 0;
     // The largest overlap and its particle; ties go to the smaller index, so
     // that the result does not depend on the threads.
     struct Largest
@@ -275,27 +270,27 @@ namespace dem
     };
     Largest largest;
 
-    // Run by every thread of the team, or alone (see for_each_index); the
-    // counts and the largest overlap are combined once per thread.
-    auto work = [&] {
+    run_in_team(threaded(), [&] {
       Largest local;
       std::size_t local_pairs = 0;
       std::size_t local_walls = 0;
+      std::size_t local_sliding = 0;
 #pragma omp for schedule(static)
       for (std::size_t c = 0; c < n_pairs; ++c)
         {
           const std::uint32_t i = pairs[c].first;
           const std::uint32_t j = pairs[c].second;
-          ContactState &state = pair_state[c];
           const Vector offset = set.position[i] - set.position[j];
           const double reach = set.radius[i] + set.radius[j];
           const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
           if (offset.squaredNorm() >= reach * reach || inverse_mass == 0)
             {
-              state.touching = false;
-              pair_history[c].setZero();
-              pair_force[c].setZero();
-              pair_torque[c].setZero();
+              // Most pairs within the skin do not touch: leave them unwritten.
+              if (pair_flags[c] != 0)
+                {
+                  pair_flags[c] = 0;
+                  pair_history[c].setZero();
+                }
               continue;
             }
           const double distance = offset.norm();
@@ -308,15 +303,16 @@ namespace dem
               (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
                   .cross(normal);
           const double normal_mass = 1.0 / inverse_mass;
-          const bool new_contact = !state.touching;
+          const bool new_contact = !(pair_flags[c] & touching_flag);
           const ContactForces forces = contact_forces<integration_>(
               law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
               new_contact, normal, overlap, velocity, pair_history[c]);
-          pair_force[c] = forces.normal * normal + forces.tangential;
-          pair_torque[c] = -normal.cross(forces.tangential);
-          state = {normal, forces.tangential, forces.normal, overlap, lever_i, lever_j,
-                   true,   forces.sliding,    new_contact};
+          pair_load[c] = {forces.normal * normal + forces.tangential,
+                          -normal.cross(forces.tangential), lever_i, lever_j};
+          pair_flags[c] = touching_flag | (forces.sliding ? sliding_flag : 0) |
+                          (new_contact ? new_contact_flag : 0);
           ++local_pairs;
+          local_sliding += forces.sliding;
           local.take(overlap, i);
         }
 
@@ -330,15 +326,18 @@ namespace dem
             {
               const std::uint32_t entry = pairs_of_particle[k];
               const std::uint32_t c = entry >> 1;
+              if (!(pair_flags[c] & touching_flag))
+                continue;
+              const PairLoad &load = pair_load[c];
               if (entry & 1)
                 {
-                  force -= pair_force[c];
-                  torque += pair_state[c].lever_second * pair_torque[c];
+                  force -= load.force;
+                  torque += load.lever_second * load.torque_direction;
                 }
               else
                 {
-                  force += pair_force[c];
-                  torque += pair_state[c].lever_first * pair_torque[c];
+                  force += load.force;
+                  torque += load.lever_first * load.torque_direction;
                 }
             }
 
@@ -381,9 +380,10 @@ namespace dem
               torque -= lever * contact.normal.cross(forces.tangential);
               matched[n_matched] = slot;
               wall_state[i * std::size_t(wall_slots) + n_matched] = {
-                  contact.normal, forces.tangential, forces.normal, contact.overlap, lever, 0.0,
-                  true,           forces.sliding,    new_contact};
+                  contact.normal, forces.tangential, forces.normal, contact.overlap,
+                  lever,          forces.sliding,    new_contact};
               ++n_matched;
+              local_sliding += forces.sliding;
               local.take(contact.overlap, static_cast<std::int64_t>(i));
             }
           for (int s = 0; s < wall_slots; ++s)
@@ -392,25 +392,26 @@ namespace dem
           local_walls += n_matched;
           set.force[i] = force;
           set.torque[i] = torque;
+          // v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}
+          if (finish_step)
+            {
+              set.velocity[i] += half_dt * set.inverse_mass[i] * force;
+              set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * torque;
+            }
         }
 #pragma omp critical
       {
         largest.take(local.overlap, local.particle);
         n_touching_pairs += local_pairs;
         n_touching_walls += local_walls;
+        n_sliding += local_sliding;
       }
-    };
-    if (threaded())
-      {
-#pragma omp parallel
-        work();
-      }
-    else
-      work();
+    });
 
     statistics = ContactStatistics{};
     statistics.n_particle_contacts = n_touching_pairs;
     statistics.n_wall_contacts = n_touching_walls;
+    statistics.n_sliding = n_sliding;
     statistics.largest_overlap = largest.overlap;
     statistics.largest_overlap_particle = largest.particle;
   }
@@ -419,34 +420,50 @@ namespace dem
   void Simulation::apply_dashpot_impulses()
   {
     // Contact after contact (Gauss-Seidel order: pairs, then walls), each
-    // impulse acting on the velocities the previous ones left.
+    // impulse acting on the velocities the previous ones left. A contact
+    // brought to the Coulomb cap here joins the sliding count.
+    auto apply = [&](const Vector &normal, double overlap, double normal_mass,
+                     double tangential_mass, bool new_contact, const Vector &velocity,
+                     Vector &history, bool &sliding) {
+      const bool was_sliding = sliding;
+      const Vector impulse =
+          dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
+                          law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
+                          new_contact, normal, overlap, law.normal_stiffness * overlap,
+                          -law.tangential_stiffness * history, velocity, history, sliding);
+      statistics.n_sliding += sliding && !was_sliding;
+      return impulse;
+    };
     for (std::size_t c = 0; c < pairs.size(); ++c)
       {
-        ContactState &state = pair_state[c];
-        if (!state.touching)
+        if (!(pair_flags[c] & touching_flag))
           continue;
         const std::uint32_t i = pairs[c].first;
         const std::uint32_t j = pairs[c].second;
-        const Vector &normal = state.normal;
+        const PairLoad &load = pair_load[c];
+        const Vector offset = set.position[i] - set.position[j];
+        const double distance = offset.norm();
+        const Vector normal = offset / distance;
+        const double overlap = set.radius[i] + set.radius[j] - distance;
         const Vector velocity = set.velocity[i] - set.velocity[j] -
-                                (state.lever_first * set.angular_velocity[i] +
-                                 state.lever_second * set.angular_velocity[j])
+                                (load.lever_first * set.angular_velocity[i] +
+                                 load.lever_second * set.angular_velocity[j])
                                     .cross(normal);
         const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
-        const double normal_mass = 1.0 / inverse_mass;
         const double tangential_mass =
-            1.0 / (inverse_mass + state.lever_first * state.lever_first * set.inverse_inertia[i] +
-                   state.lever_second * state.lever_second * set.inverse_inertia[j]);
-        const Vector impulse = dashpot_impulse(
-            law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
-            normal_mass, tangential_mass, state.new_contact, normal, state.overlap,
-            state.normal_spring_force, state.tangential_spring_force, velocity, pair_history[c],
-            state.sliding);
+            1.0 / (inverse_mass + load.lever_first * load.lever_first * set.inverse_inertia[i] +
+                   load.lever_second * load.lever_second * set.inverse_inertia[j]);
+        bool sliding = pair_flags[c] & sliding_flag;
+        const Vector impulse =
+            apply(normal, overlap, 1.0 / inverse_mass, tangential_mass,
+                  pair_flags[c] & new_contact_flag, velocity, pair_history[c], sliding);
+        if (sliding)
+          pair_flags[c] |= sliding_flag;
         const Vector angular = -normal.cross(impulse);
         set.velocity[i] += set.inverse_mass[i] * impulse;
         set.velocity[j] -= set.inverse_mass[j] * impulse;
-        set.angular_velocity[i] += state.lever_first * set.inverse_inertia[i] * angular;
-        set.angular_velocity[j] += state.lever_second * set.inverse_inertia[j] * angular;
+        set.angular_velocity[i] += load.lever_first * set.inverse_inertia[i] * angular;
+        set.angular_velocity[j] += load.lever_second * set.inverse_inertia[j] * angular;
       }
 
     for (std::size_t i = 0; i < set.size(); ++i)
@@ -454,34 +471,17 @@ namespace dem
         {
           ContactState &state = wall_state[i * std::size_t(wall_slots) + k];
           const Vector velocity =
-              set.velocity[i] - state.lever_first * set.angular_velocity[i].cross(state.normal) -
-              boundary.velocity_at(set.position[i] - state.lever_first * state.normal);
-          const double normal_mass = set.mass[i];
+              set.velocity[i] - state.lever * set.angular_velocity[i].cross(state.normal) -
+              boundary.velocity_at(set.position[i] - state.lever * state.normal);
           const double tangential_mass =
-              1.0 / (set.inverse_mass[i] +
-                     state.lever_first * state.lever_first * set.inverse_inertia[i]);
-          Vector &history = wall_slot[i * std::size_t(wall_slots) + k].history;
-          const Vector impulse = dashpot_impulse(
-              law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
-              normal_mass, tangential_mass, state.new_contact, state.normal, state.overlap,
-              state.normal_spring_force, state.tangential_spring_force, velocity, history,
-              state.sliding);
+              1.0 / (set.inverse_mass[i] + state.lever * state.lever * set.inverse_inertia[i]);
+          const Vector impulse =
+              apply(state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
+                    velocity, wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
           set.velocity[i] += set.inverse_mass[i] * impulse;
           set.angular_velocity[i] -=
-              state.lever_first * set.inverse_inertia[i] * state.normal.cross(impulse);
+              state.lever * set.inverse_inertia[i] * state.normal.cross(impulse);
         }
-  }
-
-  void Simulation::count_sliding()
-  {
-    // After the dashpot impulses, which can bring a contact to the cap too.
-    std::size_t n_sliding = sum_over_indices(threaded(), pairs.size(), [&](std::size_t c) {
-      return std::size_t(pair_state[c].touching && pair_state[c].sliding);
-    });
-    for (std::size_t i = 0; i < set.size(); ++i)
-      for (int k = 0; k < wall_contact_count[i]; ++k)
-        n_sliding += wall_state[i * std::size_t(wall_slots) + k].sliding;
-    statistics.n_sliding = n_sliding;
   }
 
   int Simulation::collect_wall_contacts(std::size_t i, WallContact *contacts, int capacity) const
@@ -522,23 +522,12 @@ namespace dem
       first_lost = static_cast<std::int64_t>(i);
   }
 
-  bool Simulation::displacement_exceeds_half_skin() const
-  {
-    const double limit = 0.25 * skin * skin;
-    return sum_over_indices(threaded(), set.size(), [&](std::size_t i) {
-             return std::size_t((set.position[i] - position_at_rebuild[i]).squaredNorm() > limit ||
-                                (boundary.mesh && (boundary.to_drum_frame(set.position[i]) -
-                                                   drum_position_at_rebuild[i])
-                                                          .squaredNorm() > limit));
-           }) > 0;
-  }
-
   void Simulation::rebuild_neighbors()
   {
     // Carry each pair's history over to the new list (both lists are sorted).
     std::vector<ParticlePair> found = find_pairs_within(set.position, set.radius, skin);
     std::vector<Vector> history(found.size(), Vector::Zero());
-    std::vector<ContactState> state(found.size(), ContactState{});
+    std::vector<unsigned char> flags(found.size(), 0);
     std::size_t old = 0;
     for (std::size_t c = 0; c < found.size(); ++c)
       {
@@ -547,12 +536,12 @@ namespace dem
         if (old < pairs.size() && pairs[old] == found[c])
           {
             history[c] = pair_history[old];
-            state[c] = pair_state[old];
+            flags[c] = pair_flags[old];
           }
       }
     pairs = std::move(found);
     pair_history = std::move(history);
-    pair_state = std::move(state);
+    pair_flags = std::move(flags);
     index_pairs_by_particle();
 
     position_at_rebuild = set.position;
@@ -619,17 +608,18 @@ namespace dem
         energy.rotational += 0.5 * set.angular_velocity[i].squaredNorm() / set.inverse_inertia[i];
         energy.gravitational -= set.mass[i] * gravity.dot(set.position[i]);
       }
-    auto add_springs = [&](const ContactState &state, const Vector &history) {
-      if (!state.touching)
-        return;
-      energy.normal_spring += 0.5 * law.normal_stiffness * state.overlap * state.overlap;
+    auto add_springs = [&](double overlap, const Vector &history) {
+      energy.normal_spring += 0.5 * law.normal_stiffness * overlap * overlap;
       energy.tangential_spring += 0.5 * law.tangential_stiffness * history.squaredNorm();
     };
     for (std::size_t c = 0; c < pairs.size(); ++c)
-      add_springs(pair_state[c], pair_history[c]);
+      if (pair_flags[c] & touching_flag)
+        add_springs(set.radius[pairs[c].first] + set.radius[pairs[c].second] -
+                        (set.position[pairs[c].first] - set.position[pairs[c].second]).norm(),
+                    pair_history[c]);
     for (std::size_t i = 0; i < set.size(); ++i)
       for (int k = 0; k < wall_contact_count[i]; ++k)
-        add_springs(wall_state[i * std::size_t(wall_slots) + k],
+        add_springs(wall_state[i * std::size_t(wall_slots) + k].overlap,
                     wall_slot[i * std::size_t(wall_slots) + k].history);
     return energy;
   }

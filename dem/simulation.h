@@ -98,10 +98,11 @@ namespace dem
     {
       RegionContacts result;
       for (std::size_t c = 0; c < pairs.size(); ++c)
-        if (pair_state[c].touching && in_region(pairs[c].first) && in_region(pairs[c].second))
+        if ((pair_flags[c] & touching_flag) && in_region(pairs[c].first) &&
+            in_region(pairs[c].second))
           {
             ++result.n_contacts;
-            result.n_sliding += pair_state[c].sliding;
+            result.n_sliding += (pair_flags[c] & sliding_flag) != 0;
           }
       return result;
     }
@@ -132,8 +133,10 @@ namespace dem
     template <DashpotIntegration integration, DampingModel damping>
     void advance();
 
+    /// The forces and torques at the new positions and predicted velocities;
+    /// with @p finish_step also the second half kick.
     template <DashpotIntegration integration, DampingModel damping>
-    void compute_forces();
+    void compute_forces(bool finish_step);
 
     template <DampingModel damping>
     void apply_dashpot_impulses();
@@ -143,11 +146,10 @@ namespace dem
     bool threaded() const { return set.size() >= 1000; }
 
     void rebuild_neighbors();
-    bool displacement_exceeds_half_skin() const;
+    [[gnu::always_inline]] bool displacement_exceeds_half_skin(std::size_t i) const;
     /// The contacts of particle @p i with the walls, at most @p capacity.
     int collect_wall_contacts(std::size_t i, WallContact *contacts, int capacity) const;
     void count_lost(std::size_t i);
-    void count_sliding();
 
     ParticleSet set;
     Walls boundary;
@@ -165,22 +167,27 @@ namespace dem
     std::vector<unsigned char> lost;
 
     // Particle pairs within the skin, and per pair its tangential history and
-    // the contact state of the last force evaluation.
+    // the contact state of the last force evaluation. What else the implicit
+    // dashpots need of a contact (normal, overlap, spring forces) follows
+    // from the positions, which do not change between the two stages.
     std::vector<ParticlePair> pairs;
     std::vector<Vector> pair_history;
+    static constexpr unsigned char touching_flag = 1;
+    static constexpr unsigned char sliding_flag = 2;
+    static constexpr unsigned char new_contact_flag = 4; ///< formed since the last evaluation
+    std::vector<unsigned char> pair_flags;
+
+    // The contact state of a wall contact of the last force evaluation.
     struct ContactState
     {
       Vector normal = Vector::Zero();
       Vector tangential_spring_force = Vector::Zero();
       double normal_spring_force = 0;
       double overlap = 0;
-      double lever_first = 0;  ///< centre of the first body to the contact point
-      double lever_second = 0; ///< centre of the second body to the contact point (0: wall)
-      bool touching = false;
+      double lever = 0; ///< centre of the particle to the contact point
       bool sliding = false;
       bool new_contact = false; ///< formed since the last force evaluation
     };
-    std::vector<ContactState> pair_state;
 
     // Wall contacts: up to wall_slots per particle, each with its history,
     // matched from step to step by wall and normal direction.
@@ -197,12 +204,18 @@ namespace dem
     std::vector<ContactState> wall_state;
     std::vector<unsigned char> wall_contact_count;
 
-    // Per pair, the force on its first particle and the torque direction
-    // -n x f_t (times each lever on each particle), gathered per particle
-    // through pairs_of_particle in pair order: the sums come in the same
-    // order whatever the number of threads.
-    std::vector<Vector> pair_force;
-    std::vector<Vector> pair_torque;
+    // Per touching pair, the force on its first particle and the torque
+    // direction -n x f_t with each particle's lever, in one cache line,
+    // gathered per particle through pairs_of_particle in pair order: the sums
+    // come in the same order whatever the number of threads.
+    struct alignas(64) PairLoad
+    {
+      Vector force;
+      Vector torque_direction;
+      double lever_first;
+      double lever_second;
+    };
+    std::vector<PairLoad> pair_load;
     std::vector<std::uint32_t> pairs_of_particle_start;
     std::vector<std::uint32_t> pairs_of_particle; ///< 2 c + 1 if the particle is the pair's second
     void index_pairs_by_particle();

@@ -75,7 +75,7 @@ namespace dem
       {
         first.push_back(pairs[c].first);
         second.push_back(pairs[c].second);
-        flags.push_back(pair_state[c].touching + 2 * pair_state[c].sliding);
+        flags.push_back(pair_flags[c] & (touching_flag | sliding_flag));
       }
     file.write(g + "pairs/first", first);
     file.write(g + "pairs/second", second);
@@ -143,15 +143,14 @@ namespace dem
     const auto flags = read_values<std::int64_t>(file, g + "pairs/state", first.size());
     pair_history = vectors("pairs/history", first.size());
     pairs.resize(first.size());
-    pair_state.assign(first.size(), ContactState{});
+    pair_flags.assign(first.size(), 0);
     for (std::size_t c = 0; c < first.size(); ++c)
       {
         if (first[c] < 0 || second[c] <= first[c] || std::size_t(second[c]) >= n)
           throw std::runtime_error("checkpoint pair " + std::to_string(c) + " is not a pair of " +
                                    std::to_string(n) + " particles");
         pairs[c] = {static_cast<std::uint32_t>(first[c]), static_cast<std::uint32_t>(second[c])};
-        pair_state[c].touching = flags[c] & 1;
-        pair_state[c].sliding = flags[c] & 2;
+        pair_flags[c] = static_cast<unsigned char>(flags[c] & (touching_flag | sliding_flag));
       }
     index_pairs_by_particle();
 

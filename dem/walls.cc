@@ -9,24 +9,6 @@
 
 namespace dem
 {
-  std::optional<WallContact> PlaneWall::contact(const Vector &x, double r, int wall) const
-  {
-    const double distance = (x - point).dot(normal);
-    if (distance >= r)
-      return std::nullopt;
-    return WallContact{normal, r - distance, Vector(x - distance * normal), wall};
-  }
-
-  std::optional<WallContact> CylinderWall::contact(const Vector &x, double r, int wall) const
-  {
-    const double from_axis = std::sqrt(x.x() * x.x() + x.z() * x.z());
-    if (from_axis + r <= radius || from_axis == 0)
-      return std::nullopt;
-    const Vector outward(x.x() / from_axis, 0, x.z() / from_axis);
-    return WallContact{-outward, from_axis + r - radius,
-                       Vector(radius * outward + Vector(0, x.y(), 0)), wall};
-  }
-
   TriangleMesh::TriangleMesh(std::vector<Vector> vertex_positions,
                              std::vector<std::array<int, 3>> triangle_vertices)
       : vertices(std::move(vertex_positions))
@@ -40,6 +22,9 @@ namespace dem
           radius = std::max(radius, (vertices[v] - centre).norm());
         centres.push_back(centre);
         radii.push_back(radius);
+        const Vector normal =
+            (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]);
+        unit_normals.push_back(normal.norm() > 0 ? Vector(normal.normalized()) : Vector::Zero());
       }
   }
 
@@ -188,35 +173,4 @@ namespace dem
       }
   }
 
-  Vector TriangleMesh::closest_point(const Vector &p, int triangle) const
-  {
-    // Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
-    const auto &t = triangles[triangle];
-    const Vector &a = vertices[t[0]];
-    const Vector &b = vertices[t[1]];
-    const Vector &c = vertices[t[2]];
-    const Vector ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-    if (d1 <= 0 && d2 <= 0)
-      return a;
-    const Vector bp = p - b;
-    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-    if (d3 >= 0 && d4 <= d3)
-      return b;
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0)
-      return a + d1 / (d1 - d3) * ab;
-    const Vector cp = p - c;
-    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-    if (d6 >= 0 && d5 <= d6)
-      return c;
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0)
-      return a + d2 / (d2 - d6) * ac;
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
-      return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-    const double denominator = 1.0 / (va + vb + vc);
-    return a + ab * (vb * denominator) + ac * (vc * denominator);
-  }
 } // namespace dem

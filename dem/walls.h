@@ -92,8 +92,9 @@ namespace dem
   private:
     std::vector<Vector> vertices;
     std::vector<std::array<int, 3>> triangles;
-    std::vector<Vector> centres; ///< of each triangle's bounding sphere
-    std::vector<double> radii;   ///< of each triangle's bounding sphere
+    std::vector<Vector> centres;      ///< of each triangle's bounding sphere
+    std::vector<double> radii;        ///< of each triangle's bounding sphere
+    std::vector<Vector> unit_normals; ///< of each triangle's plane (zero if degenerate)
   };
 
   /// Every wall of a scene. All of them turn together with the drum at
@@ -162,6 +163,55 @@ namespace dem
     double sine = 0;
   };
 
+  inline std::optional<WallContact> PlaneWall::contact(const Vector &x, double r, int wall) const
+  {
+    const double distance = (x - point).dot(normal);
+    if (distance >= r)
+      return std::nullopt;
+    return WallContact{normal, r - distance, Vector(x - distance * normal), wall};
+  }
+
+  inline std::optional<WallContact> CylinderWall::contact(const Vector &x, double r, int wall) const
+  {
+    const double from_axis = std::sqrt(x.x() * x.x() + x.z() * x.z());
+    if (from_axis + r <= radius || from_axis == 0)
+      return std::nullopt;
+    const Vector outward(x.x() / from_axis, 0, x.z() / from_axis);
+    return WallContact{-outward, from_axis + r - radius,
+                       Vector(radius * outward + Vector(0, x.y(), 0)), wall};
+  }
+
+  inline Vector TriangleMesh::closest_point(const Vector &p, int triangle) const
+  {
+    // Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+    const auto &t = triangles[triangle];
+    const Vector &a = vertices[t[0]];
+    const Vector &b = vertices[t[1]];
+    const Vector &c = vertices[t[2]];
+    const Vector ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0)
+      return a;
+    const Vector bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3)
+      return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0)
+      return a + d1 / (d1 - d3) * ab;
+    const Vector cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6)
+      return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0)
+      return a + d2 / (d2 - d6) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+      return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+    const double denominator = 1.0 / (va + vb + vc);
+    return a + ab * (vb * denominator) + ac * (vc * denominator);
+  }
   template <typename Visit>
   void TriangleMesh::for_each_contact(const Vector &x, double radius, const int *candidates,
                                       int n_candidates, Visit &&visit) const
@@ -177,7 +227,13 @@ namespace dem
     int n_touching = 0;
     for (int c = 0; c < n_candidates; ++c)
       {
-        const Vector point = closest_point(x, candidates[c]);
+        // A sphere at least its radius from the triangle's plane cannot touch
+        // it: most candidates end here, without the closest point.
+        const int t = candidates[c];
+        const double height = unit_normals[t].dot(x - vertices[triangles[t][0]]);
+        if (height * height >= radius * radius)
+          continue;
+        const Vector point = closest_point(x, t);
         const Vector offset = x - point;
         const double distance_squared = offset.squaredNorm();
         if (distance_squared >= radius * radius || distance_squared == 0)
