@@ -5,6 +5,7 @@ add_library(dem
   drum_run.cc
   drum_setup.cc
   hdf5_file.cc
+  lammps_data.cc
   neighbor_search.cc
   parameters.cc
   particle_set.cc

@@ -22,7 +22,7 @@ function(drum_add_test name)
 endfunction()
 
 drum_add_test(test_dem_io LABEL unit LIBRARIES dem SOURCES
-  dem/test_atomic_file.cc dem/test_hdf5_file.cc dem/test_parameters.cc
+  dem/test_atomic_file.cc dem/test_hdf5_file.cc dem/test_lammps_data.cc dem/test_parameters.cc
   dem/test_progress_reporter.cc)
 
 drum_add_test(test_dem_physics LABEL physics LIBRARIES dem SOURCES
@@ -37,6 +37,13 @@ drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_jso
 target_compile_definitions(test_run_case_cli PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_cli run_case)
+
+# The LIGGGHTS comparison in brief, our engine only: the pieces fit (bench/README.md).
+add_test(NAME dem_vs_liggghts_smoke
+  COMMAND "${CMAKE_SOURCE_DIR}/bench/dem_vs_liggghts.py" --smoke --build-dir "${CMAKE_BINARY_DIR}"
+          --workdir "${CMAKE_CURRENT_BINARY_DIR}/dem_vs_liggghts_smoke")
+set_tests_properties(dem_vs_liggghts_smoke PROPERTIES
+  LABELS bench ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 60)
 
 # The particle engine must build without deal.II (DESIGN.md, STYLE.md rule 1).
 add_test(NAME dem_does_not_include_deal_ii
