@@ -52,6 +52,9 @@ def parse_arguments():
                         help="steps of LIGGGHTS' in.settle (--start settle-liggghts)")
     parser.add_argument("--dem-settle-max-steps", type=int,
                         help="step cap of dem_drum_scene settle (--start settle-dem)")
+    parser.add_argument("--dem-settle-stiffness-scale", type=float,
+                        help="softer springs and a longer step for dem_drum_scene settle "
+                             "(0.01: ten times fewer steps; the run's spin-up relaxes the bed)")
     parser.add_argument("--spin-steps", type=int, default=20000,
                         help="untimed steps with the drum turning, before the timed ones")
     parser.add_argument("--steps", type=int, default=20000, help="timed steps")
@@ -59,6 +62,9 @@ def parse_arguments():
                         help="settle-liggghts (in.settle), settle-dem (dem_drum_scene settle) or "
                              "a LAMMPS data file of --n particles, e.g. "
                              "bench/data/flowing_alpha5_n10k.data with --n 10000 --alpha 5")
+    parser.add_argument("--dem-dashpot", choices=["explicit", "implicit"], default="explicit",
+                        help="our dashpot integration: explicit as LIGGGHTS', implicit for "
+                             "the seed's damping at the seed's time step")
     parser.add_argument("--threads-list", default="1,2", help="our OpenMP thread counts")
     parser.add_argument("--ranks-list", default="1,2", help="LIGGGHTS MPI rank counts")
     parser.add_argument("--processors", choices=["y", "x", "both"], default="both",
@@ -193,7 +199,13 @@ thermo 10000
 thermo_modify lost ignore norm no
 fix rot all move/mesh mesh cad rotate origin 0. 0. 0. axis 0. 1. 0. period {scene["period"]}
 run {scene["spin_steps"]}
-# timed segment: particle-steps per second = atoms * steps / loop time
+# timed segment: particle-steps per second = atoms * steps / loop time; the
+# coordination number (2 x touching pairs / N) sampled every {COORDINATION_INTERVAL} steps
+compute contacts all contact/atom
+compute contact_sum all reduce sum c_contacts
+thermo_style custom step atoms ke c_contact_sum cpu
+thermo {COORDINATION_INTERVAL}
+thermo_modify lost ignore norm no
 run {scene["timed_steps"]}
 write_data final.data
 """)
@@ -257,6 +269,8 @@ def make_start(args, scene_directory):
                    "start.data", "--threads", str(max(args.threads or [1]))]
         if args.dem_settle_max_steps:
             command += ["--max-steps", str(args.dem_settle_max_steps)]
+        if args.dem_settle_stiffness_scale:
+            command += ["--stiffness-scale", str(args.dem_settle_stiffness_scale)]
         error = run_command(command, scene_directory, "settle.out")
     elif args.start == "settle-liggghts":
         if not shutil.which(args.liggghts):
@@ -285,7 +299,8 @@ def run_dem(args, scene_directory, threads, label):
                          "--data", os.path.join(scene_directory, "start.data"),
                          "--spin-steps", str(args.spin_steps), "--steps", str(args.steps),
                          "--threads", str(threads), "--output", "result.json",
-                         "--write-data", "final.data"], directory, "run.out")
+                         "--write-data", "final.data", "--dashpot", args.dem_dashpot],
+                        directory, "run.out")
     measurement = dict(code="dem", threads=threads, directory=directory)
     if error:
         return dict(measurement, error=error)
@@ -293,10 +308,25 @@ def run_dem(args, scene_directory, threads, label):
         result = json.load(f)
     measurement.update({key: result[key] for key in (
         "wall_seconds", "particle_steps_per_second", "lost_particles", "coordination",
+        "mean_coordination",
         "kinetic_energy", "particle_contacts", "neighbor_rebuilds", "engine")})
     # As LIGGGHTS counts them: the particles still in the drum.
     measurement.update(n_start=result["n"], n=result["n"] - result["lost_particles"])
     return measurement
+
+
+# Steps between samples of the coordination number, in both codes (dem_drum_scene's
+# coordination_interval).
+COORDINATION_INTERVAL = 1000
+
+
+def mean_coordination(log, atoms):
+    """The mean of LIGGGHTS' sampled coordination numbers over the timed run (the last
+    thermo table of log.liggghts, less its first row, the state before the run)."""
+    table = log.rsplit("c_contact_sum", 1)[-1].split("Loop time", 1)[0]
+    rows = [line.split() for line in table.split("\n")[1:]]
+    sums = [float(row[3]) for row in rows if len(row) == 5 and row[0].isdigit()][1:]
+    return sum(sums) / len(sums) / atoms if sums else float("nan")
 
 
 LOOP_TIME = re.compile(r"Loop time of ([-+.eE0-9]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
@@ -336,6 +366,7 @@ def run_liggghts(args, scene, scene_directory, ranks, split, label):
         wall_seconds=float(seconds),
         particle_steps_per_second=int(atoms) * int(steps) / float(seconds),
         lost_particles=scene["n"] - final["n"], coordination=final["coordination"],
+        mean_coordination=mean_coordination(log, int(atoms)),
         kinetic_energy=final["kinetic_energy"], particle_contacts=final["particle_contacts"])
     return measurement
 
@@ -381,8 +412,10 @@ def ratios(args, measurements):
         checks = dict(
             dem_kept_every_particle=ours["lost_particles"] == 0,
             liggghts_kept_every_particle=theirs["lost_particles"] == 0,
-            coordination_difference=relative_difference(ours["coordination"],
-                                                        theirs["coordination"]),
+            coordination_difference=relative_difference(ours["mean_coordination"],
+                                                        theirs["mean_coordination"]),
+            final_coordination_difference=relative_difference(ours["coordination"],
+                                                              theirs["coordination"]),
             kinetic_energy_difference=relative_difference(ours["kinetic_energy"],
                                                           theirs["kinetic_energy"]))
         within = lambda difference, tolerance: difference is not None and difference <= tolerance

@@ -6,9 +6,10 @@
 // usage:
 //   dem_drum_scene run --scene scene.json --data start.data --spin-steps S --steps T
 //                      --threads K --output result.json [--write-data final.data]
+//                      [--dashpot implicit|explicit]
 //   dem_drum_scene analyse --data final.data
 //   dem_drum_scene settle --scene scene.json --output settled.data [--threads K]
-//                         [--max-steps M]
+//                         [--max-steps M] [--stiffness-scale S]
 // Exit status: 0 done, 2 bad input, 1 any other failure.
 
 #include <dem/atomic_file.h>
@@ -40,9 +41,10 @@ namespace
       "usage:\n"
       "  dem_drum_scene run --scene scene.json --data start.data --spin-steps S --steps T\n"
       "                     --threads K --output result.json [--write-data final.data]\n"
+      "                     [--dashpot implicit|explicit]\n"
       "  dem_drum_scene analyse --data final.data\n"
       "  dem_drum_scene settle --scene scene.json --output settled.data [--threads K]\n"
-      "                        [--max-steps M]\n";
+      "                        [--max-steps M] [--stiffness-scale S]\n";
 
   /// The options of a subcommand, `--key value` each.
   class Options
@@ -89,6 +91,26 @@ namespace
       if (used != text(key).size() || value < minimum)
         throw dem::InputError(key + " = '" + text(key) +
                               "' is not an integer >= " + std::to_string(minimum));
+      return value;
+    }
+
+    /// The real value of @p key in [@p minimum, @p maximum]; @p fallback if absent.
+    double real(const std::string &key, double minimum, double maximum, double fallback) const
+    {
+      if (!has(key))
+        return fallback;
+      std::size_t used = 0;
+      double value = NAN;
+      try
+        {
+          value = std::stod(text(key), &used);
+        }
+      catch (const std::exception &)
+        {
+        }
+      if (used != text(key).size() || !(value >= minimum && value <= maximum))
+        throw dem::InputError(key + " = '" + text(key) + "' is not a number in [" +
+                              std::to_string(minimum) + ", " + std::to_string(maximum) + "]");
       return value;
     }
 
@@ -233,6 +255,10 @@ namespace
 
   /// Turns the drum from a data file's state: S steps to spin up, then T
   /// timed steps.
+  /// Steps between the samples of the mean coordination number, as
+  /// dem_vs_liggghts.py has LIGGGHTS' thermo output sample it.
+  constexpr std::int64_t coordination_interval = 1000;
+
   int run(const Options &options)
   {
     const Scene scene = read_scene(options.text("--scene"));
@@ -241,7 +267,17 @@ namespace
     const std::int64_t timed_steps = options.count("--steps", 1);
     omp_set_num_threads(static_cast<int>(options.count("--threads", 1)));
 
-    const dem::SimulationSettings settings = scene_settings(scene);
+    dem::SimulationSettings settings = scene_settings(scene);
+    // Implicit dashpots for the seed's own damping, which LIGGGHTS' explicit
+    // ones cannot take at a usable time step (the time-to-solution measurement).
+    if (options.has("--dashpot"))
+      {
+        if (options.text("--dashpot") != "implicit" && options.text("--dashpot") != "explicit")
+          throw dem::InputError("--dashpot = '" + options.text("--dashpot") +
+                                "' is neither implicit nor explicit");
+        if (options.text("--dashpot") == "implicit")
+          settings.contact.dashpot_integration = dem::DashpotIntegration::implicit_update;
+      }
     check_stability(settings, scene);
     dem::Walls walls = scene_walls(scene);
     // move/mesh rotate axis 0 1 0 with a positive period turns by the right-hand rule about +y.
@@ -252,9 +288,22 @@ namespace
     for (std::int64_t s = 0; s < spin_steps; ++s)
       engine.step();
     const std::int64_t rebuilds_before = engine.n_neighbor_rebuilds();
+    // The coordination number flickers (static overlaps of 1e-13 m against
+    // vibrations of 1e-10 m), so it is also averaged over the timed steps,
+    // every coordination_interval as LIGGGHTS' thermo output samples it.
+    double coordination_sum = 0;
+    std::int64_t n_samples = 0;
     const auto start = std::chrono::steady_clock::now();
-    for (std::int64_t s = 0; s < timed_steps; ++s)
-      engine.step();
+    for (std::int64_t s = 1; s <= timed_steps; ++s)
+      {
+        engine.step();
+        if (s % coordination_interval == 0)
+          {
+            coordination_sum += 2.0 * engine.contact_statistics().n_particle_contacts /
+                                double(engine.particles().size());
+            ++n_samples;
+          }
+      }
     const double wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -272,6 +321,8 @@ namespace
         {"particle_steps_per_second", data.particles.size() * double(timed_steps) / wall_seconds},
         {"lost_particles", engine.n_lost_particles()},
         {"coordination", bed.coordination},
+        {"mean_coordination", n_samples ? coordination_sum / n_samples : NAN},
+        {"coordination_samples", n_samples},
         {"kinetic_energy", bed.kinetic_energy},
         {"particle_contacts", bed.n_contacts},
         {"neighbor_rebuilds", engine.n_neighbor_rebuilds() - rebuilds_before},
@@ -328,9 +379,17 @@ namespace
   /// stability limit as the time step. The dashpots stay explicit: at N =
   /// 2,000 the bed settles in 0.6 of the wall time of implicit ones (whose
   /// bed ends 0.5 % lower in potential energy).
-  dem::SimulationSettings settling_settings(const Scene &scene)
+  ///
+  /// With @p stiffness_scale < 1 the springs are softer and the step longer
+  /// (the limits grow as its inverse square root): at 0.01, ten times fewer
+  /// steps. The bed's overlaps are then 1/stiffness_scale times the scene's;
+  /// at the scene's stiffness they relax within the run's spin-up steps,
+  /// releasing about 0.5 k delta^2, a fraction of m g d_min per contact.
+  dem::SimulationSettings settling_settings(const Scene &scene, double stiffness_scale)
   {
     dem::SimulationSettings settings = scene_settings(scene);
+    settings.contact.normal_stiffness *= stiffness_scale;
+    settings.contact.tangential_stiffness *= stiffness_scale;
     settings.contact.damping_model = dem::DampingModel::restitution;
     settings.contact.restitution_coefficient = 0.1;
     settings.contact.tangential_damping = 0;
@@ -357,7 +416,8 @@ namespace
     omp_set_num_threads(static_cast<int>(options.count("--threads", 1, 1)));
     const std::int64_t max_steps = options.count("--max-steps", 1, 2'000'000);
 
-    const dem::SimulationSettings settings = settling_settings(scene);
+    const double stiffness_scale = options.real("--stiffness-scale", 1e-6, 1, 1);
+    const dem::SimulationSettings settings = settling_settings(scene, stiffness_scale);
     check_stability(settings, scene);
     dem::Walls walls = scene_walls(scene);
     const dem::DrumGeometry geometry{2 * scene.drum_radius, scene.drum_length,
@@ -426,11 +486,12 @@ int main(int argc, char **argv)
       if (command == "run")
         return run(Options(
             argc, argv, {"--scene", "--data", "--spin-steps", "--steps", "--threads", "--output"},
-            {"--write-data"}));
+            {"--write-data", "--dashpot"}));
       if (command == "analyse")
         return analyse(Options(argc, argv, {"--data"}, {}));
       if (command == "settle")
-        return settle(Options(argc, argv, {"--scene", "--output"}, {"--threads", "--max-steps"}));
+        return settle(Options(argc, argv, {"--scene", "--output"},
+                              {"--threads", "--max-steps", "--stiffness-scale"}));
       std::cerr << usage;
       return 2;
     }

@@ -1,5 +1,6 @@
 #include <dem/simulation.h>
 
+#include <algorithm>
 #include <cmath>
 #include <omp.h>
 #include <sstream>
@@ -152,6 +153,9 @@ namespace dem
     // Forces of the initial state, so that the first half kick has them.
     predicted_velocity = set.velocity;
     predicted_angular_velocity = set.angular_velocity;
+    sphere.resize(set.size());
+    for (std::size_t i = 0; i < set.size(); ++i)
+      refresh_sphere(i);
     switch (law.damping_model)
       {
       case DampingModel::absolute:
@@ -217,6 +221,7 @@ namespace dem
           set.velocity[i] += half_dt * acceleration;
           set.angular_velocity[i] += half_dt * angular_acceleration;
           set.position[i] += dt * set.velocity[i];
+          refresh_sphere(i);
           predicted_velocity[i] = set.velocity[i] + half_dt * acceleration;
           predicted_angular_velocity[i] = set.angular_velocity[i] + half_dt * angular_acceleration;
           local_moved_far += displacement_exceeds_half_skin(i);
@@ -270,6 +275,18 @@ namespace dem
     };
     Largest largest;
 
+    // The particle's new force and torque, and with finish_step the second
+    // half kick, v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
+    auto finish_particle = [&](std::size_t i, const Vector &force, const Vector &torque) {
+      set.force[i] = force;
+      set.torque[i] = torque;
+      if (finish_step)
+        {
+          set.velocity[i] += half_dt * set.inverse_mass[i] * force;
+          set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * torque;
+        }
+    };
+
     run_in_team(threaded(), [&] {
       Largest local;
       std::size_t local_pairs = 0;
@@ -280,10 +297,10 @@ namespace dem
         {
           const std::uint32_t i = pairs[c].first;
           const std::uint32_t j = pairs[c].second;
-          const Vector offset = set.position[i] - set.position[j];
-          const double reach = set.radius[i] + set.radius[j];
-          const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
-          if (offset.squaredNorm() >= reach * reach || inverse_mass == 0)
+          const Vector offset = sphere[i].head<3>() - sphere[j].head<3>();
+          const double reach = sphere[i][3] + sphere[j][3];
+          if (offset.squaredNorm() >= reach * reach ||
+              set.inverse_mass[i] + set.inverse_mass[j] == 0)
             {
               // Most pairs within the skin do not touch: leave them unwritten.
               if (pair_flags[c] != 0)
@@ -293,11 +310,12 @@ namespace dem
                 }
               continue;
             }
+          const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
           const double distance = offset.norm();
           const Vector normal = offset / distance;
           const double overlap = reach - distance;
-          const double lever_i = set.radius[i] - 0.5 * overlap;
-          const double lever_j = set.radius[j] - 0.5 * overlap;
+          const double lever_i = sphere[i][3] - 0.5 * overlap;
+          const double lever_j = sphere[j][3] - 0.5 * overlap;
           const Vector velocity =
               predicted_velocity[i] - predicted_velocity[j] -
               (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
@@ -345,6 +363,13 @@ namespace dem
           WallContact contacts[capacity];
           const int n_contacts = collect_wall_contacts(i, contacts, capacity);
           WallSlot *slots = &wall_slot[i * std::size_t(wall_slots)];
+          // A particle without wall contacts now or at the last evaluation
+          // (most of them) has empty slots and leaves them untouched.
+          if (n_contacts == 0 && wall_contact_count[i] == 0)
+            {
+              finish_particle(i, force, torque);
+              continue;
+            }
           WallSlot matched[wall_slots];
           int n_matched = 0;
           for (int k = 0; k < n_contacts && n_matched < wall_slots && set.inverse_mass[i] != 0; ++k)
@@ -390,14 +415,7 @@ namespace dem
             slots[s] = s < n_matched ? matched[s] : WallSlot{};
           wall_contact_count[i] = static_cast<unsigned char>(n_matched);
           local_walls += n_matched;
-          set.force[i] = force;
-          set.torque[i] = torque;
-          // v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}
-          if (finish_step)
-            {
-              set.velocity[i] += half_dt * set.inverse_mass[i] * force;
-              set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * torque;
-            }
+          finish_particle(i, force, torque);
         }
 #pragma omp critical
       {
@@ -419,54 +437,50 @@ namespace dem
   template <DampingModel damping>
   void Simulation::apply_dashpot_impulses()
   {
-    // Contact after contact (Gauss-Seidel order: pairs, then walls), each
-    // impulse acting on the velocities the previous ones left. A contact
-    // brought to the Coulomb cap here joins the sliding count.
-    auto apply = [&](const Vector &normal, double overlap, double normal_mass,
-                     double tangential_mass, bool new_contact, const Vector &velocity,
-                     Vector &history, bool &sliding) {
+    // Contact after contact (Gauss-Seidel: pairs column by column in the
+    // order of order_impulses, then walls), each impulse acting on the
+    // velocities the previous ones left. A contact brought to the Coulomb cap
+    // here joins the sliding count.
+    auto impulse_of = [&](const Vector &normal, double overlap, double normal_mass,
+                          double tangential_mass, bool new_contact, const Vector &velocity,
+                          Vector &history, bool &sliding) {
+      return dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
+                             law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
+                             new_contact, normal, overlap, law.normal_stiffness * overlap,
+                             -law.tangential_stiffness * history, velocity, history, sliding);
+    };
+    auto apply_to_pair = [&](std::uint32_t c) {
+      const std::uint32_t i = pairs[c].first;
+      const std::uint32_t j = pairs[c].second;
+      const PairLoad &load = pair_load[c];
+      const Vector offset = set.position[i] - set.position[j];
+      const double distance = offset.norm();
+      const Vector normal = offset / distance;
+      const double overlap = set.radius[i] + set.radius[j] - distance;
+      const Vector velocity =
+          set.velocity[i] - set.velocity[j] -
+          (load.lever_first * set.angular_velocity[i] + load.lever_second * set.angular_velocity[j])
+              .cross(normal);
+      const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
+      const double tangential_mass =
+          1.0 / (inverse_mass + load.lever_first * load.lever_first * set.inverse_inertia[i] +
+                 load.lever_second * load.lever_second * set.inverse_inertia[j]);
+      bool sliding = pair_flags[c] & sliding_flag;
       const bool was_sliding = sliding;
       const Vector impulse =
-          dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
-                          law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
-                          new_contact, normal, overlap, law.normal_stiffness * overlap,
-                          -law.tangential_stiffness * history, velocity, history, sliding);
-      statistics.n_sliding += sliding && !was_sliding;
-      return impulse;
+          impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
+                     pair_flags[c] & new_contact_flag, velocity, pair_history[c], sliding);
+      if (sliding)
+        pair_flags[c] |= sliding_flag;
+      const Vector angular = -normal.cross(impulse);
+      set.velocity[i] += set.inverse_mass[i] * impulse;
+      set.velocity[j] -= set.inverse_mass[j] * impulse;
+      set.angular_velocity[i] += load.lever_first * set.inverse_inertia[i] * angular;
+      set.angular_velocity[j] += load.lever_second * set.inverse_inertia[j] * angular;
+      return std::size_t(sliding && !was_sliding);
     };
-    for (std::size_t c = 0; c < pairs.size(); ++c)
-      {
-        if (!(pair_flags[c] & touching_flag))
-          continue;
-        const std::uint32_t i = pairs[c].first;
-        const std::uint32_t j = pairs[c].second;
-        const PairLoad &load = pair_load[c];
-        const Vector offset = set.position[i] - set.position[j];
-        const double distance = offset.norm();
-        const Vector normal = offset / distance;
-        const double overlap = set.radius[i] + set.radius[j] - distance;
-        const Vector velocity = set.velocity[i] - set.velocity[j] -
-                                (load.lever_first * set.angular_velocity[i] +
-                                 load.lever_second * set.angular_velocity[j])
-                                    .cross(normal);
-        const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
-        const double tangential_mass =
-            1.0 / (inverse_mass + load.lever_first * load.lever_first * set.inverse_inertia[i] +
-                   load.lever_second * load.lever_second * set.inverse_inertia[j]);
-        bool sliding = pair_flags[c] & sliding_flag;
-        const Vector impulse =
-            apply(normal, overlap, 1.0 / inverse_mass, tangential_mass,
-                  pair_flags[c] & new_contact_flag, velocity, pair_history[c], sliding);
-        if (sliding)
-          pair_flags[c] |= sliding_flag;
-        const Vector angular = -normal.cross(impulse);
-        set.velocity[i] += set.inverse_mass[i] * impulse;
-        set.velocity[j] -= set.inverse_mass[j] * impulse;
-        set.angular_velocity[i] += load.lever_first * set.inverse_inertia[i] * angular;
-        set.angular_velocity[j] += load.lever_second * set.inverse_inertia[j] * angular;
-      }
-
-    for (std::size_t i = 0; i < set.size(); ++i)
+    auto apply_to_walls = [&](std::size_t i) {
+      std::size_t new_sliding = 0;
       for (int k = 0; k < wall_contact_count[i]; ++k)
         {
           ContactState &state = wall_state[i * std::size_t(wall_slots) + k];
@@ -475,13 +489,37 @@ namespace dem
               boundary.velocity_at(set.position[i] - state.lever * state.normal);
           const double tangential_mass =
               1.0 / (set.inverse_mass[i] + state.lever * state.lever * set.inverse_inertia[i]);
-          const Vector impulse =
-              apply(state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
-                    velocity, wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
+          const bool was_sliding = state.sliding;
+          const Vector impulse = impulse_of(
+              state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
+              velocity, wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
+          new_sliding += state.sliding && !was_sliding;
           set.velocity[i] += set.inverse_mass[i] * impulse;
           set.angular_velocity[i] -=
               state.lever * set.inverse_inertia[i] * state.normal.cross(impulse);
         }
+      return new_sliding;
+    };
+
+    std::size_t n_new_sliding = 0;
+    run_in_team(threaded(), [&] {
+      std::size_t local_new_sliding = 0;
+      for (int phase = 0; phase < 4; ++phase)
+        {
+#pragma omp for schedule(dynamic, 1)
+          for (std::uint32_t column = impulse_phase_start[phase];
+               column < impulse_phase_start[phase + 1]; ++column)
+            for (auto k = impulse_column_start[column]; k < impulse_column_start[column + 1]; ++k)
+              if (pair_flags[impulse_pairs[k]] & touching_flag)
+                local_new_sliding += apply_to_pair(impulse_pairs[k]);
+        }
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < set.size(); ++i)
+        local_new_sliding += apply_to_walls(i);
+#pragma omp atomic
+      n_new_sliding += local_new_sliding;
+    });
+    statistics.n_sliding += n_new_sliding;
   }
 
   int Simulation::collect_wall_contacts(std::size_t i, WallContact *contacts, int capacity) const
@@ -545,6 +583,7 @@ namespace dem
     index_pairs_by_particle();
 
     position_at_rebuild = set.position;
+    order_impulses();
     if (boundary.mesh)
       {
         // Each thread collects the candidates of a contiguous block of
@@ -595,6 +634,74 @@ namespace dem
         pairs_of_particle[fill[pairs[c].first]++] = 2 * c;
         pairs_of_particle[fill[pairs[c].second]++] = 2 * c + 1;
       }
+  }
+
+  void Simulation::order_impulses()
+  {
+    impulse_pairs.clear();
+    impulse_column_start.assign(1, 0);
+    impulse_phase_start.fill(0);
+    if (integration != DashpotIntegration::implicit_update || pairs.empty())
+      return;
+
+    double largest_radius = 0;
+    double low[2] = {INFINITY, INFINITY}, high[2] = {-INFINITY, -INFINITY};
+    for (std::size_t i = 0; i < set.size(); ++i)
+      {
+        largest_radius = std::max(largest_radius, set.radius[i]);
+        for (int d = 0; d < 2; ++d)
+          {
+            low[d] = std::min(low[d], position_at_rebuild[i][d]);
+            high[d] = std::max(high[d], position_at_rebuild[i][d]);
+          }
+      }
+    // Columns no narrower than a pair's reach, and no more of them than a few
+    // per particle (particles flung apart must not exhaust the memory).
+    double width = 2 * largest_radius + skin;
+    long n_columns[2];
+    auto count_columns = [&] {
+      for (int d = 0; d < 2; ++d)
+        n_columns[d] = static_cast<long>((high[d] - low[d]) / width) + 1;
+    };
+    // A system too small for threads (threaded()) keeps one column: plain pair order.
+    if (!threaded())
+      width = INFINITY;
+    for (count_columns(); n_columns[0] * n_columns[1] > 8 * long(set.size()) + 64; count_columns())
+      width *= 2;
+    auto column_of = [&](std::uint32_t i, int d) {
+      return std::clamp(static_cast<long>((position_at_rebuild[i][d] - low[d]) / width), 0L,
+                        n_columns[d] - 1);
+    };
+
+    // Columns of each phase, numbered phase by phase.
+    long n_in_phase[4][2];
+    for (int phase = 0; phase < 4; ++phase)
+      {
+        for (int d = 0; d < 2; ++d)
+          n_in_phase[phase][d] = (n_columns[d] - ((phase >> d) & 1) + 1) / 2;
+        impulse_phase_start[phase + 1] =
+            impulse_phase_start[phase] +
+            static_cast<std::uint32_t>(n_in_phase[phase][0] * n_in_phase[phase][1]);
+      }
+    std::vector<std::uint32_t> column_of_pair(pairs.size());
+    impulse_column_start.assign(impulse_phase_start[4] + 1, 0);
+    for (std::size_t c = 0; c < pairs.size(); ++c)
+      {
+        long corner[2];
+        for (int d = 0; d < 2; ++d)
+          corner[d] = std::min(column_of(pairs[c].first, d), column_of(pairs[c].second, d));
+        const int phase = int(corner[0] & 1) + 2 * int(corner[1] & 1);
+        column_of_pair[c] =
+            impulse_phase_start[phase] +
+            static_cast<std::uint32_t>(corner[0] / 2 + n_in_phase[phase][0] * (corner[1] / 2));
+        ++impulse_column_start[column_of_pair[c] + 1];
+      }
+    for (std::size_t k = 0; k + 1 < impulse_column_start.size(); ++k)
+      impulse_column_start[k + 1] += impulse_column_start[k];
+    impulse_pairs.resize(pairs.size());
+    std::vector<std::uint32_t> fill(impulse_column_start.begin(), impulse_column_start.end() - 1);
+    for (std::uint32_t c = 0; c < pairs.size(); ++c)
+      impulse_pairs[fill[column_of_pair[c]]++] = c;
   }
 
   Energy Simulation::energy() const

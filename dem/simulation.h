@@ -6,6 +6,7 @@
 #include <dem/particle_set.h>
 #include <dem/walls.h>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -220,6 +221,20 @@ namespace dem
     std::vector<std::uint32_t> pairs_of_particle; ///< 2 c + 1 if the particle is the pair's second
     void index_pairs_by_particle();
 
+    // The order of the implicit dashpot stage. Columns of width 2 r_max +
+    // skin in x and y (at the last rebuild's positions) hold a pair's two
+    // particles in the same or adjacent columns; a pair belongs to the lower
+    // corner of its two columns and touches only the 2 x 2 columns from
+    // there. In each of four phases (column x and y even or odd) the columns
+    // of the phase therefore share no particle and run in parallel, each
+    // Gauss-Seidel in pair order: the same sequence of impulses on each
+    // particle whatever the threads. Systems too small for threads keep the
+    // plain pair order (one column).
+    std::vector<std::uint32_t> impulse_pairs;           ///< pair indices by phase, column, pair
+    std::vector<std::uint32_t> impulse_column_start;    ///< CSR of columns into impulse_pairs
+    std::array<std::uint32_t, 5> impulse_phase_start{}; ///< columns of each phase
+    void order_impulses();
+
     // Mesh triangles near each particle (CSR), and the positions at the last rebuild.
     std::vector<std::uint32_t> mesh_candidate_start;
     std::vector<int> mesh_candidates;
@@ -228,6 +243,11 @@ namespace dem
 
     std::vector<Vector> predicted_velocity;
     std::vector<Vector> predicted_angular_velocity;
+    // Each particle's position and radius in one 32-byte block, which the
+    // pair loop reads for both particles of every pair within the skin;
+    // refreshed from the particle set as the positions move.
+    std::vector<Eigen::Vector4d> sphere;
+    void refresh_sphere(std::size_t i) { sphere[i] << set.position[i], set.radius[i]; }
     ContactStatistics statistics;
   };
 } // namespace dem

@@ -160,9 +160,18 @@ namespace dem
     const auto slot_histories = vectors("wall_slots/history", wall_slot.size());
     for (std::size_t s = 0; s < wall_slot.size(); ++s)
       wall_slot[s] = {static_cast<int>(slot_walls[s]), slot_normals[s], slot_histories[s]};
+    // Slots are packed from each particle's first: its count of wall contacts.
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        int count = 0;
+        while (count < wall_slots && wall_slot[i * wall_slots + count].wall >= 0)
+          ++count;
+        wall_contact_count[i] = static_cast<unsigned char>(count);
+      }
 
     position_at_rebuild = vectors("rebuild/position", n);
     drum_position_at_rebuild = vectors("rebuild/drum_position", boundary.mesh ? n : 0);
+    order_impulses();
     const auto starts = read_values<std::int64_t>(file, g + "rebuild/mesh_candidate_start");
     mesh_candidate_start.assign(starts.begin(), starts.end());
     const auto candidates = read_values<std::int64_t>(file, g + "rebuild/mesh_candidates");

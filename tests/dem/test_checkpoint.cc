@@ -55,29 +55,51 @@ namespace
   }
 } // namespace
 
+namespace
+{
+  /// Runs 2 n steps on @p threads_uninterrupted threads with a checkpoint
+  /// after n, then resumes that checkpoint on @p threads_resumed threads for
+  /// n steps: both must end in the same state, bit for bit.
+  void expect_resumed_run_identical(std::int64_t n_particles, int n, int threads_uninterrupted,
+                                    int threads_resumed)
+  {
+    const auto file = std::filesystem::temp_directory_path() /
+                      ("drum_test_checkpoint_" + std::to_string(n_particles) + ".h5");
+    omp_set_num_threads(threads_uninterrupted);
+    dem::Simulation uninterrupted = turning_drum(n_particles);
+    for (int s = 0; s < n; ++s)
+      uninterrupted.step();
+    {
+      dem::Hdf5Writer writer(file);
+      uninterrupted.write_checkpoint(writer, "dem");
+      writer.commit();
+    }
+    for (int s = 0; s < n; ++s)
+      uninterrupted.step();
+    ASSERT_GT(uninterrupted.contact_statistics().n_particle_contacts, 0u);
+    ASSERT_GT(uninterrupted.n_neighbor_rebuilds(), 2);
+
+    omp_set_num_threads(threads_resumed);
+    dem::Simulation resumed = turning_drum(n_particles);
+    resumed.read_checkpoint(dem::Hdf5Reader(file), "dem");
+    for (int s = 0; s < n; ++s)
+      resumed.step();
+    omp_set_num_threads(1);
+    expect_identical(uninterrupted, resumed);
+  }
+} // namespace
+
 TEST(Checkpoint, NStepsThenRestoreThenNStepsEqualsTwoNStepsBitForBit)
 {
-  const auto file = std::filesystem::temp_directory_path() / "drum_test_checkpoint.h5";
-  constexpr int n = 3000; // 1.2 ms: settling and the first contacts with the turning wall
+  // 3000 steps, 1.2 ms: settling and the first contacts with the turning wall.
+  expect_resumed_run_identical(400, 3000, 1, 1);
+}
 
-  dem::Simulation uninterrupted = turning_drum();
-  for (int s = 0; s < n; ++s)
-    uninterrupted.step();
-  {
-    dem::Hdf5Writer writer(file);
-    uninterrupted.write_checkpoint(writer, "dem");
-    writer.commit();
-  }
-  for (int s = 0; s < n; ++s)
-    uninterrupted.step();
-  ASSERT_GT(uninterrupted.contact_statistics().n_particle_contacts, 0u);
-  ASSERT_GT(uninterrupted.n_neighbor_rebuilds(), 2);
-
-  dem::Simulation resumed = turning_drum();
-  resumed.read_checkpoint(dem::Hdf5Reader(file), "dem");
-  for (int s = 0; s < n; ++s)
-    resumed.step();
-  expect_identical(uninterrupted, resumed);
+TEST(Checkpoint, AThreadedRunResumedOnTwoThreadsEqualsItsUninterruptedRunOnOne)
+{
+  // 1,200 particles run on the threads, with the implicit dashpots in their
+  // column order, which the resumed run rebuilds from the checkpoint.
+  expect_resumed_run_identical(1200, 2000, 1, 2);
 }
 
 TEST(Checkpoint, ACheckpointOfAnotherSceneIsRefused)
