@@ -26,7 +26,20 @@ namespace coupling
     dem["size_classes"] = {{"diameter_m", run.classes.diameter},
                            {"number_fraction", run.classes.number_fraction},
                            {"count", run.classes.count}};
-    dem["drum"] = {{"diameter_m", run.geometry.diameter},
+    nlohmann::json sample = nlohmann::json::array();
+    for (const auto &row : run.sample)
+      sample.push_back({{"diameter_m", row.diameter},
+                        {"count", row.count},
+                        {"number_fraction", row.number_fraction},
+                        {"number_fraction_eq4", row.number_fraction_eq4},
+                        {"cumulative_volume_fraction", row.cumulative_volume_fraction},
+                        {"cumulative_volume_fraction_eq4", row.cumulative_volume_fraction_eq4}});
+    dem["sample_distribution"] = sample;
+    // The seed gives d_c only as this range, for N_p = 50,000 at 20 % filling
+    // and alpha from 2 to 5, and no length: the drum used is set by the
+    // filling (docs/parameters.md), reported beside it.
+    dem["drum"] = {{"seed_diameter_range_m", {1480e-6, 1800e-6}},
+                   {"diameter_m", run.geometry.diameter},
                    {"length_m", run.geometry.length},
                    {"angular_velocity_rad_per_s", run.geometry.angular_velocity},
                    {"period_s", run.geometry.period}};

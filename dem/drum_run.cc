@@ -189,6 +189,8 @@ namespace dem
     ParticleSet particles = fill_drum(result.classes, result.geometry, wall_inner_radius(walls),
                                       simulation.density, random);
     result.n_particles = particles.size();
+    result.sample = sample_distribution(result.classes, particles);
+    write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
     SimulationSettings settings;
     settings.time_step = simulation.time_step;

@@ -17,6 +17,7 @@ namespace dem
   {
     DrumGeometry geometry;
     SizeClasses classes;
+    std::vector<SampleDistributionRow> sample; ///< the generated sample against eq. 4
     std::size_t n_particles = 0;
     std::vector<TimeStepLimit> limits;
     std::vector<std::string> warnings;

@@ -1,3 +1,4 @@
+#include <dem/atomic_file.h>
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
 
@@ -45,6 +46,51 @@ namespace dem
     for (std::size_t k = 0; assigned < sample.n_particles; ++k, ++assigned)
       ++classes.count[order[k % n]];
     return classes;
+  }
+
+  std::vector<SampleDistributionRow> sample_distribution(const SizeClasses &classes,
+                                                         const ParticleSet &particles)
+  {
+    const std::size_t n_classes = classes.diameter.size();
+    std::vector<std::int64_t> count(n_classes, 0);
+    std::vector<double> volume(n_classes, 0);
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      {
+        const auto k = static_cast<std::size_t>(particles.size_class[i]);
+        ++count[k];
+        volume[k] += std::pow(particles.radius[i], 3);
+      }
+    const double total_volume = std::accumulate(volume.begin(), volume.end(), 0.0);
+    const double d_min = classes.diameter.front();
+    const double d_max = classes.diameter.back();
+    std::vector<SampleDistributionRow> rows;
+    double cumulative = 0;
+    for (std::size_t k = 0; k < n_classes; ++k)
+      {
+        cumulative += volume[k];
+        const double d = classes.diameter[k];
+        rows.push_back({d, count[k], double(count[k]) / particles.size(),
+                        classes.number_fraction[k], cumulative / total_volume,
+                        double(k + 1) / n_classes,
+                        d_max > d_min ? (d - d_min) / (d_max - d_min) : 1.0});
+      }
+    return rows;
+  }
+
+  void write_sample_distribution(const std::filesystem::path &file,
+                                 const std::vector<SampleDistributionRow> &rows)
+  {
+    write_text_file_atomically(file, [&](std::ostream &out) {
+      out << "diameter_m,count,number_fraction,number_fraction_eq4,"
+             "cumulative_volume_fraction,cumulative_volume_fraction_eq4,"
+             "cumulative_volume_fraction_continuous\n";
+      out.precision(17);
+      for (const auto &row : rows)
+        out << row.diameter << ',' << row.count << ',' << row.number_fraction << ','
+            << row.number_fraction_eq4 << ',' << row.cumulative_volume_fraction << ','
+            << row.cumulative_volume_fraction_eq4 << ','
+            << row.cumulative_volume_fraction_continuous << '\n';
+    });
   }
 
   DrumGeometry drum_geometry(const SampleParameters &sample, const DrumParameters &drum,

@@ -4,6 +4,7 @@
 #include <dem/particle_set.h>
 #include <dem/walls.h>
 
+#include <filesystem>
 #include <random>
 #include <vector>
 
@@ -20,6 +21,30 @@ namespace dem
     std::vector<std::int64_t> count; ///< particles per class, summing to N_p exactly
   };
   SizeClasses discrete_size_classes(const SampleParameters &sample);
+
+  /// The size distribution of a generated sample against the seed's eq. 4,
+  /// P(d) = 2 d_max^2 d_min^2 / (d_max^2 - d_min^2) d^-3, one row per class:
+  /// the sample's number fraction beside eq. 4's discrete form (d_k^-3,
+  /// normalised), and the cumulative volume fraction up to and including the
+  /// class beside that of eq. 4's discrete form ((k + 1) / n: every class holds
+  /// the same volume) and of its continuous form ((d - d_min) / (d_max - d_min),
+  /// the seed's Fig. 2, linear in d).
+  struct SampleDistributionRow
+  {
+    double diameter;
+    std::int64_t count;
+    double number_fraction;
+    double number_fraction_eq4;
+    double cumulative_volume_fraction;
+    double cumulative_volume_fraction_eq4;
+    double cumulative_volume_fraction_continuous;
+  };
+  std::vector<SampleDistributionRow> sample_distribution(const SizeClasses &classes,
+                                                         const ParticleSet &particles);
+
+  /// Writes sample_distribution's rows as CSV (header line with units), atomically.
+  void write_sample_distribution(const std::filesystem::path &file,
+                                 const std::vector<SampleDistributionRow> &rows);
 
   /// The drum's size and motion.
   struct DrumGeometry

@@ -260,6 +260,13 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   const std::string csv = read_file(work / "run" / "dem_statistics.csv");
   EXPECT_EQ(csv.rfind("# step, time [s]", 0), 0u);
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 8);
+
+  // The sample against eq. 4: a header and one row per class, as in the summary.
+  const std::string sample = read_file(work / "run" / "sample_distribution.csv");
+  EXPECT_EQ(sample.rfind("diameter_m,count,number_fraction,", 0), 0u);
+  EXPECT_EQ(std::count(sample.begin(), sample.end(), '\n'), 6);
+  ASSERT_EQ(dem["sample_distribution"].size(), 5u);
+  EXPECT_DOUBLE_EQ(dem["sample_distribution"][4]["cumulative_volume_fraction"].get<double>(), 1.0);
 }
 
 namespace

@@ -83,6 +83,51 @@ TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
                dem::InputError);
 }
 
+TEST(DrumSetup, GeneratedSampleFollowsTheSeedsEquationFour)
+{
+  // The seed's Fig. 2: the cumulative volume fraction of a sample of eq. 4's
+  // P(d) ~ d^-3 rises linearly in d (continuous form); the discrete form puts
+  // the same volume in each class, (k + 1) / n up to class k. The counts are
+  // whole numbers, at most one particle from N P_k each, so the sample's
+  // cumulative volume may miss (k + 1) / n by at most sum_j d_j^3 / V (the
+  // numerator and the total volume V both off by under one particle a class).
+  for (const double alpha : {2.0, 5.0})
+    {
+      dem::SampleParameters sample;
+      sample.n_particles = 20011;
+      sample.size_ratio = alpha;
+      dem::DrumParameters drum;
+      const auto classes = dem::discrete_size_classes(sample);
+      const auto geometry = dem::drum_geometry(sample, drum, classes);
+      std::mt19937_64 random(3);
+      const dem::ParticleSet particles =
+          dem::fill_drum(classes, geometry, 0.5 * geometry.diameter, 3500, random);
+      const auto rows = dem::sample_distribution(classes, particles);
+      ASSERT_EQ(rows.size(), 5u);
+
+      double total_volume = 0;
+      for (std::size_t i = 0; i < particles.size(); ++i)
+        total_volume += std::pow(2 * particles.radius[i], 3);
+      double p_sum = 0, rounding_bound = 0;
+      for (double d : classes.diameter)
+        {
+          p_sum += std::pow(d, -3);
+          rounding_bound += std::pow(d, 3) / total_volume;
+        }
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        {
+          const double d = rows[k].diameter;
+          EXPECT_DOUBLE_EQ(d, 10e-6 * (1 + (alpha - 1) * k / 4.0)) << "alpha " << alpha;
+          EXPECT_NEAR(rows[k].number_fraction_eq4, std::pow(d, -3) / p_sum, 1e-15);
+          EXPECT_NEAR(rows[k].count, sample.n_particles * rows[k].number_fraction_eq4, 1.0);
+          EXPECT_NEAR(rows[k].cumulative_volume_fraction, (k + 1) / 5.0, rounding_bound)
+              << "alpha " << alpha << ", class " << k;
+          EXPECT_DOUBLE_EQ(rows[k].cumulative_volume_fraction_continuous, k / 4.0);
+        }
+      EXPECT_DOUBLE_EQ(rows.back().cumulative_volume_fraction, 1.0);
+    }
+}
+
 TEST(Stability, LimitsOfThePhysicsNotesForTheSeedsSmallestPair)
 {
   const dem::ContactParameters seed;
