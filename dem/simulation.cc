@@ -405,8 +405,7 @@ namespace dem
               torque -= lever * contact.normal.cross(forces.tangential);
               matched[n_matched] = slot;
               wall_state[i * std::size_t(wall_slots) + n_matched] = {
-                  contact.normal, forces.tangential, forces.normal, contact.overlap,
-                  lever,          forces.sliding,    new_contact};
+                  contact.normal, contact.overlap, lever, forces.sliding, new_contact};
               ++n_matched;
               local_sliding += forces.sliding;
               local.take(contact.overlap, static_cast<std::int64_t>(i));

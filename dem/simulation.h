@@ -178,12 +178,11 @@ namespace dem
     static constexpr unsigned char new_contact_flag = 4; ///< formed since the last evaluation
     std::vector<unsigned char> pair_flags;
 
-    // The contact state of a wall contact of the last force evaluation.
+    // The contact state of a wall contact of the last force evaluation (its
+    // spring forces follow from the overlap and the slot's history).
     struct ContactState
     {
       Vector normal = Vector::Zero();
-      Vector tangential_spring_force = Vector::Zero();
-      double normal_spring_force = 0;
       double overlap = 0;
       double lever = 0; ///< centre of the particle to the contact point
       bool sliding = false;
