@@ -654,19 +654,17 @@ namespace dem
             high[d] = std::max(high[d], position_at_rebuild[i][d]);
           }
       }
-    // Columns no narrower than a pair's reach, and no more of them than a few
-    // per particle (particles flung apart must not exhaust the memory).
-    double width = 2 * largest_radius + skin;
-    long n_columns[2];
-    auto count_columns = [&] {
-      for (int d = 0; d < 2; ++d)
-        n_columns[d] = static_cast<long>((high[d] - low[d]) / width) + 1;
-    };
-    // A system too small for threads (threaded()) keeps one column: plain pair order.
-    if (!threaded())
-      width = INFINITY;
-    for (count_columns(); n_columns[0] * n_columns[1] > 8 * long(set.size()) + 64; count_columns())
+    // Columns no narrower than a pair's reach (with a margin for the rounding
+    // of the column index), and no more of them than a few per particle:
+    // particles flung apart, before the blow-up is detected, must not exhaust
+    // the memory, so the counts are taken in floating point first. A system
+    // too small for threads (threaded()) keeps one column: plain pair order.
+    double width = threaded() ? (2 * largest_radius + skin) * (1 + 1e-12) : INFINITY;
+    auto columns_along = [&](int d) { return (high[d] - low[d]) / width + 1; };
+    while (columns_along(0) * columns_along(1) > 8.0 * set.size() + 64)
       width *= 2;
+    const long n_columns[2] = {static_cast<long>(columns_along(0)),
+                               static_cast<long>(columns_along(1))};
     auto column_of = [&](std::uint32_t i, int d) {
       return std::clamp(static_cast<long>((position_at_rebuild[i][d] - low[d]) / width), 0L,
                         n_columns[d] - 1);

@@ -221,7 +221,8 @@ namespace dem
     void index_pairs_by_particle();
 
     // The order of the implicit dashpot stage. Columns of width 2 r_max +
-    // skin in x and y (at the last rebuild's positions) hold a pair's two
+    // skin or more (no more than a few per particle) in x and y, at the last
+    // rebuild's positions, hold a pair's two
     // particles in the same or adjacent columns; a pair belongs to the lower
     // corner of its two columns and touches only the 2 x 2 columns from
     // there. In each of four phases (column x and y even or odd) the columns

@@ -172,6 +172,8 @@ namespace dem
     position_at_rebuild = vectors("rebuild/position", n);
     drum_position_at_rebuild = vectors("rebuild/drum_position", boundary.mesh ? n : 0);
     order_impulses();
+    for (std::size_t i = 0; i < n; ++i)
+      refresh_sphere(i);
     const auto starts = read_values<std::int64_t>(file, g + "rebuild/mesh_candidate_start");
     mesh_candidate_start.assign(starts.begin(), starts.end());
     const auto candidates = read_values<std::int64_t>(file, g + "rebuild/mesh_candidates");
