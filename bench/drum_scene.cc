@@ -253,12 +253,12 @@ namespace
             {"kinetic_energy", bed.kinetic_energy}};
   }
 
-  /// Turns the drum from a data file's state: S steps to spin up, then T
-  /// timed steps.
   /// Steps between the samples of the mean coordination number, as
   /// dem_vs_liggghts.py has LIGGGHTS' thermo output sample it.
   constexpr std::int64_t coordination_interval = 1000;
 
+  /// Turns the drum from a data file's state: S steps to spin up, then T
+  /// timed steps.
   int run(const Options &options)
   {
     const Scene scene = read_scene(options.text("--scene"));
