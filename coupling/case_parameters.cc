@@ -156,6 +156,27 @@ namespace coupling
         "Wall time between two checkpoints (<output>/checkpoint.h5, written at an output time, "
         "atomically), from which --resume continues; 0: at every output.");
     leave();
+
+    enter("Observables");
+    add("Averaging start", observables.averaging_start, "rotations",
+        observables.averaging_start_range,
+        "Number of rotations N_r from which the time averages (slope, zone shares, velocity "
+        "fields, forces, stress profiles) run to the end, as the seed averages from N_r = 5; a "
+        "run that ends before twice this averages over its second half.");
+    add("Particles per mixing cell", observables.particles_per_mixing_cell, "1",
+        observables.particles_per_mixing_cell_range,
+        "Sets the side of the cubic sampling cells of the mixing indices (Lacey, relative "
+        "standard deviation, Danckwerts): a cell of the bed at solid fraction 0.6 holds this "
+        "many particles of the mean volume. Cells holding less than half of it (at the bed's "
+        "edges) are left out.");
+    add("Bin size", observables.bin_size, "d_max", observables.bin_size_range,
+        "Side of the bins of the velocity fields, of the free surface's columns and of the "
+        "stress profiles, in units of the largest diameter.");
+    add("Surface fit share", observables.surface_fit_share, "1",
+        observables.surface_fit_share_range,
+        "Middle share of the free surface's extent along x to which the line of the dynamic "
+        "slope angle is fitted, leaving out its ends at the drum wall.");
+    leave();
   }
 
   void CaseParameters::enter(const std::string &section)
@@ -289,6 +310,7 @@ namespace coupling
     drum.validate();
     simulation.validate();
     output.validate();
+    observables.validate();
   }
 
   void CaseParameters::print_prm(std::ostream &out) const

@@ -45,6 +45,7 @@ namespace coupling
     dem::DrumParameters drum;
     dem::SimulationParameters simulation;
     OutputParameters output;
+    dem::ObservableParameters observables;
 
     /// Reads a parameter file. Throws dem::InputError naming the file, the
     /// line and the parameter for an unknown name, a malformed line or a

@@ -4,13 +4,87 @@
 
 #include <omp.h>
 
+#include <cmath>
+
 namespace coupling
 {
+  namespace
+  {
+    /// NaN (an undefined observable) as null, which JSON can hold.
+    nlohmann::json number(double value)
+    {
+      return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+    }
+
+    nlohmann::json row_summary(const dem::ObservableRow &row)
+    {
+      return {{"rotations", number(row.rotations)},
+              {"beta_from_vertical_deg", number(row.beta_from_vertical)},
+              {"beta_from_horizontal_deg", number(row.beta_from_horizontal)},
+              {"surface_rms_deviation_d_max", number(row.surface_rms_deviation)},
+              {"active_share", number(row.active_share)},
+              {"passive_share", number(row.passive_share)},
+              {"zone_A_share", number(row.axial_share[0])},
+              {"zone_B_share", number(row.axial_share[1])},
+              {"zone_C_share", number(row.axial_share[2])},
+              {"zone_D_share", number(row.radial_share)},
+              {"lacey_index", number(row.lacey_index)},
+              {"relative_standard_deviation", number(row.relative_standard_deviation)},
+              {"danckwerts_intensity", number(row.danckwerts_intensity)},
+              {"particles_per_mixing_cell", number(row.mixing_cell_particles)},
+              {"radial_segregation_index", number(row.radial_segregation_index)}};
+    }
+
+    /// The last sample, the averages over the window, and the flow regime:
+    /// rolling (a steady surface) unless beta or the active share swing as a
+    /// slumping bed's avalanches make them (beta by more than 3 degrees rms,
+    /// or the active share below half its mean at some sample).
+    nlohmann::json observables_summary(const dem::DrumObservables &observables)
+    {
+      const auto spread = observables.window_spread();
+      const dem::ObservableRow mean = observables.window_average();
+      const bool rolling = spread.samples > 0 && spread.beta_deviation < 3 &&
+                           spread.active_min > 0.5 * mean.active_share;
+      nlohmann::json forces = nlohmann::json::array();
+      for (const auto &f : observables.class_forces())
+        forces.push_back({{"diameter_m", f.diameter},
+                          {"samples", f.samples},
+                          {"f_x_N", {number(f.mean[0]), number(f.deviation[0])}},
+                          {"f_z_N", {number(f.mean[1]), number(f.deviation[1])}},
+                          {"f_r_N", {number(f.mean[2]), number(f.deviation[2])}},
+                          {"f_y_left_N", {number(f.mean[3]), number(f.deviation[3])}},
+                          {"f_y_right_N", {number(f.mean[4]), number(f.deviation[4])}}});
+      return {{"last", row_summary(observables.rows().back())},
+              {"average", row_summary(mean)},
+              {"averaging_from_rotations", observables.window_start()},
+              {"samples_averaged", spread.samples},
+              {"beta_from_vertical_spread_deg",
+               {{"deviation", number(spread.beta_deviation)},
+                {"min", number(spread.beta_min)},
+                {"max", number(spread.beta_max)}}},
+              {"active_share_spread",
+               {{"deviation", number(spread.active_deviation)},
+                {"min", number(spread.active_min)},
+                {"max", number(spread.active_max)}}},
+              {"regime", spread.samples == 0 ? "unknown"
+                         : rolling           ? "rolling"
+                                             : "slumping"},
+              {"mixing_cell_size_m", observables.mixing_cell_size()},
+              {"zone_D_radius_m", observables.zone_d_radius()},
+              {"forces_by_diameter", forces},
+              {"seed",
+               {{"beta_from_vertical_deg", {40.75, 1.75}},
+                {"active_share", 0.375},
+                {"passive_share", 0.625},
+                {"zone_D_share_start", 0.52}}}};
+    }
+  } // namespace
+
   nlohmann::json run_dem_stage(const CaseParameters &parameters, const dem::DrumRunControl &control)
   {
     const dem::DrumRunResult run =
         dem::run_drum(parameters.sample, parameters.drum, parameters.simulation,
-                      parameters.output.interval, control);
+                      parameters.observables, parameters.output.interval, control);
     const double dt = parameters.simulation.time_step;
 
     nlohmann::json stability;
@@ -52,6 +126,7 @@ namespace coupling
     dem["rotations"] = run.rotations_done;
     dem["threads"] = omp_get_max_threads();
     dem["wall_seconds"] = run.wall_seconds;
+    dem["estimated_turning_wall_seconds"] = number(run.estimated_turning_seconds);
     dem["particle_steps_per_second"] = run.particle_steps_per_second;
     dem["neighbor_list_builds"] = run.neighbor_rebuilds;
     dem["neighbor_pairs"] = run.tracked_pairs;
@@ -69,6 +144,8 @@ namespace coupling
         {"sliding_share", n_contacts ? double(contacts.n_sliding) / n_contacts : 0.0},
         {"coordination_number",
          run.n_particles ? 2.0 * contacts.n_particle_contacts / run.n_particles : 0.0}};
+    if (run.observables && !run.observables->rows().empty())
+      dem["observables"] = observables_summary(*run.observables);
     dem["resumed"] = run.resumed;
     if (!run.blow_up.empty())
       dem["blow_up"] = run.blow_up;

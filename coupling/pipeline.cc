@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <iomanip>
@@ -122,6 +123,25 @@ namespace coupling
       return {};
     }
 
+    /// Draws the figures of the DEM stage under <output>/plots/ with
+    /// scripts/plot_drum.py (matplotlib). "done", or why not: a missing
+    /// plotting tool leaves the data intact and the run successful.
+    std::string draw_plots(const fs::path &output, bool quiet, std::ostream &err)
+    {
+      auto quoted = [](std::string text) {
+        for (std::size_t at = 0; (at = text.find('\'', at)) != std::string::npos; at += 4)
+          text.replace(at, 1, "'\\''");
+        return "'" + text + "'";
+      };
+      const std::string command = "/usr/bin/python3 " + quoted(DRUM_PLOT_SCRIPT) + " " +
+                                  quoted(output.string()) + (quiet ? " 2>/dev/null" : "");
+      if (std::system(command.c_str()) == 0)
+        return "done";
+      err << "run_case: warning: the plots were not drawn (" << DRUM_PLOT_SCRIPT
+          << " needs /usr/bin/python3 with numpy, matplotlib and h5py); the data is complete\n";
+      return "failed: scripts/plot_drum.py needs /usr/bin/python3 with numpy, matplotlib, h5py";
+    }
+
     int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
     {
       const auto started = std::chrono::steady_clock::now();
@@ -191,6 +211,7 @@ namespace coupling
                   return blow_up;
                 }
               summary["stages"][stage] = "done";
+              summary["plots"] = draw_plots(output, line.quiet, err);
               continue;
             }
           summary["stages"][stage] = "not available in this version";

@@ -2,6 +2,7 @@
 add_library(dem
   atomic_file.cc
   contact_law.cc
+  drum_observables.cc
   drum_run.cc
   drum_setup.cc
   hdf5_file.cc

@@ -96,7 +96,7 @@ namespace dem
   namespace
   {
     constexpr const char *checkpoint_format = "drum-segregation drum run";
-    constexpr std::int64_t checkpoint_version = 1;
+    constexpr std::int64_t checkpoint_version = 2;
 
     /// Where a drum run stands, beyond the engine's own state.
     struct RunState
@@ -110,11 +110,12 @@ namespace dem
     };
 
     void write_checkpoint(const std::filesystem::path &path, const Simulation &engine,
-                          const RunState &state, const std::mt19937_64 &random,
-                          const std::string &parameters)
+                          const DrumObservables &observables, const RunState &state,
+                          const std::mt19937_64 &random, const std::string &parameters)
     {
       Hdf5Writer file(path);
       engine.write_checkpoint(file, "dem");
+      observables.write_checkpoint(file, "observables");
       file.write("run/phase", std::vector<std::int64_t>{state.phase});
       file.write("run/settled", std::vector<std::int64_t>{state.settled});
       file.write("run/settling_steps", std::vector<std::int64_t>{state.settling_steps});
@@ -131,7 +132,8 @@ namespace dem
     }
 
     RunState read_checkpoint(const std::filesystem::path &path, Simulation &engine,
-                             std::mt19937_64 &random, const std::string &parameters)
+                             DrumObservables &observables, std::mt19937_64 &random,
+                             const std::string &parameters)
     {
       try
         {
@@ -144,6 +146,7 @@ namespace dem
             throw std::runtime_error("it was written with other parameters (its own are in its "
                                      "attribute 'parameters')");
           engine.read_checkpoint(file, "dem");
+          observables.read_checkpoint(file, "observables");
           std::istringstream random_state(file.read_attribute<std::string>("/", "random_state"));
           random_state >> random;
           auto one_integer = [&](const std::string &name) {
@@ -169,7 +172,8 @@ namespace dem
   } // namespace
 
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
-                         const SimulationParameters &simulation, double output_interval,
+                         const SimulationParameters &simulation,
+                         const ObservableParameters &observable_parameters, double output_interval,
                          const DrumRunControl &control)
   {
     DrumRunResult result;
@@ -198,11 +202,13 @@ namespace dem
     settings.skin = simulation.neighbor_skin * d_min;
     Simulation engine(std::move(particles), std::move(walls), settings);
 
+    DrumObservables &observables = result.observables.emplace(
+        result.geometry, result.classes, observable_parameters, drum.rotations);
     const std::filesystem::path checkpoint = control.output_directory / "checkpoint.h5";
     RunState state;
     if (control.resume)
       {
-        state = read_checkpoint(checkpoint, engine, random, control.parameters);
+        state = read_checkpoint(checkpoint, engine, observables, random, control.parameters);
         result.resumed = true;
       }
 
@@ -226,6 +232,23 @@ namespace dem
     };
     double last_checkpoint = 0;
     const std::int64_t first_step = engine.step_count();
+    // The first output interval of each phase calibrates the estimate of
+    // its wall time, printed before the long part.
+    std::int64_t phase_first_step = first_step;
+    double phase_started = 0;
+    bool phase_estimated = false;
+    auto estimate = [&](const std::string &what, std::int64_t steps_left) {
+      const std::int64_t calibrated = engine.step_count() - phase_first_step;
+      const double seconds_per_step =
+          (elapsed() - phase_started) / std::max<std::int64_t>(1, calibrated);
+      if (control.progress_style != ProgressReporter::Style::quiet)
+        std::cerr << what << ProgressReporter::format_duration(seconds_per_step * steps_left)
+                  << " (calibrated on " << calibrated << " steps)\n";
+      if (state.phase == 1)
+        result.estimated_turning_seconds =
+            elapsed() - phase_started + seconds_per_step * steps_left;
+      phase_estimated = true;
+    };
 
     // Settling with the drum at rest until the kinetic energy per particle is
     // below the set fraction of m(d_min) g d_min; then turning at Omega.
@@ -238,6 +261,10 @@ namespace dem
             state.settling_steps = engine.step_count();
             state.settling_time = engine.time();
             state.rotation_start = engine.step_count();
+            observables.begin_turning(engine.particles());
+            phase_first_step = engine.step_count();
+            phase_started = elapsed();
+            phase_estimated = false;
           }
         if (state.phase == 1 && engine.step_count() - state.rotation_start >= rotation_steps)
           break;
@@ -249,8 +276,14 @@ namespace dem
                 ? std::min(steps_per_output, settling_limit - engine.step_count())
                 : std::min(steps_per_output,
                            rotation_steps - (engine.step_count() - state.rotation_start));
+        // The last step of an output interval records its contact forces,
+        // which the observables of the turning drum sum.
         for (std::int64_t s = 0; s < n_steps; ++s)
-          engine.step();
+          {
+            engine.record_contact_forces(state.phase == 1 && s == n_steps - 1);
+            engine.step();
+          }
+        engine.record_contact_forces(false);
 
         const double rotations = state.phase == 1 ? (engine.step_count() - state.rotation_start) *
                                                         dt / result.geometry.period
@@ -259,13 +292,22 @@ namespace dem
                           result.geometry.angular_velocity, 0.5 * result.geometry.diameter);
         state.largest_overlap_share = std::max(state.largest_overlap_share,
                                                engine.contact_statistics().largest_overlap / d_min);
+        if (!phase_estimated)
+          state.phase == 0
+              ? estimate("DEM settling: at most ", settling_limit - engine.step_count())
+              : estimate("DEM turning: about ",
+                         rotation_steps - (engine.step_count() - state.rotation_start));
         if (state.phase == 0)
           {
             settling_progress.update(engine.step_count());
             state.settled = engine.energy().kinetic() < settled_energy;
           }
         else
-          turning_progress.update(engine.step_count() - state.rotation_start);
+          {
+            turning_progress.update(engine.step_count() - state.rotation_start);
+            observables.sample(engine, rotations);
+            observables.write_files(control.output_directory);
+          }
 
         result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);
         if (!result.blow_up.empty())
@@ -274,7 +316,7 @@ namespace dem
         if (result.stopped_at_wall_time ||
             elapsed() - last_checkpoint >= control.checkpoint_interval)
           {
-            write_checkpoint(checkpoint, engine, state, random, control.parameters);
+            write_checkpoint(checkpoint, engine, observables, state, random, control.parameters);
             last_checkpoint = elapsed();
           }
         if (result.stopped_at_wall_time)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <dem/drum_observables.h>
 #include <dem/drum_setup.h>
 #include <dem/parameters.h>
 #include <dem/progress_reporter.h>
@@ -7,6 +8,7 @@
 #include <dem/stability.h>
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,7 @@ namespace dem
     double rotations_done = 0;
 
     double wall_seconds = 0;
+    double estimated_turning_seconds = NAN; ///< from the first output interval of the turning
     double particle_steps_per_second = 0;
     std::int64_t neighbor_rebuilds = 0;
     std::size_t tracked_pairs = 0; ///< pairs within the skin at the end: the neighbour list's size
@@ -40,6 +43,7 @@ namespace dem
     std::string blow_up;               ///< empty, or what failed: particle, quantity, time
     bool stopped_at_wall_time = false; ///< the run wrote a checkpoint and stopped: resume it
     bool resumed = false;              ///< it started from <output>/checkpoint.h5
+    std::optional<DrumObservables> observables; ///< the seed's observables of the turning drum
   };
 
   /// How a drum run is driven besides its physics.
@@ -58,7 +62,9 @@ namespace dem
   /// the set number of rotations. Every output interval it appends a row to
   /// <output>/dem_statistics.csv and checks for a blow-up (a non-finite
   /// value, an overlap above DEM/Maximum overlap of d_min, a particle outside
-  /// the drum), after which it stops and reports it.
+  /// the drum), after which it stops and reports it. While the drum turns it
+  /// also samples the seed's observables (DrumObservables) at every output
+  /// and rewrites their files in the output folder.
   ///
   /// At output times it writes <output>/checkpoint.h5 (atomically) once
   /// control.checkpoint_interval of wall time has passed since the last one,
@@ -70,6 +76,7 @@ namespace dem
   /// Throws InputError for a refused set-up (unstable dt, a drum too small) or
   /// a checkpoint that does not belong to these parameters or cannot be read.
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
-                         const SimulationParameters &simulation, double output_interval,
+                         const SimulationParameters &simulation,
+                         const ObservableParameters &observables, double output_interval,
                          const DrumRunControl &control);
 } // namespace dem

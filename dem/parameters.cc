@@ -64,6 +64,15 @@ namespace dem
                      maximum_settling_time_range);
   }
 
+  void ObservableParameters::validate() const
+  {
+    require_in_range("Observables/Averaging start", averaging_start, averaging_start_range);
+    require_in_range("Observables/Particles per mixing cell", particles_per_mixing_cell,
+                     particles_per_mixing_cell_range);
+    require_in_range("Observables/Bin size", bin_size, bin_size_range);
+    require_in_range("Observables/Surface fit share", surface_fit_share, surface_fit_share_range);
+  }
+
   void ContactParameters::validate() const
   {
     require_in_range("DEM/Normal stiffness", normal_stiffness, stiffness_range);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <omp.h>
 #include <sstream>
+#include <stdexcept>
 
 namespace dem
 {
@@ -405,7 +406,9 @@ namespace dem
               torque -= lever * contact.normal.cross(forces.tangential);
               matched[n_matched] = slot;
               wall_state[i * std::size_t(wall_slots) + n_matched] = {
-                  contact.normal, contact.overlap, lever, forces.sliding, new_contact};
+                  contact.normal, contact.overlap,
+                  lever,          forces.normal * contact.normal + forces.tangential,
+                  forces.sliding, new_contact};
               ++n_matched;
               local_sliding += forces.sliding;
               local.take(contact.overlap, static_cast<std::int64_t>(i));
@@ -471,6 +474,8 @@ namespace dem
                      pair_flags[c] & new_contact_flag, velocity, pair_history[c], sliding);
       if (sliding)
         pair_flags[c] |= sliding_flag;
+      if (recording)
+        pair_impulse[c] = impulse;
       const Vector angular = -normal.cross(impulse);
       set.velocity[i] += set.inverse_mass[i] * impulse;
       set.velocity[j] -= set.inverse_mass[j] * impulse;
@@ -493,6 +498,8 @@ namespace dem
               state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
               velocity, wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
           new_sliding += state.sliding && !was_sliding;
+          if (recording)
+            wall_impulse[i * std::size_t(wall_slots) + k] = impulse;
           set.velocity[i] += set.inverse_mass[i] * impulse;
           set.angular_velocity[i] -=
               state.lever * set.inverse_inertia[i] * state.normal.cross(impulse);
@@ -500,6 +507,12 @@ namespace dem
       return new_sliding;
     };
 
+    if (recording)
+      {
+        pair_impulse.resize(pairs.size());
+        wall_impulse.resize(wall_state.size());
+      }
+    impulses_recorded = recording;
     std::size_t n_new_sliding = 0;
     run_in_team(threaded(), [&] {
       std::size_t local_new_sliding = 0;
@@ -726,6 +739,37 @@ namespace dem
         add_springs(wall_state[i * std::size_t(wall_slots) + k].overlap,
                     wall_slot[i * std::size_t(wall_slots) + k].history);
     return energy;
+  }
+
+  std::vector<Simulation::ContactRecord> Simulation::contacts() const
+  {
+    const bool implicit = integration == DashpotIntegration::implicit_update;
+    if (implicit && !impulses_recorded)
+      throw std::logic_error("Simulation::contacts(): the last step did not record its dashpot "
+                             "impulses (record_contact_forces)");
+    std::vector<ContactRecord> result;
+    for (std::size_t c = 0; c < pairs.size(); ++c)
+      if (pair_flags[c] & touching_flag)
+        {
+          const std::uint32_t i = pairs[c].first;
+          const std::uint32_t j = pairs[c].second;
+          const Vector normal = (set.position[i] - set.position[j]).normalized();
+          const Vector force =
+              pair_load[c].force + (implicit ? Vector(pair_impulse[c] / dt) : Vector::Zero());
+          result.push_back({i, static_cast<std::int32_t>(j),
+                            set.position[i] - pair_load[c].lever_first * normal, force});
+        }
+    for (std::size_t i = 0; i < set.size(); ++i)
+      for (int k = 0; k < wall_contact_count[i]; ++k)
+        {
+          const std::size_t slot = i * std::size_t(wall_slots) + k;
+          const ContactState &state = wall_state[slot];
+          const Vector force =
+              state.force + (implicit ? Vector(wall_impulse[slot] / dt) : Vector::Zero());
+          result.push_back({static_cast<std::uint32_t>(i), -1,
+                            set.position[i] - state.lever * state.normal, force});
+        }
+    return result;
   }
 
   std::string Simulation::non_finite_state() const

@@ -108,6 +108,27 @@ namespace dem
       return result;
     }
 
+    /// A contact of the last step: the force on particle i from particle j
+    /// (j = -1: a wall) and the contact point. The force is that of the step
+    /// as a whole: the springs (and explicit dashpots) at its end plus, with
+    /// implicit dashpots, the dashpot impulses of the step over dt.
+    struct ContactRecord
+    {
+      std::uint32_t i;
+      std::int32_t j;
+      Vector point;
+      Vector force;
+    };
+
+    /// Records the implicit dashpot impulses of the following steps, which
+    /// contacts() needs; off by default, since most steps are not sampled.
+    void record_contact_forces(bool on) { recording = on; }
+
+    /// The contacts of the last step, pairs in pair order, then walls by
+    /// particle. Throws std::logic_error when the implicit dashpot impulses of
+    /// that step were not recorded.
+    std::vector<ContactRecord> contacts() const;
+
     /// Particles whose centre has left the walls, counted every step.
     std::int64_t n_lost_particles() const { return n_lost; }
     /// The first lost particle, -1 if none.
@@ -184,7 +205,8 @@ namespace dem
     {
       Vector normal = Vector::Zero();
       double overlap = 0;
-      double lever = 0; ///< centre of the particle to the contact point
+      double lever = 0;              ///< centre of the particle to the contact point
+      Vector force = Vector::Zero(); ///< on the particle: springs, and explicit dashpots
       bool sliding = false;
       bool new_contact = false; ///< formed since the last force evaluation
     };
@@ -247,6 +269,12 @@ namespace dem
     // pair loop reads for both particles of every pair within the skin;
     // refreshed from the particle set as the positions move.
     std::vector<Eigen::Vector4d> sphere;
+    // The implicit dashpot impulses of the last step, per pair and per wall
+    // slot, kept while recording (see contacts()).
+    bool recording = false;
+    bool impulses_recorded = false;
+    std::vector<Vector> pair_impulse;
+    std::vector<Vector> wall_impulse;
     void refresh_sphere(std::size_t i) { sphere[i] << set.position[i], set.radius[i]; }
     ContactStatistics statistics;
   };

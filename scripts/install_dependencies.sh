@@ -11,6 +11,7 @@ packages=(
   nlohmann-json3-dev
   numdiff                 # application tests compare outputs with it
   python3-matplotlib      # plots, run as /usr/bin/python3
+  python3-h5py            # the plots read the HDF5 fields
 )
 
 missing=()

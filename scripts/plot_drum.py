@@ -1,0 +1,189 @@
+#!/usr/bin/python3
+"""Draws the seed paper's figures from a drum run's output folder.
+
+Usage: plot_drum.py OUTPUT_DIR
+
+Reads the files run_case --mode dem writes (docs/output_format.md) and writes
+one PNG per figure under OUTPUT_DIR/plots/, each atomically (a temporary file,
+then a rename). The seed's figure each one corresponds to is in its title.
+Needs numpy, matplotlib and h5py (Debian: python3-matplotlib, python3-h5py).
+"""
+
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import h5py  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def read_csv(path):
+    """Columns of a CSV whose first line is '# name [unit], ...', by name."""
+    with open(path) as handle:
+        names = [name.strip() for name in handle.readline().lstrip("#").split(",")]
+    data = np.atleast_2d(np.genfromtxt(path, delimiter=",", skip_header=1))
+    return {name: data[:, k] for k, name in enumerate(names) if k < data.shape[1]}
+
+
+def save(figure, folder, name):
+    path = os.path.join(folder, name)
+    temporary = path + ".tmp.png"
+    figure.tight_layout()
+    figure.savefig(temporary, dpi=120)
+    plt.close(figure)
+    os.replace(temporary, path)
+
+
+def sample_distribution(output, plots):
+    table = read_csv(os.path.join(output, "sample_distribution.csv"))
+    figure, axes = plt.subplots(figsize=(5, 4))
+    d = table["diameter_m"] * 1e6
+    axes.step(d, table["cumulative_volume_fraction"], where="post", label="sample")
+    axes.plot(d, table["cumulative_volume_fraction_continuous"], "k--",
+              label="eq. 4, continuous")
+    axes.plot(d, table["cumulative_volume_fraction_eq4"], "o", mfc="none",
+              label="eq. 4, discrete")
+    axes.set(xlabel="d [um]", ylabel="cumulative volume fraction",
+             title="Size distribution (seed Fig. 2)")
+    axes.legend()
+    save(figure, plots, "sample_distribution.png")
+
+
+def time_series(output, plots):
+    series = read_csv(os.path.join(output, "observables.csv"))
+    n_r = series["rotations [1]"]
+
+    figure, axes = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    axes[0].plot(n_r, series["beta from vertical [deg]"], label="from the vertical (seed)")
+    axes[0].plot(n_r, series["beta from horizontal [deg]"], label="from the horizontal")
+    axes[0].axhspan(40.75 - 1.75, 40.75 + 1.75, color="0.85", label="seed 40.75 +- 1.75")
+    axes[0].set(ylabel="beta [deg]", title="Dynamic slope angle (seed Fig. 4)")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(n_r, series["surface rms deviation [d_max]"], label="rms, fitted part")
+    axes[1].plot(n_r, series["surface largest deviation [d_max]"], label="largest")
+    axes[1].set(xlabel="N_r", ylabel="surface - line [d_max]")
+    axes[1].legend(fontsize=8)
+    save(figure, plots, "slope.png")
+
+    figure, axes = plt.subplots(figsize=(6, 4))
+    axes.plot(n_r, 100 * series["active share n+ [1]"], label="active n+")
+    axes.plot(n_r, 100 * series["passive share n- [1]"], label="passive n-")
+    for seed in (37.5, 62.5):
+        axes.axhline(seed, color="k", ls=":")
+    axes.set(xlabel="N_r", ylabel="n [%]", title="Active and passive regions (seed Fig. 7)")
+    axes.legend()
+    save(figure, plots, "active_passive.png")
+
+    figure, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for zone in "ABC":
+        axes[0].plot(n_r, 100 * series[f"zone {zone} [1]"], label=f"zone {zone}")
+    axes[0].set(xlabel="N_r", ylabel="n^a [%]", title="Axial zones (seed Fig. 9)")
+    axes[0].legend()
+    axes[1].plot(n_r, 100 * series["zone D [1]"])
+    axes[1].axhline(52, color="k", ls=":", label="seed's start, 52 %")
+    axes[1].set(xlabel="N_r", ylabel="n^r [%]", title="Radial zone D (seed Fig. 10)")
+    axes[1].legend()
+    save(figure, plots, "zones.png")
+
+    figure, axes = plt.subplots(figsize=(6, 4))
+    for name in ("Lacey index [1]", "relative standard deviation [1]",
+                 "Danckwerts intensity [1]", "radial segregation index [1]"):
+        axes.plot(n_r, series[name], label=name.replace(" [1]", ""))
+    cell = series["mixing cell size [m]"][0] * 1e6
+    particles = np.nanmean(series["particles per mixing cell [1]"])
+    axes.set(xlabel="N_r", ylabel="index",
+             title=f"Mixing indices (cells {cell:.0f} um, {particles:.0f} particles)")
+    axes.legend(fontsize=8)
+    save(figure, plots, "mixing_indices.png")
+
+
+def trajectories(output, plots):
+    table = read_csv(os.path.join(output, "trajectories.csv"))
+    figure, axes = plt.subplots(1, 3, figsize=(13, 4.5))
+    views = (("x [m]", "z [m]", "X-Z"), ("y [m]", "z [m]", "Z-Y"), ("x [m]", "y [m]", "X-Y"))
+    n_r = table["rotations [1]"]
+    for particle in np.unique(table["particle"]):
+        rows = table["particle"] == particle
+        marker = "o" if table["size class"][rows][0] == 0 else "s"
+        for axes_k, (a, b, _) in zip(axes, views):
+            points = axes_k.scatter(1e6 * table[a][rows], 1e6 * table[b][rows], c=n_r[rows],
+                                    s=6, marker=marker, cmap="viridis")
+    for axes_k, (a, b, view) in zip(axes, views):
+        axes_k.set(xlabel=a.replace("[m]", "[um]"), ylabel=b.replace("[m]", "[um]"),
+                   title=f"{view} (o small, s large)")
+        axes_k.set_aspect("equal", adjustable="datalim")
+    figure.colorbar(points, ax=axes, label="N_r")
+    figure.suptitle("Trajectories (seed Fig. 6)")
+    figure.savefig(os.path.join(plots, "trajectories.tmp.png"), dpi=120)
+    plt.close(figure)
+    os.replace(os.path.join(plots, "trajectories.tmp.png"),
+               os.path.join(plots, "trajectories.png"))
+
+
+def velocity_fields(output, plots):
+    with h5py.File(os.path.join(output, "velocity_fields.h5"), "r") as fields:
+        for plane, first, (u, w), title in (("xz", "x", (0, 2), "X-Z (seed Fig. 4)"),
+                                            ("yz", "y", (1, 2), "Y-Z, |x| < bin (seed Fig. 5)")):
+            velocity = fields[f"{plane}/velocity"][()]
+            a = 1e6 * fields[f"{plane}/{first}"][()]
+            z = 1e6 * fields[f"{plane}/z"][()]
+            figure, axes = plt.subplots(figsize=(6, 5))
+            colour = np.abs(velocity[:, :, 1]) if plane == "yz" else \
+                np.linalg.norm(velocity, axis=2)
+            mesh = axes.pcolormesh(a, z, colour, shading="nearest", cmap="viridis")
+            axes.quiver(a, z, velocity[:, :, u], velocity[:, :, w], color="w")
+            figure.colorbar(mesh, label="|v_y| [m/s]" if plane == "yz" else "|v| [m/s]")
+            axes.set(xlabel=f"{first} [um]", ylabel="z [um]", title=f"Mean velocity, {title}")
+            axes.set_aspect("equal")
+            save(figure, plots, f"velocity_{plane}.png")
+
+
+def forces(output, plots):
+    table = read_csv(os.path.join(output, "forces_by_diameter.csv"))
+    d = 1e6 * table["diameter [m]"]
+    for name, components, title in (
+            ("forces.png", ("f_x", "f_z", "f_r"), "Forces on particles (seed Fig. 11)"),
+            ("forces_axial.png", ("f_y left", "f_y right"), "Axial force (seed Fig. 13)")):
+        figure, axes = plt.subplots(figsize=(6, 4))
+        for k, component in enumerate(components):
+            axes.errorbar(d + 0.6 * k, table[f"{component} mean [N]"],
+                          yerr=table[f"{component} deviation [N]"], fmt="o", capsize=3,
+                          label=component)
+        axes.axhline(0, color="k", lw=0.5)
+        axes.set(xlabel="d [um]", ylabel="time-averaged force [N]", title=title)
+        axes.legend()
+        save(figure, plots, name)
+
+
+def stress_profiles(output, plots):
+    figure, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for axes_k, name, label, title in (
+            (axes[0], "stress_yy_profile.csv", "y/L", "<sigma_yy>(y/L) (seed Fig. 12)"),
+            (axes[1], "stress_rr_profile.csv", "r/R_c", "<sigma_rr>(r/R_c) (seed Fig. 12b)")):
+        table = read_csv(os.path.join(output, name))
+        keys = list(table)
+        axes_k.plot(table[keys[0]], table[keys[1]], "o-")
+        axes_k.set(xlabel=label, ylabel="stress [Pa], compression positive", title=title)
+    save(figure, plots, "stress_profiles.png")
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    output = sys.argv[1]
+    plots = os.path.join(output, "plots")
+    os.makedirs(plots, exist_ok=True)
+    sample_distribution(output, plots)
+    if os.path.exists(os.path.join(output, "observables.csv")):
+        time_series(output, plots)
+        trajectories(output, plots)
+        velocity_fields(output, plots)
+        forces(output, plots)
+        stress_profiles(output, plots)
+
+
+if __name__ == "__main__":
+    main()
