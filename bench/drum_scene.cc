@@ -351,9 +351,9 @@ namespace
     return 0;
   }
 
-  /// The scene's size classes as this engine builds them (the same rule as
+  /// The scene's sizes as this engine builds them (the same rule as
   /// make_scene.py); InputError if the scene has other ones.
-  dem::SizeClasses scene_size_classes(const Scene &scene)
+  dem::SampleSizes scene_sample_sizes(const Scene &scene, std::mt19937_64 &random)
   {
     dem::SampleParameters sample;
     sample.n_particles = scene.n_particles;
@@ -361,13 +361,14 @@ namespace
     sample.minimum_diameter = scene.minimum_diameter();
     sample.n_size_classes = static_cast<std::int64_t>(scene.diameters.size());
     sample.validate();
-    const dem::SizeClasses classes = dem::discrete_size_classes(sample);
+    const dem::SampleSizes sizes = dem::sample_sizes(sample, random);
+    const dem::SizeClasses &classes = sizes.classes;
     for (std::size_t k = 0; k < classes.diameter.size(); ++k)
       if (std::abs(classes.diameter[k] / scene.diameters[k] - 1) > 1e-9 ||
           std::abs(classes.number_fraction[k] / scene.number_fractions[k] - 1) > 1e-9)
         throw dem::InputError("the scene's size class " + std::to_string(k) +
                               " is not that of dem::discrete_size_classes");
-    return classes;
+    return sizes;
   }
 
   /// The settling's contact law and time step. It only makes a start state,
@@ -423,8 +424,9 @@ namespace
     const dem::DrumGeometry geometry{2 * scene.drum_radius, scene.drum_length,
                                      scene.angular_velocity, scene.period};
     std::mt19937_64 random(1);
-    dem::ParticleSet particles = dem::fill_drum(
-        scene_size_classes(scene), geometry, dem::wall_inner_radius(walls), scene.density, random);
+    dem::ParticleSet particles =
+        dem::fill_drum(scene_sample_sizes(scene, random), geometry, dem::wall_inner_radius(walls),
+                       scene.density, random);
     dem::Simulation engine(std::move(particles), std::move(walls), settings);
 
     const double d_min = scene.minimum_diameter();

@@ -60,6 +60,12 @@ namespace coupling
         "alpha = d_max / d_min of the size distribution P(d) ~ d^-3 (seed eq. 4; seed: 2 to 5).");
     add("Minimum diameter", sample.minimum_diameter, "m", sample.minimum_diameter_range,
         "Smallest particle diameter d_min (seed: 10 um).");
+    add("Size distribution", sample.size_distribution, dem::size_distribution_names,
+        "discrete: the classes of Sample/Number of size classes, diameters equally spaced in d, "
+        "counts proportional to d^-3 (as the reference scene of shared/bench/liggghts_drum); "
+        "continuous: every diameter drawn from the seed's eq. 4, P(d) ~ d^-3 on [d_min, d_max], "
+        "and binned into that many classes of equal width for the placement and the "
+        "observables. The drum is sized by the form in use (Drum/Diameter).");
     add("Number of size classes", sample.n_size_classes, sample.n_size_classes_range,
         "Size classes of the discrete distribution, diameters equally spaced in d between "
         "d_min and d_max, equal volume per class.");
@@ -72,8 +78,10 @@ namespace coupling
     enter("Drum");
     add("Diameter", drum.diameter, "m", drum.diameter_range,
         "Inner drum diameter d_c. 0: computed from the number of particles, the size "
-        "distribution and the filling degree (seed: 1480 um at alpha = 2 to 1800 um at alpha = "
-        "5).");
+        "distribution and the filling degree, with the bed's bulk solid fraction 0.6 and the "
+        "sample's expected solid volume in the form of Sample/Size distribution (the continuous "
+        "form holds about twice the volume of the five-class discrete one at alpha = 5) (seed: "
+        "1480 um at alpha = 2 to 1800 um at alpha = 5).");
     add("Length", drum.length, "m", drum.length_range,
         "Axial length 2L between the lateral walls. 0: the diameter times "
         "'Length to diameter ratio'.");

@@ -121,11 +121,11 @@ namespace dem
   {
     double mean_volume = 0;
     for (std::size_t k = 0; k < classes.diameter.size(); ++k)
-      mean_volume += classes.number_fraction[k] * sphere_volume(0.5 * classes.diameter[k]);
+      mean_volume += classes.number_fraction[k] * sphere_volume(0.5 * classes.representative(k));
     cell_size = std::cbrt(parameters.particles_per_mixing_cell * mean_volume / bulk_solid_fraction);
     averaging_from =
         rotations >= 2 * parameters.averaging_start ? parameters.averaging_start : 0.5 * rotations;
-    middle_diameter = 0.5 * (classes.diameter.front() + classes.diameter.back());
+    middle_diameter = 0.5 * (classes.lower_edge.front() + classes.diameter.back());
 
     const double radius = 0.5 * geometry.diameter;
     nx = nz = std::max(1, static_cast<int>(std::ceil(2 * radius / bin)));
@@ -494,7 +494,7 @@ namespace dem
     std::vector<ClassForces> result;
     for (std::size_t k = 0; k < classes.diameter.size(); ++k)
       {
-        ClassForces forces{classes.diameter[k], {}, {}, 0};
+        ClassForces forces{classes.representative(k), {}, {}, 0};
         for (int c = 0; c < n_force_components; ++c)
           {
             const double *sums = &force_sums[(k * n_force_components + c) * 3];
@@ -529,7 +529,7 @@ namespace dem
                     {
                       const int k = t < 4 ? 0 : static_cast<int>(classes.diameter.size()) - 1;
                       out << trajectory[s] << ", " << tracked[t] << ", " << k << ", "
-                          << classes.diameter[k] << ", " << t % 4;
+                          << classes.representative(k) << ", " << t % 4;
                       for (int a = 0; a < 3; ++a)
                         out << ", " << trajectory[s + 1 + 3 * t + a];
                       out << '\n';

@@ -178,8 +178,7 @@ namespace dem
   {
     DrumRunResult result;
     const double d_min = sample.minimum_diameter;
-    result.classes = discrete_size_classes(sample);
-    result.geometry = drum_geometry(sample, drum, result.classes);
+    result.geometry = drum_geometry(sample, drum);
     Walls walls = drum_walls(result.geometry, simulation);
 
     result.limits = time_step_limits(simulation.contact, d_min, simulation.density);
@@ -190,8 +189,10 @@ namespace dem
           "the drum is shorter than 10 d_max: the lateral walls hold the bed");
 
     std::mt19937_64 random(static_cast<std::uint64_t>(sample.random_seed));
-    ParticleSet particles = fill_drum(result.classes, result.geometry, wall_inner_radius(walls),
-                                      simulation.density, random);
+    const SampleSizes sizes = sample_sizes(sample, random);
+    result.classes = sizes.classes;
+    ParticleSet particles =
+        fill_drum(sizes, result.geometry, wall_inner_radius(walls), simulation.density, random);
     result.n_particles = particles.size();
     result.sample = sample_distribution(result.classes, particles);
     write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);

@@ -45,7 +45,50 @@ namespace dem
                      [&](std::size_t a, std::size_t b) { return remainder[a] > remainder[b]; });
     for (std::size_t k = 0; assigned < sample.n_particles; ++k, ++assigned)
       ++classes.count[order[k % n]];
+    classes.lower_edge = classes.diameter;
     return classes;
+  }
+
+  SampleSizes sample_sizes(const SampleParameters &sample, std::mt19937_64 &random)
+  {
+    SampleSizes sizes;
+    sizes.distribution = sample.size_distribution;
+    if (sample.size_distribution == SizeDistribution::discrete)
+      {
+        sizes.classes = discrete_size_classes(sample);
+        for (std::size_t k = 0; k < sizes.classes.diameter.size(); ++k)
+          sizes.diameters.emplace_back(sizes.classes.count[k], sizes.classes.diameter[k]);
+        return sizes;
+      }
+    const auto n = static_cast<std::size_t>(sample.n_size_classes);
+    const double d_min = sample.minimum_diameter;
+    const double d_max = sample.size_ratio * d_min;
+    const double width = (d_max - d_min) / n;
+    auto distribution = [&](double d) {
+      return (std::pow(d_min, -2) - std::pow(d, -2)) / (std::pow(d_min, -2) - std::pow(d_max, -2));
+    };
+    SizeClasses &classes = sizes.classes;
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        classes.lower_edge.push_back(d_min + k * width);
+        classes.diameter.push_back(k + 1 == n ? d_max : d_min + (k + 1) * width);
+        classes.number_fraction.push_back(distribution(classes.diameter[k]) -
+                                          distribution(classes.lower_edge[k]));
+      }
+    classes.count.assign(n, 0);
+    sizes.diameters.resize(n);
+    std::uniform_real_distribution<double> uniform(0, 1);
+    for (std::int64_t i = 0; i < sample.n_particles; ++i)
+      {
+        const double u = uniform(random);
+        const double d = std::clamp(
+            std::pow(std::pow(d_min, -2) - u * (std::pow(d_min, -2) - std::pow(d_max, -2)), -0.5),
+            d_min, d_max);
+        const auto k = std::min(n - 1, static_cast<std::size_t>((d - d_min) / width));
+        ++classes.count[k];
+        sizes.diameters[k].push_back(d);
+      }
+    return sizes;
   }
 
   std::vector<SampleDistributionRow> sample_distribution(const SizeClasses &classes,
@@ -61,7 +104,7 @@ namespace dem
         volume[k] += std::pow(particles.radius[i], 3);
       }
     const double total_volume = std::accumulate(volume.begin(), volume.end(), 0.0);
-    const double d_min = classes.diameter.front();
+    const double d_min = classes.lower_edge.front();
     const double d_max = classes.diameter.back();
     std::vector<SampleDistributionRow> rows;
     double cumulative = 0;
@@ -93,12 +136,25 @@ namespace dem
     });
   }
 
-  DrumGeometry drum_geometry(const SampleParameters &sample, const DrumParameters &drum,
-                             const SizeClasses &classes)
+  DrumGeometry drum_geometry(const SampleParameters &sample, const DrumParameters &drum)
   {
     double solid_volume = 0;
-    for (std::size_t k = 0; k < classes.diameter.size(); ++k)
-      solid_volume += classes.count[k] * M_PI / 6 * std::pow(classes.diameter[k], 3);
+    if (sample.size_distribution == SizeDistribution::discrete)
+      {
+        const SizeClasses classes = discrete_size_classes(sample);
+        for (std::size_t k = 0; k < classes.diameter.size(); ++k)
+          solid_volume += classes.count[k] * M_PI / 6 * std::pow(classes.diameter[k], 3);
+      }
+    else
+      {
+        const double d_min = sample.minimum_diameter;
+        const double d_max = sample.size_ratio * d_min;
+        const double mean_cube = d_max > d_min
+                                     ? 2 * d_max * d_max * d_min * d_min * (d_max - d_min) /
+                                           (d_max * d_max - d_min * d_min)
+                                     : std::pow(d_min, 3);
+        solid_volume = sample.n_particles * M_PI / 6 * mean_cube;
+      }
     const double drum_volume = solid_volume / bulk_solid_fraction / sample.filling_degree;
 
     DrumGeometry geometry;
@@ -115,9 +171,10 @@ namespace dem
     return geometry;
   }
 
-  ParticleSet fill_drum(const SizeClasses &classes, const DrumGeometry &geometry,
+  ParticleSet fill_drum(const SampleSizes &sizes, const DrumGeometry &geometry,
                         double shell_inner_radius, double density, std::mt19937_64 &random)
   {
+    const SizeClasses &classes = sizes.classes;
     const double d_max = *std::max_element(classes.diameter.begin(), classes.diameter.end());
     const double cell = 1.02 * d_max;
     const double radius = 0.5 * geometry.diameter;
@@ -149,11 +206,19 @@ namespace dem
       int per_side = 0;
       int next_slot = 0;
     };
-    std::vector<OpenCell> open(classes.diameter.size());
+    auto slots_per_side = [&](double d) {
+      return std::max(1, static_cast<int>(cell / (1.01 * d)));
+    };
+    // Placement groups: a class of the discrete form; in the continuous form
+    // all particles with the same number of slots per side, whatever their
+    // class, so that the cells are as full as the discrete form's.
+    const bool continuous = sizes.distribution == SizeDistribution::continuous;
+    std::vector<OpenCell> open(continuous
+                                   ? std::size_t(slots_per_side(classes.lower_edge.front())) + 1
+                                   : classes.diameter.size());
     std::size_t next_cell = 0;
-    auto next_position = [&](std::int32_t k) -> Vector {
-      const double d = classes.diameter[k];
-      OpenCell &slot = open[k];
+    auto next_position = [&](std::size_t group, int per_side, double d) -> Vector {
+      OpenCell &slot = open[group];
       while (true)
         {
           if (slot.next_slot == slot.per_side * slot.per_side * slot.per_side)
@@ -166,7 +231,7 @@ namespace dem
                     " particles on a grid of cells of 1.02 d_max: lower Sample/Filling degree (a "
                     "larger drum), set a larger Drum/Diameter or Drum/Length, or use fewer "
                     "particles");
-              slot = {cells[next_cell++], std::max(1, static_cast<int>(cell / (1.01 * d))), 0};
+              slot = {cells[next_cell++], per_side, 0};
             }
           const int n = slot.per_side;
           const int s = slot.next_slot++;
@@ -179,8 +244,15 @@ namespace dem
     };
 
     ParticleSet particles;
+    std::vector<std::size_t> next_of_class(classes.diameter.size(), 0);
     for (const std::int32_t k : order)
-      particles.add(next_position(k), 0.5 * classes.diameter[k], density, k);
+      {
+        const double d = sizes.diameters[k][next_of_class[k]++];
+        const int per_side = slots_per_side(continuous ? d : classes.diameter[k]);
+        particles.add(
+            next_position(continuous ? std::size_t(per_side) : std::size_t(k), per_side, d),
+            0.5 * d, density, k);
+      }
     return particles;
   }
 

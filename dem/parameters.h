@@ -26,6 +26,15 @@ namespace dem
   /// @p range holds @p value.
   void require_in_range(const std::string &key, double value, const Range &range);
 
+  /// How the particle diameters are drawn from the seed's eq. 4.
+  enum class SizeDistribution
+  {
+    discrete,  ///< n classes equally spaced in d, counts proportional to d^-3
+    continuous ///< each diameter drawn from P(d) ~ d^-3 on [d_min, d_max]
+  };
+  inline constexpr EnumNames<SizeDistribution, 2> size_distribution_names{
+      {{SizeDistribution::discrete, "discrete"}, {SizeDistribution::continuous, "continuous"}}};
+
   /// The particle sample (seed paper, section 2 and eq. 4).
   struct SampleParameters
   {
@@ -40,6 +49,7 @@ namespace dem
     double size_ratio = 5.0;         ///< d_max / d_min
     double minimum_diameter = 10e-6; ///< d_min [m]
     std::int64_t n_size_classes = 5;
+    SizeDistribution size_distribution = SizeDistribution::discrete;
     double filling_degree = 0.2; ///< bulk volume of the bed / drum volume
     std::int64_t random_seed = 1;
 

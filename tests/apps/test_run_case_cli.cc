@@ -6,9 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -267,6 +270,72 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_EQ(std::count(sample.begin(), sample.end(), '\n'), 6);
   ASSERT_EQ(dem["sample_distribution"].size(), 5u);
   EXPECT_DOUBLE_EQ(dem["sample_distribution"][4]["cumulative_volume_fraction"].get<double>(), 1.0);
+
+  // Every file of the seed's observables and every figure.
+  for (const std::string file :
+       {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
+        "stress_rr_profile.csv", "velocity_fields.h5"})
+    EXPECT_GT(fs::file_size(work / "run" / file), 100u) << file;
+  EXPECT_EQ(summary["plots"], "done");
+  for (const std::string figure :
+       {"sample_distribution", "slope", "active_passive", "zones", "mixing_indices", "trajectories",
+        "velocity_xz", "velocity_yz", "forces", "forces_axial", "stress_profiles"})
+    EXPECT_TRUE(fs::is_regular_file(work / "run" / "plots" / (figure + ".png"))) << figure;
+  // One row per output of the rotation (0.0025 s of a 0.079 s period).
+  const std::string series = read_file(work / "run" / "observables.csv");
+  EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 1 + 32);
+  // None of the compared observables stands still over the rotation: a
+  // constant one is broken, even where its average falls near the reference.
+  std::istringstream rows(series);
+  std::string row;
+  std::getline(rows, row);
+  const std::map<int, double> least_swing{{3, 1.0}, {7, 0.05}, {12, 0.02}, {18, 0.05}};
+  std::map<int, std::pair<double, double>> range;
+  while (std::getline(rows, row))
+    {
+      std::istringstream fields(row);
+      std::string value;
+      for (int column = 0; std::getline(fields, value, ','); ++column)
+        if (least_swing.count(column) && value.find("nan") == std::string::npos)
+          {
+            auto &[low, high] = range.try_emplace(column, INFINITY, -INFINITY).first->second;
+            low = std::min(low, std::stod(value));
+            high = std::max(high, std::stod(value));
+          }
+    }
+  for (const auto &[column, swing] : least_swing)
+    EXPECT_GT(range[column].second - range[column].first, swing) << "column " << column;
+
+  // The window averages against the stored reference, within 3 standard
+  // deviations over five random seeds (scripts/make_case_reference.py).
+  const fs::path reference = case_alpha5 / "reference";
+  std::istringstream tolerance_lines(read_file(reference / "ci_tolerances.txt"));
+  std::string comment, tolerances_text;
+  std::getline(tolerance_lines, comment);
+  std::getline(tolerance_lines, tolerances_text);
+  std::istringstream tolerances(tolerances_text);
+  std::string reference_text = read_file(reference / "ci_observables.txt");
+  std::ostringstream measured;
+  measured << reference_text.substr(0, reference_text.find('\n') + 1) << std::setprecision(10);
+  std::string options;
+  const auto &average = dem["observables"]["average"];
+  int field = 1;
+  for (const std::string key : {"beta_from_vertical_deg", "active_share", "zone_D_share",
+                                "radial_segregation_index", "lacey_index"})
+    {
+      double tolerance = 0;
+      ASSERT_TRUE(tolerances >> tolerance) << key;
+      ASSERT_TRUE(average[key].is_number()) << key << " is undefined";
+      measured << (field > 1 ? " " : "") << average[key].get<double>();
+      options += " -a " + std::to_string(tolerance) + ":" + std::to_string(field++);
+    }
+  measured << '\n';
+  std::ofstream(work / "measured.txt") << measured.str();
+  const std::string numdiff = "numdiff -q" + options + " '" +
+                              (reference / "ci_observables.txt").string() + "' '" +
+                              (work / "measured.txt").string() + "'";
+  EXPECT_EQ(std::system(numdiff.c_str()), 0)
+      << numdiff << "\nreference: " << reference_text << "measured: " << measured.str();
 }
 
 namespace
@@ -299,6 +368,9 @@ TEST(RunCaseRestart, StopAtTheWallTimeLimitThenResumeWritesWhatAnUninterruptedRu
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_EQ(read_file(work / "parts" / "dem_statistics.csv"),
             read_file(work / "whole" / "dem_statistics.csv"));
+  for (const std::string file : {"observables.csv", "trajectories.csv", "forces_by_diameter.csv",
+                                 "stress_yy_profile.csv", "stress_rr_profile.csv"})
+    EXPECT_EQ(read_file(work / "parts" / file), read_file(work / "whole" / file)) << file;
   const auto whole = nlohmann::json::parse(read_file(work / "whole" / "summary.json"));
   const auto parts = nlohmann::json::parse(read_file(work / "parts" / "summary.json"));
   EXPECT_TRUE(parts["dem"]["resumed"].get<bool>());
@@ -332,6 +404,9 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_EQ(read_file(work / "killed" / "dem_statistics.csv"),
             read_file(work / "whole" / "dem_statistics.csv"));
+  for (const std::string file : {"observables.csv", "trajectories.csv", "forces_by_diameter.csv",
+                                 "stress_yy_profile.csv", "stress_rr_profile.csv"})
+    EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
 }
 
 TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)

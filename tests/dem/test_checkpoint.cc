@@ -24,13 +24,12 @@ namespace
     simulation.contact.tangential_stiffness = 0.8;
     simulation.contact.normal_damping = 5e-6;
     simulation.contact.tangential_damping = 5e-6;
-    const auto classes = dem::discrete_size_classes(sample);
-    auto geometry = dem::drum_geometry(sample, drum, classes);
+    auto geometry = dem::drum_geometry(sample, drum);
     dem::Walls walls = dem::drum_walls(geometry, simulation);
     walls.angular_velocity = geometry.angular_velocity;
     std::mt19937_64 random(7);
-    dem::ParticleSet particles =
-        dem::fill_drum(classes, geometry, dem::wall_inner_radius(walls), 3500, random);
+    dem::ParticleSet particles = dem::fill_drum(dem::sample_sizes(sample, random), geometry,
+                                                dem::wall_inner_radius(walls), 3500, random);
     dem::SimulationSettings settings;
     settings.time_step = simulation.time_step;
     settings.contact = simulation.contact;

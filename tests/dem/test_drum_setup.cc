@@ -33,7 +33,7 @@ TEST(DrumSetup, DrumSizeFollowsFromTheFillingAndOmegaFromFroude)
   dem::SampleParameters sample;
   dem::DrumParameters drum;
   const auto classes = dem::discrete_size_classes(sample);
-  const dem::DrumGeometry geometry = dem::drum_geometry(sample, drum, classes);
+  const dem::DrumGeometry geometry = dem::drum_geometry(sample, drum);
   double solid = 0;
   for (std::size_t k = 0; k < 5; ++k)
     solid += classes.count[k] * M_PI / 6 * std::pow(classes.diameter[k], 3);
@@ -53,10 +53,10 @@ TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
   sample.n_particles = 2000;
   dem::DrumParameters drum;
   const auto classes = dem::discrete_size_classes(sample);
-  const auto geometry = dem::drum_geometry(sample, drum, classes);
+  const auto geometry = dem::drum_geometry(sample, drum);
   std::mt19937_64 random(1);
-  const dem::ParticleSet particles =
-      dem::fill_drum(classes, geometry, 0.5 * geometry.diameter, 3500, random);
+  const dem::ParticleSet particles = dem::fill_drum(dem::sample_sizes(sample, random), geometry,
+                                                    0.5 * geometry.diameter, 3500, random);
   ASSERT_EQ(particles.size(), 2000u);
   for (std::size_t i = 0; i < particles.size(); ++i)
     {
@@ -78,7 +78,7 @@ TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
   EXPECT_NEAR(height[0] / count[0], height[1] / count[1], 0.15 * geometry.diameter);
 
   sample.n_particles = 20000; // into the drum of 2,000
-  EXPECT_THROW(dem::fill_drum(dem::discrete_size_classes(sample), geometry, 0.5 * geometry.diameter,
+  EXPECT_THROW(dem::fill_drum(dem::sample_sizes(sample, random), geometry, 0.5 * geometry.diameter,
                               3500, random),
                dem::InputError);
 }
@@ -98,10 +98,10 @@ TEST(DrumSetup, GeneratedSampleFollowsTheSeedsEquationFour)
       sample.size_ratio = alpha;
       dem::DrumParameters drum;
       const auto classes = dem::discrete_size_classes(sample);
-      const auto geometry = dem::drum_geometry(sample, drum, classes);
+      const auto geometry = dem::drum_geometry(sample, drum);
       std::mt19937_64 random(3);
-      const dem::ParticleSet particles =
-          dem::fill_drum(classes, geometry, 0.5 * geometry.diameter, 3500, random);
+      const dem::ParticleSet particles = dem::fill_drum(dem::sample_sizes(sample, random), geometry,
+                                                        0.5 * geometry.diameter, 3500, random);
       const auto rows = dem::sample_distribution(classes, particles);
       ASSERT_EQ(rows.size(), 5u);
 
@@ -125,6 +125,70 @@ TEST(DrumSetup, GeneratedSampleFollowsTheSeedsEquationFour)
           EXPECT_DOUBLE_EQ(rows[k].cumulative_volume_fraction_continuous, k / 4.0);
         }
       EXPECT_DOUBLE_EQ(rows.back().cumulative_volume_fraction, 1.0);
+    }
+}
+
+TEST(DrumSetup, ContinuousSampleFollowsTheSeedsEquationFour)
+{
+  // Diameters drawn from P(d) ~ d^-3 and binned into five classes of equal
+  // width: each class's count is binomial about N_p times eq. 4's integral
+  // over it (within 4 standard deviations), and each class holds a fifth of
+  // the volume (eq. 4 puts equal volume in equal widths of d), within the
+  // sampling noise of the volume (1 % at N_p = 50,000).
+  for (const double alpha : {2.0, 5.0})
+    {
+      dem::SampleParameters sample;
+      sample.n_particles = 50000;
+      sample.size_ratio = alpha;
+      sample.size_distribution = dem::SizeDistribution::continuous;
+      std::mt19937_64 random(11);
+      const dem::SampleSizes sizes = dem::sample_sizes(sample, random);
+      const dem::SizeClasses &classes = sizes.classes;
+      ASSERT_EQ(classes.diameter.size(), 5u);
+      EXPECT_DOUBLE_EQ(classes.lower_edge.front(), 10e-6);
+      EXPECT_DOUBLE_EQ(classes.diameter.back(), alpha * 10e-6);
+
+      double total_volume = 0, fraction_sum = 0;
+      std::vector<double> class_volume;
+      for (std::size_t k = 0; k < 5; ++k)
+        {
+          const double p = classes.number_fraction[k];
+          fraction_sum += p;
+          EXPECT_NEAR(classes.count[k], sample.n_particles * p,
+                      4 * std::sqrt(sample.n_particles * p * (1 - p)))
+              << "alpha " << alpha << ", class " << k;
+          ASSERT_EQ(sizes.diameters[k].size(), std::size_t(classes.count[k]));
+          double volume = 0;
+          for (const double d : sizes.diameters[k])
+            {
+              EXPECT_GE(d, classes.lower_edge[k]);
+              EXPECT_LE(d, classes.diameter[k]);
+              volume += d * d * d;
+            }
+          class_volume.push_back(volume);
+          total_volume += volume;
+        }
+      EXPECT_NEAR(fraction_sum, 1.0, 1e-12);
+      for (std::size_t k = 0; k < 5; ++k)
+        EXPECT_NEAR(class_volume[k] / total_volume, 0.2, 0.01) << "alpha " << alpha;
+      // The drum is sized by this sample's form: the drawn volume fills it
+      // at the set degree (within the 1 % noise of the volume), and the
+      // fill places every particle without overlap.
+      dem::DrumParameters drum;
+      const auto geometry = dem::drum_geometry(sample, drum);
+      const double bed = M_PI / 6 * total_volume / 0.6;
+      EXPECT_NEAR(bed / (M_PI / 4 * std::pow(geometry.diameter, 2) * geometry.length), 0.2, 0.002);
+      sample.n_particles = 1000;
+      const dem::ParticleSet particles = dem::fill_drum(dem::sample_sizes(sample, random), geometry,
+                                                        0.5 * geometry.diameter, 3500, random);
+      EXPECT_EQ(particles.size(), 1000u);
+      EXPECT_TRUE(dem::find_pairs_within(particles.position, particles.radius, 0.0).empty());
+      sample.n_particles = 50000;
+
+      // A number fraction by eq. 4's closed form: the smallest class.
+      const double d1 = 10e-6 * (1 + (alpha - 1) / 5);
+      EXPECT_NEAR(classes.number_fraction[0],
+                  (1 - std::pow(10e-6 / d1, 2)) / (1 - std::pow(alpha, -2)), 1e-12);
     }
 }
 
