@@ -70,6 +70,48 @@ namespace dem
       std::ostringstream rows;
     };
 
+    /// The particles and the contacts of the last step (which recorded its
+    /// contact forces) at N_r = @p rotations, in an HDF5 file (layout in
+    /// docs/output_format.md).
+    void write_snapshot(const std::filesystem::path &path, const Simulation &engine,
+                        double rotations)
+    {
+      const ParticleSet &p = engine.particles();
+      auto vectors = [](const std::vector<Vector> &values) {
+        std::vector<double> flat;
+        for (const Vector &v : values)
+          flat.insert(flat.end(), v.data(), v.data() + 3);
+        return flat;
+      };
+      const std::size_t n = p.size();
+      std::filesystem::create_directories(path.parent_path());
+      Hdf5Writer file(path);
+      file.write("particles/position", vectors(p.position), {n, 3});
+      file.write("particles/velocity", vectors(p.velocity), {n, 3});
+      file.write("particles/angular_velocity", vectors(p.angular_velocity), {n, 3});
+      file.write("particles/radius", p.radius);
+      file.write("particles/size_class",
+                 std::vector<std::int64_t>(p.size_class.begin(), p.size_class.end()));
+      std::vector<std::int64_t> first, second;
+      std::vector<Vector> point, force;
+      for (const auto &contact : engine.contacts())
+        {
+          first.push_back(contact.i);
+          second.push_back(contact.j);
+          point.push_back(contact.point);
+          force.push_back(contact.force);
+        }
+      file.write("contacts/first", first);
+      file.write("contacts/second", second);
+      file.write("contacts/point", vectors(point), {point.size(), 3});
+      file.write("contacts/force", vectors(force), {force.size(), 3});
+      file.write_attribute("/", "time_s", engine.time());
+      file.write_attribute("/", "step", engine.step_count());
+      file.write_attribute("/", "rotations", rotations);
+      file.write_attribute("/", "drum_angle_rad", engine.walls().angle());
+      file.commit();
+    }
+
     /// Empty if the state is sound, else what failed.
     std::string blow_up_of(const Simulation &simulation, double d_min, double maximum_overlap)
     {
@@ -227,6 +269,8 @@ namespace dem
                                        control.progress_style);
     ProgressReporter turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
                                       control.progress_style);
+    settling_progress.restart(engine.step_count());
+    turning_progress.restart(engine.step_count() - state.rotation_start);
     const auto started = std::chrono::steady_clock::now();
     auto elapsed = [&] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -263,6 +307,7 @@ namespace dem
             state.settling_time = engine.time();
             state.rotation_start = engine.step_count();
             observables.begin_turning(engine.particles());
+            turning_progress.restart(0);
             phase_first_step = engine.step_count();
             phase_started = elapsed();
             phase_estimated = false;
@@ -308,6 +353,15 @@ namespace dem
             turning_progress.update(engine.step_count() - state.rotation_start);
             observables.sample(engine, rotations);
             observables.write_files(control.output_directory);
+            // A snapshot at the first output of each rotation, and at the end.
+            const std::int64_t before = engine.step_count() - state.rotation_start - n_steps;
+            const auto whole = static_cast<std::int64_t>(std::floor(rotations));
+            if (before == 0 || std::floor(before * dt / result.geometry.period) < whole)
+              write_snapshot(control.output_directory / "snapshots" /
+                                 ("rotation_" + std::to_string(whole) + ".h5"),
+                             engine, rotations);
+            if (engine.step_count() - state.rotation_start >= rotation_steps)
+              write_snapshot(control.output_directory / "particles.h5", engine, rotations);
           }
 
         result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);

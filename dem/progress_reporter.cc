@@ -43,6 +43,12 @@ namespace dem
         .count();
   }
 
+  void ProgressReporter::restart(std::int64_t done)
+  {
+    start = clock();
+    first_done = last_done = done;
+  }
+
   void ProgressReporter::update(std::int64_t done)
   {
     last_done = done;
@@ -85,7 +91,7 @@ namespace dem
   void ProgressReporter::report(std::int64_t done, double elapsed)
   {
     const double fraction = std::min(1.0, static_cast<double>(done) / total);
-    const double rate = elapsed > 0 ? done / elapsed : 0.0;
+    const double rate = elapsed > 0 ? (done - first_done) / elapsed : 0.0;
     const double eta = rate > 0 ? (total - done) / rate : INFINITY;
 
     std::ostringstream line;

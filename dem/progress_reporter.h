@@ -34,6 +34,10 @@ namespace dem
     /// The style for stderr: a bar when it is a terminal, plain lines if not.
     static Style style_for_stderr(bool quiet);
 
+    /// Restarts the clock with @p done units already finished (a phase that
+    /// begins now, or a resumed run): the rate counts only what follows.
+    void restart(std::int64_t done);
+
     /// Records that @p done of the total units are finished and reports if it is time.
     void update(std::int64_t done);
 
@@ -57,5 +61,6 @@ namespace dem
     double start;
     double last_report = -1e300;
     std::int64_t last_done = 0;
+    std::int64_t first_done = 0; ///< done at the start of the clock
   };
 } // namespace dem

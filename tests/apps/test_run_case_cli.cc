@@ -274,7 +274,7 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   // Every file of the seed's observables and every figure.
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
-        "stress_rr_profile.csv", "velocity_fields.h5"})
+        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0.h5"})
     EXPECT_GT(fs::file_size(work / "run" / file), 100u) << file;
   EXPECT_EQ(summary["plots"], "done");
   for (const std::string figure :

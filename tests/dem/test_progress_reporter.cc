@@ -25,6 +25,22 @@ TEST(ProgressReporter, PlainLinesAtTheIntervalWithAverageRateAndEta)
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 2);
 }
 
+TEST(ProgressReporter, RestartCountsTheRateFromWhatFollows)
+{
+  // A phase that begins late, or a resumed run with 60 of 100 steps done: the
+  // rate and the ETA come from the steps since the restart only.
+  double now = 100;
+  std::ostringstream out;
+  dem::ProgressReporter progress("DEM", 100, "steps", out,
+                                 dem::ProgressReporter::Style::plain_lines, 10.0,
+                                 [&] { return now; });
+  now = 150;
+  progress.restart(60);
+  now = 160;
+  progress.update(80); // 20 steps in 10 s: 20 left take 10 s
+  EXPECT_EQ(out.str(), "DEM 80.0% 2.00e+00 steps/s, elapsed 10s, ETA 10s\n");
+}
+
 TEST(ProgressReporter, TerminalBarRedrawsInPlaceAndQuietPrintsNothing)
 {
   double now = 0;
