@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <sstream>
 
 namespace dem
 {
@@ -72,8 +73,19 @@ namespace dem
       return row;
     }
 
+    std::string format_rotations(double rotations)
+    {
+      std::ostringstream text;
+      text << rotations;
+      return text.str();
+    }
+
+    /// The bin of @p value, the ends taking what lies beyond them; a
+    /// non-finite value (a state about to be reported as a blow-up) goes to 0.
     int bin_of(double value, double lower, double width, int n)
     {
+      if (!std::isfinite(value))
+        return 0;
       return std::clamp(static_cast<int>(std::floor((value - lower) / width)), 0, n - 1);
     }
 
@@ -125,7 +137,6 @@ namespace dem
     cell_size = std::cbrt(parameters.particles_per_mixing_cell * mean_volume / bulk_solid_fraction);
     averaging_from =
         rotations >= 2 * parameters.averaging_start ? parameters.averaging_start : 0.5 * rotations;
-    middle_diameter = 0.5 * (classes.lower_edge.front() + classes.diameter.back());
 
     const double radius = 0.5 * geometry.diameter;
     nx = nz = std::max(1, static_cast<int>(std::ceil(2 * radius / bin)));
@@ -164,10 +175,14 @@ namespace dem
     const std::array<Vector, 4> points{Vector(cx - offset, 0, cz), Vector(cx + offset, 0, cz),
                                        Vector(cx, 0, cz - offset), Vector(cx, 0, cz + offset)};
     tracked.clear();
+    tracked_class.clear();
+    tracked_diameter.clear();
+    tracked_start.clear();
     for (const int size_class : {0, static_cast<int>(classes.diameter.size()) - 1})
-      for (const Vector &point : points)
+      for (std::size_t start = 0; start < points.size(); ++start)
         {
-          std::int64_t nearest = 0;
+          const Vector &point = points[start];
+          std::int64_t nearest = -1;
           double best = INFINITY;
           for (std::size_t i = 0; i < n; ++i)
             if (particles.size_class[i] == size_class &&
@@ -176,7 +191,12 @@ namespace dem
                 best = (particles.position[i] - point).squaredNorm();
                 nearest = static_cast<std::int64_t>(i);
               }
+          if (nearest < 0) // a class without particles
+            continue;
           tracked.push_back(nearest);
+          tracked_class.push_back(size_class);
+          tracked_diameter.push_back(2 * particles.radius[nearest]);
+          tracked_start.push_back(static_cast<std::int64_t>(start));
         }
   }
 
@@ -185,8 +205,8 @@ namespace dem
                                     const std::vector<int> &contacts_per_particle) const
   {
     // The top of the bed in each column of the X-Z plane: the highest
-    // particle top among particles in contact (a particle in flight is not
-    // the surface).
+    // particle top among particles touching another particle (a particle in
+    // flight, or on an end wall alone, is not the surface).
     // Columns half a bin wide: even a small drum has enough of them to fit.
     const double radius = 0.5 * geometry.diameter;
     const double width = 0.5 * bin;
@@ -246,51 +266,75 @@ namespace dem
     return surface;
   }
 
+  DrumObservables::Kind DrumObservables::kind_of(std::int32_t size_class) const
+  {
+    const auto n = static_cast<std::int32_t>(classes.diameter.size());
+    return 2 * size_class + 1 < n   ? Kind::small
+           : 2 * size_class + 1 > n ? Kind::large
+                                    : Kind::middle;
+  }
+
   void DrumObservables::mixing_indices(const ParticleSet &particles, ObservableRow &row) const
   {
-    // The volume fraction of small particles (d below (d_min + d_max)/2) in
-    // cubic cells over the drum's bounding box.
+    // The volume fraction c of small particles among the small and large ones
+    // in cubic cells over the drum's bounding box.
     const double radius = 0.5 * geometry.diameter;
     const double half_length = 0.5 * geometry.length;
     const int cx = std::max(1, static_cast<int>(std::ceil(2 * radius / cell_size)));
     const int cy = std::max(1, static_cast<int>(std::ceil(2 * half_length / cell_size)));
     std::vector<double> count(std::size_t(cx) * cy * cx, 0), volume(count.size(), 0),
-        small(count.size(), 0);
+        small(count.size(), 0), n_small(count.size(), 0), n_large(count.size(), 0);
     for (std::size_t i = 0; i < particles.size(); ++i)
       {
         const Vector &x = particles.position[i];
         const std::size_t cell = bin_of(x.x(), -radius, cell_size, cx) +
                                  cx * (bin_of(x.y(), -half_length, cell_size, cy) +
                                        std::size_t(cy) * bin_of(x.z(), -radius, cell_size, cx));
-        const double v = sphere_volume(particles.radius[i]);
         count[cell] += 1;
+        const Kind kind = kind_of(particles.size_class[i]);
+        if (kind == Kind::middle)
+          continue;
+        const double v = sphere_volume(particles.radius[i]);
         volume[cell] += v;
-        if (2 * particles.radius[i] < middle_diameter)
+        (kind == Kind::small ? n_small : n_large)[cell] += 1;
+        if (kind == Kind::small)
           small[cell] += v;
       }
     double n_cells = 0, particles_in_cells = 0, small_volume = 0, total_volume = 0;
+    double small_particles = 0, large_particles = 0;
     const double fewest = 0.5 * parameters.particles_per_mixing_cell;
+    auto used = [&](std::size_t c) { return count[c] >= fewest && volume[c] > 0; };
     for (std::size_t c = 0; c < count.size(); ++c)
-      if (count[c] >= fewest)
+      if (used(c))
         {
           n_cells += 1;
           particles_in_cells += count[c];
           small_volume += small[c];
           total_volume += volume[c];
+          small_particles += n_small[c];
+          large_particles += n_large[c];
         }
     row.lacey_index = row.relative_standard_deviation = row.danckwerts_intensity = NAN;
     row.mixing_cell_particles = n_cells > 0 ? particles_in_cells / n_cells : 0;
     const double p = n_cells > 0 ? small_volume / total_volume : 0;
     if (n_cells < 2 || p <= 0 || p >= 1)
       return;
+    // The variance weighted by the cells' solid volume, about the same
+    // weighted mean p: cells that each hold one kind only give p(1-p).
     double variance = 0;
     for (std::size_t c = 0; c < count.size(); ++c)
-      if (count[c] >= fewest)
-        variance += std::pow(small[c] / volume[c] - p, 2) / n_cells;
+      if (used(c))
+        variance += volume[c] * std::pow(small[c] / volume[c] - p, 2) / total_volume;
     // Lacey: between the segregated variance p(1-p) and that of a random
-    // mixture of the cells' mean particle count.
+    // mixture, which for particles of two volumes v_s, v_l is
+    // p(1-p) (p v_l + (1-p) v_s) / V, V the solid volume of a cell (Poole,
+    // Taylor & Wall, Trans. Inst. Chem. Eng. 42 (1964) T305); for one volume
+    // it is p(1-p) / n.
     const double segregated = p * (1 - p);
-    const double random = segregated / row.mixing_cell_particles;
+    const double mean_small = small_volume / small_particles;
+    const double mean_large = (total_volume - small_volume) / large_particles;
+    const double random =
+        segregated * (p * mean_large + (1 - p) * mean_small) / (total_volume / n_cells);
     row.lacey_index = (segregated - variance) / (segregated - random);
     row.relative_standard_deviation = std::sqrt(variance) / p;
     row.danckwerts_intensity = variance / segregated;
@@ -301,14 +345,14 @@ namespace dem
     const ParticleSet &particles = simulation.particles();
     const std::size_t n = particles.size();
 
-    // Each particle's contact count, contact force and virial.
+    // Each particle's count of particle contacts, contact force and virial.
     std::vector<int> contact_count(n, 0);
     std::vector<Vector> contact_force(n, Vector::Zero());
     std::vector<Eigen::Matrix3d> virial(n, Eigen::Matrix3d::Zero());
     for (const auto &contact : simulation.contacts())
       {
         const std::uint32_t i = contact.i;
-        ++contact_count[i];
+        contact_count[i] += contact.j >= 0;
         contact_force[i] += contact.force;
         virial[i] += (particles.position[i] - contact.point) * contact.force.transpose();
         if (contact.j >= 0)
@@ -363,13 +407,13 @@ namespace dem
                                       particles.position[i].z() - row.centroid_z);
         in_d += rho < radius_d;
         rho_all += rho / n;
-        const double d = 2 * particles.radius[i];
-        if (d < middle_diameter)
+        const Kind kind = kind_of(particles.size_class[i]);
+        if (kind == Kind::small)
           {
             rho_small += rho;
             n_small += 1;
           }
-        else if (d > middle_diameter)
+        else if (kind == Kind::large)
           {
             rho_large += rho;
             n_large += 1;
@@ -527,9 +571,8 @@ namespace dem
                 for (std::size_t s = 0; s + per_sample <= trajectory.size(); s += per_sample)
                   for (std::size_t t = 0; t < tracked.size(); ++t)
                     {
-                      const int k = t < 4 ? 0 : static_cast<int>(classes.diameter.size()) - 1;
-                      out << trajectory[s] << ", " << tracked[t] << ", " << k << ", "
-                          << classes.representative(k) << ", " << t % 4;
+                      out << trajectory[s] << ", " << tracked[t] << ", " << tracked_class[t] << ", "
+                          << tracked_diameter[t] << ", " << tracked_start[t];
                       for (int a = 0; a < 3; ++a)
                         out << ", " << trajectory[s + 1 + 3 * t + a];
                       out << '\n';
@@ -564,12 +607,12 @@ namespace dem
     const double half_length = 0.5 * geometry.length;
     write_profile("stress_yy_profile.csv",
                   "# y/L [1], sigma_yy [Pa], bed volume sampled [m^3] (time-averaged from N_r = " +
-                      std::to_string(averaging_from) + ")",
+                      format_rotations(averaging_from) + ")",
                   profile_y, n_profile_y, -half_length, 2 * half_length / n_profile_y, half_length);
     write_profile("stress_rr_profile.csv",
-                  "# r/R_c [1] (normal to the free surface, into the bed), sigma_rr [Pa], bed "
+                  "# r/R_c [1] (normal to the free surface; into the bed), sigma_rr [Pa], bed "
                   "volume sampled [m^3] (time-averaged from N_r = " +
-                      std::to_string(averaging_from) + ")",
+                      format_rotations(averaging_from) + ")",
                   profile_r, n_profile_r, -radius, 2 * radius / n_profile_r, radius);
 
     Hdf5Writer fields(directory / "velocity_fields.h5");
@@ -613,6 +656,9 @@ namespace dem
     file.write(group + "/rows", rows, {series.size(), n_row_values});
     file.write(group + "/trajectory", trajectory);
     file.write(group + "/tracked", tracked);
+    file.write(group + "/tracked_class", tracked_class);
+    file.write(group + "/tracked_diameter", tracked_diameter);
+    file.write(group + "/tracked_start", tracked_start);
     file.write(group + "/zone_d_radius", std::vector<double>{radius_d});
     file.write(group + "/velocity_xz", velocity_xz);
     file.write(group + "/velocity_yz", velocity_yz);
@@ -635,6 +681,9 @@ namespace dem
       series.push_back(row_of(&rows[r]));
     trajectory = file.read<double>(group + "/trajectory").values;
     tracked = file.read<std::int64_t>(group + "/tracked").values;
+    tracked_class = file.read<std::int64_t>(group + "/tracked_class").values;
+    tracked_diameter = file.read<double>(group + "/tracked_diameter").values;
+    tracked_start = file.read<std::int64_t>(group + "/tracked_start").values;
     radius_d = file.read<double>(group + "/zone_d_radius").values.at(0);
     same_size("velocity_xz", velocity_xz);
     same_size("velocity_yz", velocity_yz);

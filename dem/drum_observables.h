@@ -112,6 +112,15 @@ namespace dem
     };
     Surface fit_free_surface(const ParticleSet &particles,
                              const std::vector<int> &contacts_per_particle) const;
+    /// Small: the classes below the middle one (k < (n - 1)/2), large: those
+    /// above; with an odd number of classes the middle one is neither.
+    enum class Kind
+    {
+      small,
+      middle,
+      large
+    };
+    Kind kind_of(std::int32_t size_class) const;
     void mixing_indices(const ParticleSet &particles, ObservableRow &row) const;
     void accumulate_window(const ParticleSet &particles, const Surface &surface,
                            const std::vector<Vector> &contact_force,
@@ -121,12 +130,15 @@ namespace dem
     SizeClasses classes;
     ObservableParameters parameters;
     double d_max;
-    double bin;                        ///< bin side [m]
-    double cell_size;                  ///< mixing cells' side [m]
-    double averaging_from;             ///< [rotations]
-    double middle_diameter;            ///< (d_min + d_max) / 2: small below, large above
-    double radius_d = 0;               ///< zone D [m]
-    std::vector<std::int64_t> tracked; ///< particle indices, small at 4 points then large
+    double bin;            ///< bin side [m]
+    double cell_size;      ///< mixing cells' side [m]
+    double averaging_from; ///< [rotations]
+    double radius_d = 0;   ///< zone D [m]
+    // The tracked particles: index, class, diameter, and start point (0 to 3).
+    std::vector<std::int64_t> tracked;
+    std::vector<std::int64_t> tracked_class;
+    std::vector<double> tracked_diameter;
+    std::vector<std::int64_t> tracked_start;
     std::vector<ObservableRow> series;
     std::vector<double> trajectory; ///< per sample: N_r, then x y z of each tracked particle
 

@@ -349,8 +349,13 @@ namespace dem
             state.settled = engine.energy().kinetic() < settled_energy;
           }
         else
+          turning_progress.update(engine.step_count() - state.rotation_start);
+
+        result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);
+        if (!result.blow_up.empty())
+          break;
+        if (state.phase == 1)
           {
-            turning_progress.update(engine.step_count() - state.rotation_start);
             observables.sample(engine, rotations);
             observables.write_files(control.output_directory);
             // A snapshot at the first output of each rotation, and at the end.
@@ -363,10 +368,6 @@ namespace dem
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);
           }
-
-        result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);
-        if (!result.blow_up.empty())
-          break;
         result.stopped_at_wall_time = elapsed() >= control.max_wall_time;
         if (result.stopped_at_wall_time ||
             elapsed() - last_checkpoint >= control.checkpoint_interval)

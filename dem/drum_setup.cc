@@ -53,7 +53,8 @@ namespace dem
   {
     SampleSizes sizes;
     sizes.distribution = sample.size_distribution;
-    if (sample.size_distribution == SizeDistribution::discrete)
+    // One size (alpha = 1) has nothing to draw.
+    if (sample.size_distribution == SizeDistribution::discrete || sample.size_ratio == 1)
       {
         sizes.classes = discrete_size_classes(sample);
         for (std::size_t k = 0; k < sizes.classes.diameter.size(); ++k)

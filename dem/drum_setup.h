@@ -96,7 +96,7 @@ namespace dem
   /// cubic cells slightly larger than d_max, taken from the bottom up; a cell
   /// holds m^3 particles of one class on a sub-grid, m = floor(cell / d), and
   /// the particles, in random order, fill the next free slot of their kind
-  /// (slots sized by the class's largest diameter),
+  /// (discrete: their class; continuous: all particles with the same m),
   /// so the classes are mixed on the scale of a cell. No sphere comes closer
   /// than 1 % of its diameter to the shell, whose flat facets lie at
   /// @p shell_inner_radius from the axis (wall_inner_radius). Throws

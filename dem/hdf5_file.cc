@@ -112,8 +112,11 @@ namespace dem
     check(H5Pset_create_intermediate_group(link_properties, 1), "H5Pset_create_intermediate_group");
     Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
                  "cannot create dataspace for " + where);
+    // No modification times in the file: the same contents give the same bytes.
+    Handle dataset_properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "H5Pcreate");
+    check(H5Pset_obj_track_times(dataset_properties, 0), "H5Pset_obj_track_times");
     Handle dataset(H5Dcreate2(handle, name.c_str(), native_type<T>(), space, link_properties,
-                              H5P_DEFAULT, H5P_DEFAULT),
+                              dataset_properties, H5P_DEFAULT),
                    H5Dclose, "cannot create dataset " + where);
     check(H5Dwrite(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
           "cannot write dataset " + where);

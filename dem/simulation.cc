@@ -428,6 +428,7 @@ namespace dem
       }
     });
 
+    contacts_current = true;
     statistics = ContactStatistics{};
     statistics.n_particle_contacts = n_touching_pairs;
     statistics.n_wall_contacts = n_touching_walls;
@@ -744,9 +745,10 @@ namespace dem
   std::vector<Simulation::ContactRecord> Simulation::contacts() const
   {
     const bool implicit = integration == DashpotIntegration::implicit_update;
-    if (implicit && !impulses_recorded)
-      throw std::logic_error("Simulation::contacts(): the last step did not record its dashpot "
-                             "impulses (record_contact_forces)");
+    if (!contacts_current || (implicit && !impulses_recorded))
+      throw std::logic_error("Simulation::contacts(): no step since the state was restored, or "
+                             "the last step did not record its dashpot impulses "
+                             "(record_contact_forces)");
     std::vector<ContactRecord> result;
     for (std::size_t c = 0; c < pairs.size(); ++c)
       if (pair_flags[c] & touching_flag)

@@ -126,7 +126,8 @@ namespace dem
 
     /// The contacts of the last step, pairs in pair order, then walls by
     /// particle. Throws std::logic_error when the implicit dashpot impulses of
-    /// that step were not recorded.
+    /// that step were not recorded, or no step has run since a checkpoint was
+    /// restored.
     std::vector<ContactRecord> contacts() const;
 
     /// Particles whose centre has left the walls, counted every step.
@@ -273,6 +274,7 @@ namespace dem
     // slot, kept while recording (see contacts()).
     bool recording = false;
     bool impulses_recorded = false;
+    bool contacts_current = false; ///< pair_load and wall_state hold this state's contacts
     std::vector<Vector> pair_impulse;
     std::vector<Vector> wall_impulse;
     void refresh_sphere(std::size_t i) { sphere[i] << set.position[i], set.radius[i]; }

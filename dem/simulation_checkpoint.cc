@@ -103,6 +103,8 @@ namespace dem
 
   void Simulation::read_checkpoint(const Hdf5Reader &file, const std::string &group)
   {
+    contacts_current = false;
+    impulses_recorded = false;
     const std::string g = group + "/";
     const std::size_t n = set.size();
     auto vectors = [&](const std::string &name, std::size_t expected) {

@@ -368,8 +368,9 @@ TEST(RunCaseRestart, StopAtTheWallTimeLimitThenResumeWritesWhatAnUninterruptedRu
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_EQ(read_file(work / "parts" / "dem_statistics.csv"),
             read_file(work / "whole" / "dem_statistics.csv"));
-  for (const std::string file : {"observables.csv", "trajectories.csv", "forces_by_diameter.csv",
-                                 "stress_yy_profile.csv", "stress_rr_profile.csv"})
+  for (const std::string file :
+       {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
+        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0.h5"})
     EXPECT_EQ(read_file(work / "parts" / file), read_file(work / "whole" / file)) << file;
   const auto whole = nlohmann::json::parse(read_file(work / "whole" / "summary.json"));
   const auto parts = nlohmann::json::parse(read_file(work / "parts" / "summary.json"));
@@ -404,8 +405,9 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_EQ(read_file(work / "killed" / "dem_statistics.csv"),
             read_file(work / "whole" / "dem_statistics.csv"));
-  for (const std::string file : {"observables.csv", "trajectories.csv", "forces_by_diameter.csv",
-                                 "stress_yy_profile.csv", "stress_rr_profile.csv"})
+  for (const std::string file :
+       {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
+        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0.h5"})
     EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
 }
 

@@ -125,8 +125,9 @@ TEST(DrumObservables, MixingIndicesTellSegregatedFromRandomlyMixedBeds)
 
   // Small particles on the left, large on the right.
   const dem::ObservableRow halves = sampled([](const dem::Vector &x) { return x.x() < 0; });
-  EXPECT_LT(halves.lacey_index, 0.2);
-  EXPECT_GT(halves.danckwerts_intensity, 0.8);
+  // Only the cells across the middle hold both kinds.
+  EXPECT_LT(halves.lacey_index, 0.15);
+  EXPECT_GT(halves.danckwerts_intensity, 0.85);
 
   // Small particles in the core around the centroid, large outside.
   double cx = 0, cz = 0;
@@ -148,7 +149,9 @@ TEST(DrumObservables, MixingIndicesTellSegregatedFromRandomlyMixedBeds)
     small_site.push_back(small_draw(random));
   const dem::ObservableRow mixed =
       sampled([&](const dem::Vector &) { return small_site[site++ % small_site.size()]; });
-  EXPECT_GT(mixed.lacey_index, 0.8);
-  EXPECT_LT(mixed.danckwerts_intensity, 0.1);
+  // Lacey's index of a random mixture is 1 by construction of its
+  // reference variance (Poole et al. for two particle volumes).
+  EXPECT_NEAR(mixed.lacey_index, 1.0, 0.05);
+  EXPECT_LT(mixed.danckwerts_intensity, 0.05);
   EXPECT_NEAR(mixed.radial_segregation_index, 0.0, 0.05);
 }
