@@ -171,12 +171,13 @@ namespace coupling
         "Number of rotations N_r from which the time averages (slope, zone shares, velocity "
         "fields, forces, stress profiles) run to the end, as the seed averages from N_r = 5; a "
         "run that ends before twice this averages over its second half.");
-    add("Particles per mixing cell", observables.particles_per_mixing_cell, "1",
-        observables.particles_per_mixing_cell_range,
-        "Sets the side of the cubic sampling cells of the mixing indices (Lacey, relative "
-        "standard deviation, Danckwerts): a cell of the bed at solid fraction 0.6 holds this "
-        "many particles of the mean volume. Cells holding less than half of it (at the bed's "
-        "edges) are left out.");
+    add("Mixing cell size", observables.mixing_cell_size, "d_max",
+        observables.mixing_cell_size_range,
+        "Side of the cubic sampling cells of the mixing indices (Lacey, relative standard "
+        "deviation, Danckwerts), in units of the largest diameter: a cell must hold several of "
+        "the largest particles for the random-mixture reference to mean anything (cells of about "
+        "one d_max give Lacey indices above 1). Cells whose solid volume is below half of what "
+        "the bed's solid fraction 0.6 puts in them (at the bed's edges) are left out.");
     add("Bin size", observables.bin_size, "d_max", observables.bin_size_range,
         "Side of the bins of the velocity fields, of the free surface's columns and of the "
         "stress profiles, in units of the largest diameter.");

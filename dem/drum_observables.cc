@@ -131,10 +131,7 @@ namespace dem
       , d_max(classes.diameter.back())
       , bin(parameters.bin_size * d_max)
   {
-    double mean_volume = 0;
-    for (std::size_t k = 0; k < classes.diameter.size(); ++k)
-      mean_volume += classes.number_fraction[k] * sphere_volume(0.5 * classes.representative(k));
-    cell_size = std::cbrt(parameters.particles_per_mixing_cell * mean_volume / bulk_solid_fraction);
+    cell_size = parameters.mixing_cell_size * d_max;
     averaging_from =
         rotations >= 2 * parameters.averaging_start ? parameters.averaging_start : 0.5 * rotations;
 
@@ -283,7 +280,8 @@ namespace dem
     const int cx = std::max(1, static_cast<int>(std::ceil(2 * radius / cell_size)));
     const int cy = std::max(1, static_cast<int>(std::ceil(2 * half_length / cell_size)));
     std::vector<double> count(std::size_t(cx) * cy * cx, 0), volume(count.size(), 0),
-        small(count.size(), 0), n_small(count.size(), 0), n_large(count.size(), 0);
+        small(count.size(), 0), n_small(count.size(), 0), n_large(count.size(), 0),
+        solid(count.size(), 0);
     for (std::size_t i = 0; i < particles.size(); ++i)
       {
         const Vector &x = particles.position[i];
@@ -291,6 +289,7 @@ namespace dem
                                  cx * (bin_of(x.y(), -half_length, cell_size, cy) +
                                        std::size_t(cy) * bin_of(x.z(), -radius, cell_size, cx));
         count[cell] += 1;
+        solid[cell] += sphere_volume(particles.radius[i]);
         const Kind kind = kind_of(particles.size_class[i]);
         if (kind == Kind::middle)
           continue;
@@ -302,8 +301,9 @@ namespace dem
       }
     double n_cells = 0, particles_in_cells = 0, small_volume = 0, total_volume = 0;
     double small_particles = 0, large_particles = 0;
-    const double fewest = 0.5 * parameters.particles_per_mixing_cell;
-    auto used = [&](std::size_t c) { return count[c] >= fewest && volume[c] > 0; };
+    // At least half the solid volume of a cell inside the bed.
+    const double fewest = 0.5 * bulk_solid_fraction * std::pow(cell_size, 3);
+    auto used = [&](std::size_t c) { return solid[c] >= fewest && volume[c] > 0; };
     for (std::size_t c = 0; c < count.size(); ++c)
       if (used(c))
         {

@@ -67,8 +67,7 @@ namespace dem
   void ObservableParameters::validate() const
   {
     require_in_range("Observables/Averaging start", averaging_start, averaging_start_range);
-    require_in_range("Observables/Particles per mixing cell", particles_per_mixing_cell,
-                     particles_per_mixing_cell_range);
+    require_in_range("Observables/Mixing cell size", mixing_cell_size, mixing_cell_size_range);
     require_in_range("Observables/Bin size", bin_size, bin_size_range);
     require_in_range("Observables/Surface fit share", surface_fit_share, surface_fit_share_range);
   }

@@ -84,13 +84,13 @@ namespace dem
   struct ObservableParameters
   {
     static constexpr Range averaging_start_range{0, 1e6};
-    static constexpr Range particles_per_mixing_cell_range{4, 1e6};
+    static constexpr Range mixing_cell_size_range{0, 1000, true};
     static constexpr Range bin_size_range{0, 100, true};
     static constexpr Range surface_fit_share_range{0, 1, true};
 
-    double averaging_start = 5;            ///< N_r where the time averages start
-    double particles_per_mixing_cell = 50; ///< sets the mixing cells' size
-    double bin_size = 1;                   ///< field and profile bins, in units of d_max
+    double averaging_start = 5;     ///< N_r where the time averages start
+    double mixing_cell_size = 2;    ///< side of the mixing cells, in units of d_max
+    double bin_size = 1;            ///< field and profile bins, in units of d_max
     double surface_fit_share = 0.6; ///< middle share of the free surface the line is fitted to
 
     void validate() const;
