@@ -109,6 +109,7 @@ def trajectories(output, plots):
         rows = table["particle"] == particle
         marker = "o" if table["size class"][rows][0] == 0 else "s"
         for axes_k, (a, b, _) in zip(axes, views):
+            axes_k.plot(1e6 * table[a][rows], 1e6 * table[b][rows], color="0.75", lw=0.5)
             points = axes_k.scatter(1e6 * table[a][rows], 1e6 * table[b][rows], c=n_r[rows],
                                     s=6, marker=marker, cmap="viridis")
     for axes_k, (a, b, view) in zip(axes, views):
