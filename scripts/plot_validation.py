@@ -5,10 +5,12 @@ Usage: plot_validation.py OUTPUT_DIR [OUTPUT_DIR ...] --figures PREFIX
 
 Reads each run's observables.csv and summary.json (run_case --mode dem) and
 writes PREFIX_shares.png (n+ and n-, zones A, B, C and D against N_r, the
-seed's values dashed) and PREFIX_slope.png (beta from the vertical against
-N_r, the seed's 40.75 +- 1.75 degrees shaded); it prints a Markdown table of
-the window averages beside the seed's, with the regime, the range of beta and
-the period of its largest oscillation (a slumping bed's avalanches).
+seed's values dashed), PREFIX_slope.png (beta from the vertical against
+N_r, the seed's 40.75 +- 1.75 degrees shaded) and PREFIX_zones_by_size.png
+(from the snapshots of each rotation: the share of the small and of the large
+particles in zones A and D); it prints Markdown tables of the window averages
+beside the seed's, with the regime, the range of beta and the period of its
+largest oscillation (a slumping bed's avalanches), and of the zones by size.
 """
 
 import argparse
@@ -33,6 +35,36 @@ def dominant_period(n_r, values):
     return 1 / frequencies[k]
 
 
+def zones_by_size(run, summary):
+    """Per whole rotation (snapshots/rotation_N.h5, and particles.h5 at the
+    end): the share of the small
+    and of the large particles (classes below and above the middle one, as
+    the observables split them) in zone A (the middle fifth of the length) and
+    in zone D (zone D's radius about the bed's centroid in X-Z)."""
+    import glob
+
+    import h5py
+
+    length = summary["dem"]["drum"]["length_m"]
+    radius_d = summary["dem"]["observables"]["zone_D_radius_m"]
+    n_classes = len(summary["dem"]["size_classes"]["diameter_m"])
+    rows = []
+    paths = glob.glob(os.path.join(run, "snapshots", "rotation_*.h5"))
+    paths += glob.glob(os.path.join(run, "particles.h5"))  # the end of the rotation
+    for path in paths:
+        with h5py.File(path, "r") as snapshot:
+            x = snapshot["particles/position"][()]
+            k = snapshot["particles/size_class"][()]
+            rotations = snapshot.attrs["rotations"]
+        in_a = np.abs(x[:, 1]) < 0.1 * length
+        centroid = x[:, [0, 2]].mean(axis=0)
+        in_d = np.hypot(x[:, 0] - centroid[0], x[:, 2] - centroid[1]) < radius_d
+        small, large = 2 * k + 1 < n_classes, 2 * k + 1 > n_classes
+        rows.append((rotations, in_a[small].mean(), in_a[large].mean(), in_d[small].mean(),
+                     in_d[large].mean()))
+    return np.array(sorted(rows))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+")
@@ -40,6 +72,8 @@ def main():
     arguments = parser.parse_args()
 
     shares, axes_shares = plt.subplots(1, 3, figsize=(15, 4.2))
+    by_size, axes_size = plt.subplots(1, 2, figsize=(10, 4))
+    size_rows = []
     slope, axes_slope = plt.subplots(figsize=(7, 4))
     print("| run | N_p | rotations | regime | beta from vertical [deg] (range; period) | n+ | n- "
           "| zone A | zone B | zone C | zone D (start -> average) | radial segregation index "
@@ -65,6 +99,18 @@ def main():
         axes_slope.plot(n_r, series["beta from vertical [deg]"], color=line.get_color(),
                         label=label)
 
+        zones = zones_by_size(run, summary)
+        if len(zones):
+            for axes, (small, large), zone in ((axes_size[0], (1, 2), "A"),
+                                               (axes_size[1], (3, 4), "D")):
+                axes.plot(zones[:, 0], 100 * zones[:, small], "o-", color=line.get_color(),
+                          label=f"{label}, small")
+                axes.plot(zones[:, 0], 100 * zones[:, large], "s--", color=line.get_color(),
+                          label=f"{label}, large")
+                axes.set(xlabel="N_r", ylabel=f"share of the kind in zone {zone} [%]",
+                         title=f"Zone {zone} by size")
+            size_rows.append((label, zones[0], zones[-1]))
+
         window = n_r >= observables["averaging_from_rotations"]
         beta = series["beta from vertical [deg]"]
         period = dominant_period(n_r[window], beta[window])
@@ -84,6 +130,18 @@ def main():
               f"| {average['radial_segregation_index']:.3f} | {average['lacey_index']:.3f} |")
     print("| seed (alpha 2-5, N_p = 50,000) | 50,000 | 20 | rolling | 40.75 +- 1.75 | 37.5 % "
           "| 62.5 % | ~20 % rising | ~20 % rising | ~20 % falling | 52 % rising | - | - |")
+
+    print()
+    print("| run | from N_r -> to N_r | small in zone A | large in zone A | small in zone D "
+          "| large in zone D |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for label, first, last in size_rows:
+        print(f"| {label} | {first[0]:.2f} -> {last[0]:.2f} | "
+              + " | ".join(f"{100 * first[c]:.1f} -> {100 * last[c]:.1f} %" for c in (1, 2, 3, 4))
+              + " |")
+    for axes in axes_size:
+        axes.legend(fontsize=7)
+    save(by_size, *os.path.split(arguments.figures + "_zones_by_size.png"))
 
     for seed in (37.5, 62.5):
         axes_shares[0].axhline(seed, color="k", ls=":", lw=0.8)
