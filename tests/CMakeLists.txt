@@ -31,7 +31,8 @@ drum_add_test(test_dem_physics LABEL physics LIBRARIES dem SOURCES
   dem/test_drum_observables.cc)
 
 drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOURCES
-  coupling/test_case_parameters.cc coupling/test_command_line.cc)
+  coupling/test_case_parameters.cc coupling/test_command_line.cc
+  coupling/test_coarse_graining_kernel.cc)
 
 drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_cli.cc)
