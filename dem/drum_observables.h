@@ -144,11 +144,10 @@ namespace dem
 
     // The window's sums. Grids are row-major, x (or y) fastest.
     int nx, ny, nz, n_profile_y, n_profile_r;
-    std::vector<double> velocity_xz;       ///< per X-Z bin: count, sum vx, vy, vz
-    std::vector<double> velocity_yz;       ///< per Y-Z bin of the slab |x| < bin: the same
-    std::vector<double> force_sums;        ///< per class: count, then per component sum and square
-    std::vector<double> left_right_counts; ///< per class: left, right
-    std::vector<double> profile_y;         ///< per y bin: sum W_yy, sum V_i / 0.6
-    std::vector<double> profile_r;         ///< per r bin: sum W_rr, sum V_i / 0.6
+    std::vector<double> velocity_xz; ///< per X-Z bin: count, sum vx, vy, vz
+    std::vector<double> velocity_yz; ///< per Y-Z bin of the slab |x| < bin: the same
+    std::vector<double> force_sums;  ///< per class and component: count, sum, sum of squares
+    std::vector<double> profile_y;   ///< per y bin: sum W_yy, sum V_i / 0.6
+    std::vector<double> profile_r;   ///< per r bin: sum W_rr, sum V_i / 0.6
   };
 } // namespace dem
