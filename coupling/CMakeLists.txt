@@ -1,6 +1,8 @@
 # From particles to the continuum, and the pipeline behind run_case.
 add_library(coupling
   case_parameters.cc
+  coarse_graining.cc
+  coarse_graining_stage.cc
   command_line.cc
   dem_stage.cc
   pipeline.cc
@@ -17,4 +19,4 @@ if(NOT DRUM_GIT_REVISION)
   set(DRUM_GIT_REVISION unknown)
 endif()
 set_source_files_properties(pipeline.cc PROPERTIES COMPILE_DEFINITIONS
-  "DRUM_PROJECT_VERSION=\"${PROJECT_VERSION}\";DRUM_GIT_REVISION=\"${DRUM_GIT_REVISION}\";DRUM_PLOT_SCRIPT=\"${CMAKE_SOURCE_DIR}/scripts/plot_drum.py\"")
+  "DRUM_PROJECT_VERSION=\"${PROJECT_VERSION}\";DRUM_GIT_REVISION=\"${DRUM_GIT_REVISION}\";DRUM_SCRIPTS=\"${CMAKE_SOURCE_DIR}/scripts\"")

@@ -186,6 +186,39 @@ namespace coupling
         "Middle share of the free surface's extent along x to which the line of the dynamic "
         "slope angle is fitted, leaving out its ends at the drum wall.");
     leave();
+
+    enter("Coarse graining");
+    add("Kernel", coarse_graining.kernel, kernel_names,
+        "lucy: the polynomial (1 + 3r/c)(1 - r/c)^3 with cutoff c = 2w, smooth at its cutoff "
+        "(MercuryCG's convention); gaussian: exp(-r^2/2w^2) cut off at 3w and normalised on "
+        "that support (its 1 % jump at the cutoff limits the grid quadrature).");
+    add("Width", coarse_graining.width, "mean diameters or m, as Width unit",
+        coarse_graining.width_range,
+        "Kernel width w. Fields are insensitive to it between about 1 and 2 mean diameters in "
+        "the bulk (docs/coarse_graining.md); narrower kernels resolve single particles, wider "
+        "ones smear the flowing layer.");
+    add("Width unit", coarse_graining.width_unit, width_unit_names,
+        "Unit of Width: the volume-weighted mean diameter sum V_i d_i / sum V_i of the first "
+        "snapshot (the continuum model's d-bar; a number mean, 12 um at alpha = 5, would leave "
+        "the largest particles, 50 um, as points), or metres.");
+    add("Grid spacing", coarse_graining.grid_spacing, "w", coarse_graining.grid_spacing_range,
+        "Node spacing of every grid in units of w; at w/4 or finer the Lucy kernel's grid "
+        "integral keeps the mass to 1e-6.");
+    add("Slab half length", coarse_graining.slab_half_length, "m",
+        coarse_graining.slab_half_length_range,
+        "The cross-section averages over |y| below this (particles by centre, contacts by "
+        "contact point); 0: over the whole drum length.");
+    add("Volume grid", coarse_graining.volume_grid,
+        "Also coarse-grain on a 3-D grid over the whole drum (fields/volume.h5); costly: the "
+        "cost grows with the number of nodes within the cutoff of each particle.");
+    add("Contact stress", coarse_graining.contact_stress,
+        "Compute the contact stress, sum of l (x) f psi over the contacts with the kernel's "
+        "integral psi along each branch vector (particle-particle and particle-wall).");
+    add("Reference solid fraction", coarse_graining.reference_solid_fraction, "1",
+        coarse_graining.reference_solid_fraction_range,
+        "The 1-D profiles are means over the bed's slice at each coordinate, whose bulk volume "
+        "is taken as its solid volume over this fraction, as the DEM's stress profiles do.");
+    leave();
   }
 
   void CaseParameters::enter(const std::string &section)
@@ -320,6 +353,7 @@ namespace coupling
     simulation.validate();
     output.validate();
     observables.validate();
+    coarse_graining.validate();
   }
 
   void CaseParameters::print_prm(std::ostream &out) const

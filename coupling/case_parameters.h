@@ -1,5 +1,7 @@
 #pragma once
 
+#include <coupling/coarse_graining_stage.h>
+
 #include <dem/parameters.h>
 
 #include <deal.II/base/parameter_handler.h>
@@ -46,6 +48,7 @@ namespace coupling
     dem::SimulationParameters simulation;
     OutputParameters output;
     dem::ObservableParameters observables;
+    CoarseGrainingParameters coarse_graining;
 
     /// Reads a parameter file. Throws dem::InputError naming the file, the
     /// line and the parameter for an unknown name, a malformed line or a

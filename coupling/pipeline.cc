@@ -1,6 +1,7 @@
 #include <coupling/pipeline.h>
 
 #include <coupling/case_parameters.h>
+#include <coupling/coarse_graining_stage.h>
 #include <coupling/command_line.h>
 #include <coupling/dem_stage.h>
 #include <coupling/exit_status.h>
@@ -123,23 +124,58 @@ namespace coupling
       return {};
     }
 
-    /// Draws the figures of the DEM stage under <output>/plots/ with
-    /// scripts/plot_drum.py (matplotlib). "done", or why not: a missing
-    /// plotting tool leaves the data intact and the run successful.
-    std::string draw_plots(const fs::path &output, bool quiet, std::ostream &err)
+    /// Draws a stage's figures under <output>/plots/ with @p script of
+    /// scripts/ (matplotlib). "done", or why not: a missing plotting tool
+    /// leaves the data intact and the run successful.
+    std::string draw_plots(const std::string &script, const fs::path &output, bool quiet,
+                           std::ostream &err)
     {
       auto quoted = [](std::string text) {
         for (std::size_t at = 0; (at = text.find('\'', at)) != std::string::npos; at += 4)
           text.replace(at, 1, "'\\''");
         return "'" + text + "'";
       };
-      const std::string command = "/usr/bin/python3 " + quoted(DRUM_PLOT_SCRIPT) + " " +
+      const std::string path = std::string(DRUM_SCRIPTS) + "/" + script;
+      const std::string command = "/usr/bin/python3 " + quoted(path) + " " +
                                   quoted(output.string()) + (quiet ? " 2>/dev/null" : "");
       if (std::system(command.c_str()) == 0)
         return "done";
-      err << "run_case: warning: the plots were not drawn (" << DRUM_PLOT_SCRIPT
+      err << "run_case: warning: the plots were not drawn (" << path
           << " needs /usr/bin/python3 with numpy, matplotlib and h5py); the data is complete\n";
-      return "failed: scripts/plot_drum.py needs /usr/bin/python3 with numpy, matplotlib, h5py";
+      return "failed: scripts/" + script + " needs /usr/bin/python3 with numpy, matplotlib, h5py";
+    }
+
+    /// The coarse-graining stage, of this run's DEM stage or of the run in
+    /// --from (its summary.json says how it was made).
+    nlohmann::json coarse_grain_dem_run(const CommandLine &line, const CaseParameters &parameters,
+                                        const nlohmann::json &summary, const fs::path &output)
+    {
+      fs::path dem_directory = output;
+      nlohmann::json dem_run = summary;
+      if (!line.from_directory.empty())
+        {
+          dem_directory = line.from_directory;
+          const fs::path file = dem_directory / "summary.json";
+          std::ifstream in(file);
+          if (!in)
+            throw dem::InputError("--from " + line.from_directory +
+                                  ": no summary.json there; give the output folder of a run "
+                                  "with the DEM stage");
+          try
+            {
+              dem_run = nlohmann::json::parse(in);
+            }
+          catch (const nlohmann::json::exception &error)
+            {
+              throw dem::InputError(file.string() + ": not JSON (" + error.what() + ")");
+            }
+        }
+      if (!dem_run.contains("dem") || !dem_run["dem"].contains("drum"))
+        throw dem::InputError((dem_directory / "summary.json").string() +
+                              " has no finished DEM stage (no dem.drum)");
+      return run_coarse_graining_stage(parameters.coarse_graining,
+                                       parameters.observables.averaging_start, dem_run["dem"],
+                                       dem_run["parameters"], dem_directory, output);
     }
 
     int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
@@ -211,7 +247,15 @@ namespace coupling
                   return blow_up;
                 }
               summary["stages"][stage] = "done";
-              summary["plots"] = draw_plots(output, line.quiet, err);
+              summary["plots"] = draw_plots("plot_drum.py", output, line.quiet, err);
+              continue;
+            }
+          if (stage == "coarse_graining")
+            {
+              summary["coarse_graining"] = coarse_grain_dem_run(line, parameters, summary, output);
+              summary["stages"][stage] = "done";
+              summary["coarse_graining"]["plots"] =
+                  draw_plots("plot_fields.py", output, line.quiet, err);
               continue;
             }
           summary["stages"][stage] = "not available in this version";

@@ -115,6 +115,20 @@ namespace dem
     // No modification times in the file: the same contents give the same bytes.
     Handle dataset_properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "H5Pcreate");
     check(H5Pset_obj_track_times(dataset_properties, 0), "H5Pset_obj_track_times");
+    // Large datasets (fields that are zero outside the bed) are stored in
+    // chunks of at most 2^20 values, shuffled and deflated.
+    if (n_values >= 4096 && H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0)
+      {
+        std::vector<hsize_t> chunk = dims;
+        while (std::accumulate(chunk.begin(), chunk.end(), hsize_t(1), std::multiplies<hsize_t>()) >
+                   (hsize_t(1) << 20) &&
+               chunk[0] > 1)
+          chunk[0] = (chunk[0] + 1) / 2;
+        check(H5Pset_chunk(dataset_properties, static_cast<int>(chunk.size()), chunk.data()),
+              "H5Pset_chunk");
+        check(H5Pset_shuffle(dataset_properties), "H5Pset_shuffle");
+        check(H5Pset_deflate(dataset_properties, 4), "H5Pset_deflate");
+      }
     Handle dataset(H5Dcreate2(handle, name.c_str(), native_type<T>(), space, link_properties,
                               dataset_properties, H5P_DEFAULT),
                    H5Dclose, "cannot create dataset " + where);

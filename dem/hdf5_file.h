@@ -23,7 +23,9 @@ namespace dem
   /// while writing leaves the previous file intact.
   ///
   /// Names are paths ("particles/position"); the groups on the way are created
-  /// as needed. Element types: double and std::int64_t.
+  /// as needed. Element types: double and std::int64_t. Datasets of 4096
+  /// values or more are stored shuffled and deflated (fields are mostly
+  /// zero outside the bed).
   class Hdf5Writer
   {
   public:

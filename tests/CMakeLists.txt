@@ -34,6 +34,9 @@ drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOU
   coupling/test_case_parameters.cc coupling/test_command_line.cc
   coupling/test_coarse_graining_kernel.cc)
 
+drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOURCES
+  coupling/test_coarse_graining.cc)
+
 drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_cli.cc)
 target_compile_definitions(test_run_case_cli PRIVATE

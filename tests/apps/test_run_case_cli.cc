@@ -14,6 +14,7 @@
 #include <map>
 #include <regex>
 #include <sstream>
+#include <vector>
 
 #include <sys/wait.h>
 
@@ -336,6 +337,45 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
                               (work / "measured.txt").string() + "'";
   EXPECT_EQ(std::system(numdiff.c_str()), 0)
       << numdiff << "\nreference: " << reference_text << "measured: " << measured.str();
+
+  // The stored snapshots coarse-grain in a later run from the folder
+  // (--mode fit --from): each one on the cross-section and along y and r,
+  // the mass kept to the Lucy kernel's quadrature error at w/4 (below 1e-5
+  // with a thousand particles), the files that ParaView and the fit read.
+  const Result fit = run_case("'" + case_alpha5.string() +
+                                  "' --mode fit --preset ci --quiet --from run --output fit",
+                              work);
+  ASSERT_EQ(fit.status, 0) << fit.output;
+  const auto fitted = nlohmann::json::parse(read_file(work / "fit" / "summary.json"));
+  EXPECT_EQ(fitted["stages"]["coarse_graining"], "done");
+  const auto &fields = fitted["coarse_graining"];
+  EXPECT_EQ(fields["snapshots"].size(), 2u); // rotation_0.h5 and the final particles.h5
+  EXPECT_LT(fields["largest_mass_relative_error"].get<double>(), 1e-5);
+  EXPECT_EQ(fields["plots"], "done");
+  for (const std::string file :
+       {"fields/cross_section.h5", "fields/cross_section.xdmf", "fields/cross_section_average.xdmf",
+        "fields/profile_y.h5", "fields/profile_r.h5", "fields/profile_y_average.csv",
+        "fields/profile_r_average.csv", "plots/fields_cross_section.png",
+        "plots/fields_profiles.png"})
+    EXPECT_GT(fs::file_size(work / "fit" / file), 100u) << file;
+  // Where the profile holds particles, the concentrations sum to one (to the
+  // rounding of five values written with 9 significant digits).
+  std::istringstream profile(read_file(work / "fit" / "fields" / "profile_y_average.csv"));
+  std::getline(profile, row);
+  int held = 0;
+  while (std::getline(profile, row))
+    {
+      std::vector<double> values;
+      std::istringstream cells(row);
+      for (std::string cell; std::getline(cells, cell, ',');)
+        values.push_back(std::stod(cell));
+      ASSERT_GE(values.size(), 7u);
+      if (values[1] <= 0)
+        continue;
+      EXPECT_NEAR(values[2] + values[3] + values[4] + values[5] + values[6], 1.0, 5e-9) << row;
+      ++held;
+    }
+  EXPECT_GT(held, 10);
 }
 
 namespace

@@ -1,0 +1,459 @@
+#include <coupling/coarse_graining_stage.h>
+
+#include <dem/atomic_file.h>
+#include <dem/hdf5_file.h>
+#include <dem/input_error.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace coupling
+{
+  void CoarseGrainingParameters::validate() const
+  {
+    dem::require_in_range("Coarse graining/Width", width, width_range);
+    dem::require_in_range("Coarse graining/Grid spacing", grid_spacing, grid_spacing_range);
+    dem::require_in_range("Coarse graining/Slab half length", slab_half_length,
+                          slab_half_length_range);
+    dem::require_in_range("Coarse graining/Reference solid fraction", reference_solid_fraction,
+                          reference_solid_fraction_range);
+  }
+
+  namespace
+  {
+    namespace fs = std::filesystem;
+    using Clock = std::chrono::steady_clock;
+
+    double seconds_since(Clock::time_point start)
+    {
+      return std::chrono::duration<double>(Clock::now() - start).count();
+    }
+
+    /// The DEM run's snapshots in the order of their rotations; the final
+    /// particles.h5 joins them unless a snapshot holds the same state.
+    std::vector<std::pair<double, fs::path>> list_snapshots(const fs::path &directory)
+    {
+      std::vector<std::pair<double, fs::path>> found;
+      auto add = [&](const fs::path &file) {
+        const double rotations = dem::Hdf5Reader(file).read_attribute<double>("/", "rotations");
+        for (const auto &[other, path] : found)
+          if (std::abs(other - rotations) < 1e-9)
+            return;
+        found.emplace_back(rotations, file);
+      };
+      if (fs::is_directory(directory / "snapshots"))
+        for (const auto &entry : fs::directory_iterator(directory / "snapshots"))
+          if (entry.path().extension() == ".h5" &&
+              entry.path().filename().string().rfind("rotation_", 0) == 0)
+            add(entry.path());
+      if (fs::is_regular_file(directory / "particles.h5"))
+        add(directory / "particles.h5");
+      std::sort(found.begin(), found.end());
+      if (found.empty())
+        throw dem::InputError("no DEM snapshots in " + directory.string() +
+                              " (snapshots/rotation_N.h5 or particles.h5): run the DEM stage "
+                              "first, or give --from the folder of a run");
+      return found;
+    }
+
+    Grid regular_grid(Coordinates coordinates, std::vector<std::pair<double, double>> ranges,
+                      double spacing)
+    {
+      Grid grid;
+      grid.coordinates = coordinates;
+      grid.spacing = spacing;
+      for (const auto &[low, high] : ranges)
+        {
+          grid.origin.push_back(low);
+          grid.n.push_back(static_cast<std::size_t>(std::ceil((high - low) / spacing)) + 1);
+        }
+      return grid;
+    }
+
+    /// The order in which a grid's nodes are stored: for XDMF's co-rectilinear
+    /// meshes the last lab axis (x) runs fastest, then y, then z; the fields
+    /// hold the first grid axis slowest. 1-D grids are stored as they are.
+    std::vector<std::size_t> storage_order(const Grid &grid)
+    {
+      std::vector<std::size_t> order(grid.n_nodes());
+      if (grid.dimension() == 1)
+        for (std::size_t a = 0; a < order.size(); ++a)
+          order[a] = a;
+      else if (grid.dimension() == 2) // (x, z) to z slowest
+        for (std::size_t i = 0; i < grid.n[0]; ++i)
+          for (std::size_t k = 0; k < grid.n[1]; ++k)
+            order[k * grid.n[0] + i] = i * grid.n[1] + k;
+      else // (x, y, z) to z slowest, x fastest
+        for (std::size_t i = 0; i < grid.n[0]; ++i)
+          for (std::size_t j = 0; j < grid.n[1]; ++j)
+            for (std::size_t k = 0; k < grid.n[2]; ++k)
+              order[(k * grid.n[1] + j) * grid.n[0] + i] = (i * grid.n[1] + j) * grid.n[2] + k;
+      return order;
+    }
+
+    /// Dimensions of a stored field with @p components per node (1, 3, 9).
+    std::vector<std::size_t> stored_shape(const Grid &grid, std::size_t components)
+    {
+      std::vector<std::size_t> shape;
+      if (grid.dimension() == 1)
+        shape = {grid.n[0]};
+      else if (grid.dimension() == 2)
+        shape = {grid.n[1], 1, grid.n[0]};
+      else
+        shape = {grid.n[2], grid.n[1], grid.n[0]};
+      if (components > 1)
+        shape.push_back(components);
+      return shape;
+    }
+
+    struct StoredField
+    {
+      std::string name;
+      std::size_t components;
+      std::string unit;
+    };
+
+    /// The fields as written, with their components per node and units.
+    std::vector<StoredField> stored_fields(int n_classes)
+    {
+      std::vector<StoredField> fields{
+          {"volume_fraction", 1, "1"},     {"density", 1, "kg/m^3"},
+          {"velocity", 3, "m/s"},          {"kinetic_stress", 9, "Pa"},
+          {"contact_stress", 9, "Pa"},     {"stress", 9, "Pa"},
+          {"velocity_gradient", 9, "1/s"}, {"shear_rate", 1, "1/s"},
+          {"pressure", 1, "Pa"},           {"granular_temperature", 1, "m^2/s^2"}};
+      for (int k = 0; k < n_classes; ++k)
+        {
+          fields.push_back({"volume_fraction_class_" + std::to_string(k), 1, "1"});
+          fields.push_back({"concentration_class_" + std::to_string(k), 1, "1"});
+        }
+      return fields;
+    }
+
+    /// The values of @p field at @p node.
+    void values_at(const CoarseGrainedFields &fields, const StoredField &field, std::size_t node,
+                   double *out)
+    {
+      const std::string &name = field.name;
+      auto copy = [&](const std::vector<double> &from, std::size_t n) {
+        std::copy_n(&from[n * node], n, out);
+      };
+      if (name == "volume_fraction")
+        copy(fields.volume_fraction, 1);
+      else if (name == "density")
+        copy(fields.density, 1);
+      else if (name == "velocity")
+        copy(fields.velocity, 3);
+      else if (name == "kinetic_stress")
+        copy(fields.kinetic_stress, 9);
+      else if (name == "contact_stress")
+        copy(fields.contact_stress, 9);
+      else if (name == "stress")
+        for (int ab = 0; ab < 9; ++ab)
+          out[ab] = fields.kinetic_stress[9 * node + ab] + fields.contact_stress[9 * node + ab];
+      else if (name == "velocity_gradient")
+        copy(fields.velocity_gradient, 9);
+      else if (name == "shear_rate")
+        copy(fields.shear_rate, 1);
+      else if (name == "pressure")
+        copy(fields.pressure, 1);
+      else if (name == "granular_temperature")
+        copy(fields.granular_temperature, 1);
+      else
+        {
+          const int k = std::stoi(name.substr(name.rfind('_') + 1));
+          out[0] = name.rfind("concentration", 0) == 0
+                       ? fields.concentration(node, k)
+                       : fields.class_volume_fraction[node * fields.n_classes + k];
+        }
+    }
+
+    void write_fields(dem::Hdf5Writer &file, const std::string &group,
+                      const CoarseGrainedFields &fields, double rotations, double time)
+    {
+      const std::vector<std::size_t> order = storage_order(fields.grid);
+      for (const StoredField &field : stored_fields(fields.n_classes))
+        {
+          std::vector<double> values(order.size() * field.components);
+          for (std::size_t stored = 0; stored < order.size(); ++stored)
+            values_at(fields, field, order[stored], &values[stored * field.components]);
+          const std::string name = group + "/" + field.name;
+          file.write(name, values, stored_shape(fields.grid, field.components));
+          file.write_attribute(name, "unit", field.unit);
+        }
+      file.write_attribute(group, "rotations", rotations);
+      file.write_attribute(group, "time_s", time);
+    }
+
+    /// An XDMF file beside @p h5 that shows @p groups (each at its
+    /// rotation) to ParaView as a time series on the co-rectilinear grid.
+    void write_xdmf(const fs::path &path, const fs::path &h5, const Grid &grid, int n_classes,
+                    const std::vector<std::pair<std::string, double>> &groups)
+    {
+      const auto dims = stored_shape(grid, 1);
+      std::ostringstream dimensions;
+      for (std::size_t a = 0; a < dims.size(); ++a)
+        dimensions << (a ? " " : "") << dims[a];
+      // Origin and spacing in XDMF's order, z y x; the cross-section lies at y = 0.
+      const double x0 = grid.origin[0];
+      const double y0 = grid.dimension() == 3 ? grid.origin[1] : 0;
+      const double z0 = grid.origin[grid.dimension() - 1];
+      dem::write_text_file_atomically(path, [&](std::ostream &out) {
+        out << std::setprecision(17);
+        out << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+            << "  <Grid Name=\"fields\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+        for (const auto &[group, rotations] : groups)
+          {
+            out << "   <Grid Name=\"" << group << "\" GridType=\"Uniform\">\n"
+                << "    <Time Value=\"" << rotations << "\"/>\n"
+                << "    <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << dimensions.str()
+                << "\"/>\n"
+                << "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
+                << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << z0 << " " << y0 << " " << x0
+                << "</DataItem>\n"
+                << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << grid.spacing << " "
+                << grid.spacing << " " << grid.spacing << "</DataItem>\n"
+                << "    </Geometry>\n";
+            for (const StoredField &field : stored_fields(n_classes))
+              {
+                const char *type = field.components == 1   ? "Scalar"
+                                   : field.components == 3 ? "Vector"
+                                                           : "Tensor";
+                out << "    <Attribute Name=\"" << field.name << "\" AttributeType=\"" << type
+                    << "\" Center=\"Node\">\n"
+                    << "     <DataItem Dimensions=\"" << dimensions.str()
+                    << (field.components > 1 ? " " + std::to_string(field.components) : "")
+                    << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+                    << h5.filename().string() << ":/" << group << "/" << field.name
+                    << "</DataItem>\n"
+                    << "    </Attribute>\n";
+              }
+            out << "   </Grid>\n";
+          }
+        out << "  </Grid>\n </Domain>\n</Xdmf>\n";
+      });
+    }
+
+    /// A 1-D profile as CSV: the coordinate, the weight, the concentrations,
+    /// the velocity, the stress tensor, p, the shear rate and T.
+    void write_profile_csv(const fs::path &path, const CoarseGrainedFields &fields,
+                           const std::string &coordinate)
+    {
+      dem::write_text_file_atomically(path, [&](std::ostream &out) {
+        out << "# " << coordinate << " [m], solid volume per length [m^3/m]";
+        for (int k = 0; k < fields.n_classes; ++k)
+          out << ", c_" << k << " [1]";
+        out << ", u_x, u_y, u_z [m/s]";
+        for (const char *ab : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
+          out << ", sigma_" << ab;
+        out << " [Pa], p [Pa], shear rate [1/s], T [m^2/s^2]\n" << std::setprecision(9);
+        for (std::size_t node = 0; node < fields.grid.n_nodes(); ++node)
+          {
+            out << fields.grid.origin[0] + node * fields.grid.spacing << ','
+                << fields.volume_fraction[node];
+            for (int k = 0; k < fields.n_classes; ++k)
+              out << ',' << fields.concentration(node, k);
+            for (int a = 0; a < 3; ++a)
+              out << ',' << fields.velocity[3 * node + a];
+            for (int ab = 0; ab < 9; ++ab)
+              out << ','
+                  << fields.kinetic_stress[9 * node + ab] + fields.contact_stress[9 * node + ab];
+            out << ',' << fields.pressure[node] << ',' << fields.shear_rate[node] << ','
+                << fields.granular_temperature[node] << '\n';
+          }
+      });
+    }
+
+    /// A grid's coarse-graining: the fields of each snapshot go to the HDF5
+    /// file as they come, the window's into the time average.
+    struct GridRun
+    {
+      std::string name;
+      Grid grid;
+      CoarseGrainingSettings settings;
+      std::unique_ptr<dem::Hdf5Writer> file;
+      TimeAverage average;
+      std::vector<std::pair<std::string, double>> groups;
+      std::vector<double> particle_seconds, contact_seconds;
+    };
+
+    double median(std::vector<double> values)
+    {
+      if (values.empty())
+        return 0;
+      std::sort(values.begin(), values.end());
+      return values[values.size() / 2];
+    }
+  } // namespace
+
+  nlohmann::json run_coarse_graining_stage(const CoarseGrainingParameters &parameters,
+                                           double averaging_start,
+                                           const nlohmann::json &dem_summary,
+                                           const nlohmann::json &dem_parameters,
+                                           const fs::path &dem_directory, const fs::path &output)
+  {
+    const auto started = Clock::now();
+    const auto snapshots = list_snapshots(dem_directory);
+    const double density = dem_parameters.at("DEM").at("Density").get<double>();
+    const int n_classes = dem_parameters.at("Sample").at("Number of size classes").get<int>();
+    const double radius = 0.5 * dem_summary.at("drum").at("diameter_m").get<double>();
+    const double half_length = 0.5 * dem_summary.at("drum").at("length_m").get<double>();
+    // The r axis of the DEM's stress profile: through the drum's axis,
+    // normal to the averaged free surface, into the bed.
+    double beta = 0;
+    if (dem_summary.contains("observables"))
+      beta =
+          dem_summary["observables"]["average"].value("beta_from_horizontal_deg", 0.0) * M_PI / 180;
+
+    const ParticleSnapshot first =
+        read_particle_snapshot(snapshots.front().second, density, n_classes);
+    const double mean_diameter = first.mean_diameter();
+    CoarseGrainingSettings settings;
+    settings.kernel = parameters.kernel;
+    settings.width = parameters.width_unit == WidthUnit::metre ? parameters.width
+                                                               : parameters.width * mean_diameter;
+    settings.slab_half_length =
+        parameters.slab_half_length > 0 ? parameters.slab_half_length : half_length;
+    settings.line_direction = {-std::sin(beta), -std::cos(beta)};
+    settings.reference_solid_fraction = parameters.reference_solid_fraction;
+    const double spacing = parameters.grid_spacing * settings.width;
+    const double reach =
+        parameters.kernel == KernelType::gaussian ? 3 * settings.width : 2 * settings.width;
+    const double across = radius + reach, along = half_length + reach;
+
+    const fs::path folder = output / "fields";
+    fs::create_directories(folder);
+    std::vector<GridRun> runs;
+    auto add_run = [&](std::string name, Coordinates coordinates,
+                       std::vector<std::pair<double, double>> ranges) {
+      GridRun run{name, regular_grid(coordinates, std::move(ranges), spacing), settings};
+      run.file = std::make_unique<dem::Hdf5Writer>(folder / (name + ".h5"));
+      runs.push_back(std::move(run));
+    };
+    add_run("cross_section", Coordinates::cross_section, {{-across, across}, {-across, across}});
+    add_run("profile_y", Coordinates::along_y, {{-along, along}});
+    add_run("profile_r", Coordinates::along_line, {{-across, across}});
+    if (parameters.volume_grid)
+      add_run("volume", Coordinates::volume,
+              {{-across, across}, {-along, along}, {-across, across}});
+
+    // The window: from averaging_start, or the second half of a shorter run.
+    const double last = snapshots.back().first;
+    const double window_start = last >= 2 * averaging_start ? averaging_start : 0.5 * last;
+    nlohmann::json per_snapshot = nlohmann::json::array();
+    double worst_mass_error = 0;
+    for (std::size_t s = 0; s < snapshots.size(); ++s)
+      {
+        const auto &[rotations, path] = snapshots[s];
+        const ParticleSnapshot snapshot =
+            s == 0 ? first : read_particle_snapshot(path, density, n_classes);
+        const std::string group = "snapshot_" + std::to_string(s);
+        nlohmann::json entry = {{"file", fs::relative(path, dem_directory).string()},
+                                {"group", group},
+                                {"rotations", rotations},
+                                {"particles", snapshot.position.size()},
+                                {"contacts", snapshot.contacts.size()}};
+        for (GridRun &run : runs)
+          {
+            const auto particle_start = Clock::now();
+            CoarseGrainedFields fields = coarse_grain(snapshot, run.grid, run.settings, false);
+            run.particle_seconds.push_back(seconds_since(particle_start));
+            if (parameters.contact_stress)
+              {
+                const auto contact_start = Clock::now();
+                add_contact_stress(snapshot, run.settings, fields);
+                run.contact_seconds.push_back(seconds_since(contact_start));
+              }
+            if (run.name == "cross_section")
+              {
+                // The grid integral of rho times the slab's length against
+                // the mass of the particles in the slab.
+                double integral = 0, mass = 0;
+                for (const double rho : fields.density)
+                  integral += rho;
+                integral *= spacing * spacing * 2 * run.settings.slab_half_length;
+                for (std::size_t i = 0; i < snapshot.position.size(); ++i)
+                  if (std::abs(snapshot.position[i].y()) < run.settings.slab_half_length)
+                    mass += snapshot.mass[i];
+                entry["mass_relative_error"] = integral / mass - 1;
+                worst_mass_error = std::max(worst_mass_error, std::abs(integral / mass - 1));
+              }
+            write_fields(*run.file, group, fields, rotations, snapshot.time);
+            run.groups.emplace_back(group, rotations);
+            if (rotations >= window_start - 1e-9)
+              run.average.add(fields);
+          }
+        per_snapshot.push_back(entry);
+      }
+
+    nlohmann::json files = nlohmann::json::object();
+    for (GridRun &run : runs)
+      {
+        const CoarseGrainedFields mean = run.average.result();
+        write_fields(*run.file, "average", mean, last, 0);
+        auto &file = *run.file;
+        file.write_attribute("/", "coordinates",
+                             std::string(run.grid.dimension() == 3   ? "x y z"
+                                         : run.grid.dimension() == 2 ? "x z (mean over y)"
+                                         : run.name == "profile_y"   ? "y"
+                                                                     : "r"));
+        file.write_attribute("/", "kernel",
+                             std::string(dem::to_string(kernel_names, settings.kernel)));
+        file.write_attribute("/", "width_m", settings.width);
+        file.write_attribute("/", "spacing_m", spacing);
+        file.write("grid/origin_m", run.grid.origin);
+        std::vector<std::int64_t> counts(run.grid.n.begin(), run.grid.n.end());
+        file.write("grid/nodes", counts);
+        file.write_attribute("/", "slab_half_length_m", settings.slab_half_length);
+        file.write_attribute("/", "average_from_rotations", window_start);
+        file.write_attribute("/", "average_to_rotations", last);
+        file.write_attribute("/", "averaged_snapshots",
+                             static_cast<std::int64_t>(run.average.size()));
+        file.write_attribute("/", "stress_sign", std::string("positive in compression"));
+        file.write_attribute("/", "storage",
+                             std::string("nodes as (z, y, x) with x fastest, then components; "
+                                         "1-D profiles in their coordinate's order"));
+        if (run.name == "profile_r")
+          {
+            file.write("grid/line_direction_xz",
+                       std::vector<double>{settings.line_direction[0], settings.line_direction[1]});
+          }
+        file.commit();
+        files[run.name] = (fs::path("fields") / (run.name + ".h5")).string();
+        if (run.grid.dimension() > 1)
+          {
+            write_xdmf(folder / (run.name + ".xdmf"), folder / (run.name + ".h5"), run.grid,
+                       n_classes, run.groups);
+            write_xdmf(folder / (run.name + "_average.xdmf"), folder / (run.name + ".h5"), run.grid,
+                       n_classes, {{"average", last}});
+          }
+        else
+          write_profile_csv(folder / (run.name + "_average.csv"), mean,
+                            run.name == "profile_y" ? "y" : "r");
+      }
+
+    nlohmann::json timing = nlohmann::json::object();
+    for (const GridRun &run : runs)
+      timing[run.name] = {{"nodes", run.grid.n_nodes()},
+                          {"particle_fields_median_s", median(run.particle_seconds)},
+                          {"contact_stress_median_s", median(run.contact_seconds)}};
+    return {{"kernel", dem::to_string(kernel_names, settings.kernel)},
+            {"width_m", settings.width},
+            {"width_in_mean_diameters", settings.width / mean_diameter},
+            {"mean_diameter_m", mean_diameter},
+            {"spacing_m", spacing},
+            {"slab_half_length_m", settings.slab_half_length},
+            {"r_axis_direction_xz", settings.line_direction},
+            {"average_from_rotations", window_start},
+            {"average_to_rotations", last},
+            {"snapshots", per_snapshot},
+            {"largest_mass_relative_error", worst_mass_error},
+            {"timing", timing},
+            {"files", files},
+            {"wall_seconds", seconds_since(started)}};
+  }
+} // namespace coupling

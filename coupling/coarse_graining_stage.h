@@ -1,0 +1,58 @@
+#pragma once
+
+#include <coupling/coarse_graining.h>
+
+#include <dem/enum_names.h>
+#include <dem/parameters.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+
+namespace coupling
+{
+  inline constexpr dem::EnumNames<KernelType, 2> kernel_names{
+      {{KernelType::lucy, "lucy"}, {KernelType::gaussian, "gaussian"}}};
+
+  enum class WidthUnit
+  {
+    mean_diameter, ///< w in units of the volume-weighted mean diameter
+    metre
+  };
+  inline constexpr dem::EnumNames<WidthUnit, 2> width_unit_names{
+      {{WidthUnit::mean_diameter, "mean diameter"}, {WidthUnit::metre, "m"}}};
+
+  /// The `Coarse graining` section of a case.
+  struct CoarseGrainingParameters
+  {
+    static constexpr dem::Range width_range{0, 1e3, true};
+    static constexpr dem::Range grid_spacing_range{0, 1, true};
+    static constexpr dem::Range slab_half_length_range{0, 1e3};
+    static constexpr dem::Range reference_solid_fraction_range{0, 1, true};
+
+    KernelType kernel = KernelType::lucy;
+    double width = 1; ///< w, in units of WidthUnit
+    WidthUnit width_unit = WidthUnit::mean_diameter;
+    double grid_spacing = 0.25;  ///< node spacing in units of w
+    double slab_half_length = 0; ///< [m]; 0: the whole drum length
+    bool volume_grid = false;    ///< also the 3-D fields
+    bool contact_stress = true;  ///< the line integrals along the branches
+    double reference_solid_fraction = 0.6;
+
+    void validate() const;
+  };
+
+  /// The coarse-graining stage of run_case: every snapshot of the DEM run in
+  /// @p dem_directory (snapshots/rotation_N.h5 and the final particles.h5)
+  /// on the drum's cross-section, along y and along the r axis normal to the
+  /// free surface (and in 3-D if asked), with the time average over the
+  /// averaging window, written under @p output / "fields". @p dem_summary is
+  /// the "dem" section of that run's summary.json, @p dem_parameters its
+  /// "parameters". Returns the "coarse_graining" section of summary.json.
+  nlohmann::json run_coarse_graining_stage(const CoarseGrainingParameters &parameters,
+                                           double averaging_start,
+                                           const nlohmann::json &dem_summary,
+                                           const nlohmann::json &dem_parameters,
+                                           const std::filesystem::path &dem_directory,
+                                           const std::filesystem::path &output);
+} // namespace coupling
