@@ -323,9 +323,10 @@ namespace coupling
               const double volume = snapshot.volume(i);
               for_nodes_near<dim>(grid, row, X, X, c, [&](std::size_t node, const Point &x) {
                 const Point dx = X - x;
-                const double phi = kernel(dx.norm());
-                if (phi == 0)
+                const double distance_squared = dx.squaredNorm();
+                if (distance_squared >= c * c)
                   return;
+                const double phi = kernel(std::sqrt(distance_squared));
                 double *sum = &sums[node * stride];
                 const double w = m * phi;
                 sum[layout.classes() + snapshot.size_class[i]] += volume * phi;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -50,19 +51,28 @@ namespace coupling
       if (type == KernelType::gaussian)
         return scale * std::exp(-0.5 * distance * distance / (width * width));
       const double u = distance / reach;
-      return scale * (1 + 3 * u) * std::pow(1 - u, 3);
+      const double rest = 1 - u;
+      return scale * (1 + 3 * u) * rest * rest * rest;
     }
 
     /// psi = integral over s in [0, 1] of phi(x - x_i + s l), the kernel
     /// along the branch l = x_i - x_j from particle i to particle j, which
     /// spreads a contact's l (x) f over the line between the two centres
     /// (Weinhart et al., Granular Matter 14 (2012) 289). Gauss-Legendre
-    /// quadrature in pieces no longer than w/4, 4 points each: a relative
-    /// error below 1e-6 for either kernel.
+    /// quadrature in pieces no longer than w/2, 4 points each: for the Lucy
+    /// kernel an error below 3e-6 of its peak, 1e-5 where the branch passes
+    /// through x (the kernel's |x|^3 cusp; the test measures both); zero
+    /// where the whole branch lies beyond the cutoff.
     double line_integral(const Point &x, const Point &x_i, const Point &branch) const
     {
       const Point start = x - x_i;
-      const int pieces = std::max(1, static_cast<int>(std::ceil(4 * branch.norm() / width)));
+      const double length_squared = branch.squaredNorm();
+      const double along =
+          length_squared > 0 ? std::clamp(-start.dot(branch) / length_squared, 0.0, 1.0) : 0.0;
+      if ((start + along * branch).squaredNorm() >= reach * reach)
+        return 0;
+      const int pieces =
+          std::max(1, static_cast<int>(std::ceil(2 * std::sqrt(length_squared) / width)));
       // 4-point Gauss-Legendre nodes and weights on [0, 1].
       constexpr double node[4] = {0.0694318442029737, 0.3300094782075719, 0.6699905217924281,
                                   0.9305681557970263};

@@ -318,7 +318,7 @@ namespace coupling
                                                                : parameters.width * mean_diameter;
     settings.slab_half_length =
         parameters.slab_half_length > 0 ? parameters.slab_half_length : half_length;
-    settings.line_direction = {-std::sin(beta), -std::cos(beta)};
+    settings.line_direction = {{-std::sin(beta), -std::cos(beta)}};
     settings.reference_solid_fraction = parameters.reference_solid_fraction;
     const double spacing = parameters.grid_spacing * settings.width;
     const double reach =
@@ -330,7 +330,10 @@ namespace coupling
     std::vector<GridRun> runs;
     auto add_run = [&](std::string name, Coordinates coordinates,
                        std::vector<std::pair<double, double>> ranges) {
-      GridRun run{name, regular_grid(coordinates, std::move(ranges), spacing), settings};
+      GridRun run;
+      run.name = name;
+      run.grid = regular_grid(coordinates, std::move(ranges), spacing);
+      run.settings = settings;
       run.file = std::make_unique<dem::Hdf5Writer>(folder / (name + ".h5"));
       runs.push_back(std::move(run));
     };

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace
 {
@@ -98,4 +99,34 @@ TEST(CoarseGrainingKernel, LineIntegralSpreadsOverTheBranchAndIntegratesToOne)
   const double integral = grid_integral<2>(
       reach, width / 20, [&](const Point &y) { return kernel.line_integral(y, xi, branch); });
   EXPECT_NEAR(integral, 1.0, 1e-5);
+}
+
+// The quadrature along the branch against a midpoint sum of 20,000 points,
+// for branches of 0.3 to 3 w in every direction and nodes all around them
+// (every tenth on the branch, where the kernel's |x|^3 cusp sits): within
+// 2e-5 of the kernel's peak there (1e-5 measured), 3e-6 elsewhere (2.6e-6).
+TEST(CoarseGrainingKernel, LineIntegralQuadratureIsAccurate)
+{
+  using Point = Eigen::Vector2d;
+  const coupling::Kernel<2> kernel(coupling::KernelType::lucy, width);
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  double worst = 0, worst_off = 0;
+  for (int trial = 0; trial < 300; ++trial)
+    {
+      const Point from = width * Point(unit(random), unit(random));
+      const double angle = M_PI * unit(random);
+      const double length = width * (1.65 + 1.35 * unit(random));
+      const Point branch = length * Point(std::cos(angle), std::sin(angle));
+      const Point x = trial % 10 == 0 ? Point(from - 0.37 * branch)
+                                      : Point(3 * width * Point(unit(random), unit(random)));
+      constexpr int n = 20000;
+      double reference = 0;
+      for (int q = 0; q < n; ++q)
+        reference += kernel((x - from + (q + 0.5) / n * branch).norm()) / n;
+      const double error = std::abs(kernel.line_integral(x, from, branch) - reference);
+      (trial % 10 == 0 ? worst : worst_off) = std::max(trial % 10 == 0 ? worst : worst_off, error);
+    }
+  EXPECT_LT(worst, 2e-5 * kernel(0));
+  EXPECT_LT(worst_off, 3e-6 * kernel(0));
 }
