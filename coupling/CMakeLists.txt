@@ -1,5 +1,6 @@
 # From particles to the continuum, and the pipeline behind run_case.
 add_library(coupling
+  bed_mesh.cc
   case_parameters.cc
   coarse_graining.cc
   coarse_graining_stage.cc

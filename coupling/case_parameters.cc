@@ -218,6 +218,14 @@ namespace coupling
         coarse_graining.reference_solid_fraction_range,
         "The 1-D profiles are means over the bed's slice at each coordinate, whose bulk volume "
         "is taken as its solid volume over this fraction, as the DEM's stress profiles do.");
+    add("Mesh refinements", coarse_graining.mesh_refinements,
+        coarse_graining.mesh_refinements_range,
+        "Global refinements of the bed's mesh (the circular segment below the fitted free "
+        "surface, 4 cells before refinement, 4^(n+1) after); the averaged fields are projected "
+        "onto it.");
+    add("Element degree", coarse_graining.element_degree, coarse_graining.element_degree_range,
+        "Degree of the continuous Lagrange elements of the L2 projection onto the bed mesh (the "
+        "mapping of the curved drum wall has one degree more).");
     leave();
   }
 

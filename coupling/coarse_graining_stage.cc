@@ -1,5 +1,7 @@
 #include <coupling/coarse_graining_stage.h>
 
+#include <coupling/bed_mesh.h>
+
 #include <dem/atomic_file.h>
 #include <dem/hdf5_file.h>
 #include <dem/input_error.h>
@@ -15,6 +17,9 @@ namespace coupling
 {
   void CoarseGrainingParameters::validate() const
   {
+    dem::require_in_range("Coarse graining/Mesh refinements", mesh_refinements,
+                          mesh_refinements_range);
+    dem::require_in_range("Coarse graining/Element degree", element_degree, element_degree_range);
     dem::require_in_range("Coarse graining/Width", width, width_range);
     dem::require_in_range("Coarse graining/Grid spacing", grid_spacing, grid_spacing_range);
     dem::require_in_range("Coarse graining/Slab half length", slab_half_length,
@@ -281,6 +286,62 @@ namespace coupling
       std::vector<double> particle_seconds, contact_seconds;
     };
 
+    /// The bed below the averaged cross-section's free surface, meshed, and
+    /// the averaged fields projected onto it, written as a VTU file.
+    nlohmann::json project_onto_bed(const CoarseGrainingParameters &parameters,
+                                    const CoarseGrainedFields &mean, double drum_radius,
+                                    const fs::path &file)
+    {
+      const BedRegion bed = find_bed_region(mean, drum_radius);
+      dealii::Triangulation<2> mesh;
+      make_bed_mesh(bed, static_cast<unsigned int>(parameters.mesh_refinements), mesh);
+      const BedProjection projection(mesh, static_cast<unsigned int>(parameters.element_degree));
+
+      std::map<std::string, dealii::Vector<double>> projected;
+      auto project = [&](const std::string &name, std::vector<double> values) {
+        projected[name] = projection.project(GridFunction(mean.grid, std::move(values)));
+      };
+      const std::size_t n = mean.grid.n_nodes();
+      auto per_node = [&](auto &&value) {
+        std::vector<double> values(n);
+        for (std::size_t node = 0; node < n; ++node)
+          values[node] = value(node);
+        return values;
+      };
+      project("volume_fraction", mean.volume_fraction);
+      for (int k = 0; k < mean.n_classes; ++k)
+        project("concentration_class_" + std::to_string(k),
+                per_node([&](std::size_t node) { return mean.concentration(node, k); }));
+      for (const auto &[a, axis] : {std::pair{0, "x"}, std::pair{2, "z"}})
+        {
+          project(std::string("velocity_") + axis,
+                  per_node([&, a = a](std::size_t node) { return mean.velocity[3 * node + a]; }));
+          project(std::string("volume_flux_") + axis, per_node([&, a = a](std::size_t node) {
+                    return mean.volume_fraction[node] * mean.velocity[3 * node + a];
+                  }));
+        }
+      project("shear_rate", mean.shear_rate);
+      project("pressure", mean.pressure);
+      projection.write_vtu(file, projected);
+
+      // The share of the (y-averaged) solid that lies inside the mesh: the
+      // rest is the kernel's fringe above the surface and beyond the wall.
+      double on_grid = 0;
+      for (const double nu : mean.volume_fraction)
+        on_grid += nu;
+      on_grid *= mean.grid.spacing * mean.grid.spacing;
+      return {
+          {"file", (fs::path("fields") / file.filename()).string()},
+          {"slope_angle_from_horizontal_deg", bed.slope_angle()},
+          {"surface_offset_m", bed.offset},
+          {"area_m2", bed.area()},
+          {"refinements", parameters.mesh_refinements},
+          {"element_degree", parameters.element_degree},
+          {"cells", mesh.n_active_cells()},
+          {"dofs_per_field", projection.dofs().n_dofs()},
+          {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid}};
+    }
+
     double median(std::vector<double> values)
     {
       if (values.empty())
@@ -394,9 +455,12 @@ namespace coupling
       }
 
     nlohmann::json files = nlohmann::json::object();
+    nlohmann::json bed_mesh;
     for (GridRun &run : runs)
       {
         const CoarseGrainedFields mean = run.average.result();
+        if (run.name == "cross_section")
+          bed_mesh = project_onto_bed(parameters, mean, radius, folder / "bed_average.vtu");
         write_fields(*run.file, "average", mean, last, 0);
         auto &file = *run.file;
         file.write_attribute("/", "coordinates",
@@ -457,6 +521,7 @@ namespace coupling
             {"largest_mass_relative_error", worst_mass_error},
             {"timing", timing},
             {"files", files},
+            {"bed_mesh", bed_mesh},
             {"wall_seconds", seconds_since(started)}};
   }
 } // namespace coupling

@@ -29,6 +29,8 @@ namespace coupling
     static constexpr dem::Range grid_spacing_range{0, 1, true};
     static constexpr dem::Range slab_half_length_range{0, 1e3};
     static constexpr dem::Range reference_solid_fraction_range{0, 1, true};
+    static constexpr dem::Range mesh_refinements_range{0, 8};
+    static constexpr dem::Range element_degree_range{1, 4};
 
     KernelType kernel = KernelType::lucy;
     double width = 1; ///< w, in units of WidthUnit
@@ -38,6 +40,8 @@ namespace coupling
     bool volume_grid = false;    ///< also the 3-D fields
     bool contact_stress = true;  ///< the line integrals along the branches
     double reference_solid_fraction = 0.6;
+    std::int64_t mesh_refinements = 4; ///< of the bed mesh's 4 coarse cells
+    std::int64_t element_degree = 2;   ///< of the Lagrange elements the fields are projected on
 
     void validate() const;
   };
@@ -46,7 +50,9 @@ namespace coupling
   /// @p dem_directory (snapshots/rotation_N.h5 and the final particles.h5)
   /// on the drum's cross-section, along y and along the r axis normal to the
   /// free surface (and in 3-D if asked), with the time average over the
-  /// averaging window, written under @p output / "fields". @p dem_summary is
+  /// averaging window, written under @p output / "fields"; the averaged
+  /// cross-section is then projected onto a mesh of the bed
+  /// (fields/bed_average.vtu). @p dem_summary is
   /// the "dem" section of that run's summary.json, @p dem_parameters its
   /// "parameters". Returns the "coarse_graining" section of summary.json.
   nlohmann::json run_coarse_graining_stage(const CoarseGrainingParameters &parameters,

@@ -35,7 +35,7 @@ drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOU
   coupling/test_coarse_graining_kernel.cc)
 
 drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOURCES
-  coupling/test_coarse_graining.cc)
+  coupling/test_coarse_graining.cc coupling/test_bed_mesh.cc)
 
 drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_cli.cc)

@@ -355,9 +355,17 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   for (const std::string file :
        {"fields/cross_section.h5", "fields/cross_section.xdmf", "fields/cross_section_average.xdmf",
         "fields/profile_y.h5", "fields/profile_r.h5", "fields/profile_y_average.csv",
-        "fields/profile_r_average.csv", "plots/fields_cross_section.png",
+        "fields/profile_r_average.csv", "fields/bed_average.vtu", "plots/fields_cross_section.png",
         "plots/fields_profiles.png"})
     EXPECT_GT(fs::file_size(work / "fit" / file), 100u) << file;
+  // The bed's mesh lies below the free surface and holds most of the solid
+  // (the rest is the kernels' fringe above the surface and beyond the wall).
+  const auto &bed = fields["bed_mesh"];
+  EXPECT_EQ(bed["cells"], 4 * 256);
+  EXPECT_GT(bed["solid_share_inside"].get<double>(), 0.7);
+  EXPECT_LT(bed["solid_share_inside"].get<double>(), 1.0);
+  EXPECT_GT(bed["slope_angle_from_horizontal_deg"].get<double>(), 0.0);
+  EXPECT_LT(bed["slope_angle_from_horizontal_deg"].get<double>(), 70.0);
   // Where the profile holds particles, the concentrations sum to one (to the
   // rounding of five values written with 9 significant digits).
   std::istringstream profile(read_file(work / "fit" / "fields" / "profile_y_average.csv"));

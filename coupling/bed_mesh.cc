@@ -1,0 +1,262 @@
+#include <coupling/bed_mesh.h>
+
+#include <dem/atomic_file.h>
+
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/grid/grid_generator.h>
+#include <deal.II/grid/grid_tools.h>
+#include <deal.II/grid/manifold_lib.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/vector_tools.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace coupling
+{
+  double BedRegion::slope_angle() const
+  {
+    return std::atan2(normal[0], normal[1]) * 180 / M_PI;
+  }
+
+  double BedRegion::area() const
+  {
+    const double d = std::clamp(offset, -radius, radius);
+    return radius * radius * std::acos(-d / radius) + d * std::sqrt(radius * radius - d * d);
+  }
+
+  BedRegion find_bed_region(const CoarseGrainedFields &cross_section, double drum_radius,
+                            double surface_share)
+  {
+    const Grid &grid = cross_section.grid;
+    if (grid.coordinates != Coordinates::cross_section)
+      throw std::invalid_argument("find_bed_region needs the cross-section's fields");
+    const std::size_t nx = grid.n[0], nz = grid.n[1];
+    const double h = grid.spacing;
+    auto x_of = [&](std::size_t i) { return grid.origin[0] + i * h; };
+    auto z_of = [&](std::size_t k) { return grid.origin[1] + k * h; };
+    auto nu = [&](std::size_t i, std::size_t k) {
+      return cross_section.volume_fraction[i * nz + k];
+    };
+
+    std::vector<double> inside;
+    for (std::size_t i = 0; i < nx; ++i)
+      for (std::size_t k = 0; k < nz; ++k)
+        if (nu(i, k) > 0 && std::hypot(x_of(i), z_of(k)) < drum_radius)
+          inside.push_back(nu(i, k));
+    if (inside.empty())
+      throw std::runtime_error("find_bed_region: the cross-section holds no particles");
+    std::sort(inside.begin(), inside.end());
+    const double half = 0.5 * inside[static_cast<std::size_t>(0.95 * (inside.size() - 1))];
+
+    // Each column's surface: where nu falls through half the bulk value on
+    // the way up, between the last node above it and the first below.
+    std::vector<std::pair<double, double>> surface;
+    for (std::size_t i = 0; i < nx; ++i)
+      for (std::size_t k = nz - 1; k-- > 0;)
+        if (nu(i, k) >= half)
+          {
+            const double above = nu(i, k + 1);
+            surface.emplace_back(x_of(i), z_of(k) + h * (nu(i, k) - half) / (nu(i, k) - above));
+            break;
+          }
+    const double low = surface.front().first, high = surface.back().first;
+    const double middle = 0.5 * (low + high), reach = 0.5 * surface_share * (high - low);
+    double n = 0, sx = 0, sz = 0, sxx = 0, sxz = 0;
+    for (const auto &[x, z] : surface)
+      if (std::abs(x - middle) <= reach)
+        {
+          ++n;
+          sx += x;
+          sz += z;
+          sxx += x * x;
+          sxz += x * z;
+        }
+    if (n < 2)
+      throw std::runtime_error("find_bed_region: too few columns to fit the free surface");
+    const double slope = (n * sxz - sx * sz) / (n * sxx - sx * sx);
+    const double intercept = (sz - slope * sx) / n;
+    const double norm = std::hypot(1.0, slope);
+    BedRegion bed;
+    bed.radius = drum_radius;
+    bed.normal = dealii::Point<2>(-slope / norm, 1 / norm);
+    bed.offset = intercept / norm;
+    if (!(std::abs(bed.offset) < drum_radius))
+      throw std::runtime_error("find_bed_region: the fitted free surface misses the drum");
+    return bed;
+  }
+
+  void make_bed_mesh(const BedRegion &bed, unsigned int refinements, dealii::Triangulation<2> &mesh)
+  {
+    const double R = bed.radius, d = bed.offset;
+    dealii::GridGenerator::half_hyper_ball(mesh, dealii::Point<2>(), R);
+    mesh.refine_global(refinements);
+
+    // The half disk x >= 0 in coordinates (s, t): t = y / R along its flat
+    // side, s = x / sqrt(R^2 - y^2) from the flat side (0) to the arc (1).
+    // On the segment, t runs along the surface, u = t a with a the chord's
+    // half-length, and s from the surface down to the drum wall:
+    //   p = d n + u tau - s (d + sqrt(R^2 - u^2)) n,  tau = (n_z, -n_x),
+    // which keeps the orientation of the cells (det[-n, tau] = 1) and puts
+    // the arc s = 1 on the drum's circle |p| = R.
+    const dealii::Tensor<1, 2> n = bed.normal;
+    const dealii::Tensor<1, 2> tau({n[1], -n[0]});
+    const double a = std::sqrt(R * R - d * d);
+    dealii::GridTools::transform(
+        [&](const dealii::Point<2> &p) {
+          const double across = std::sqrt(std::max(0.0, R * R - p[1] * p[1]));
+          const double s = across > 1e-12 * R ? std::min(1.0, p[0] / across) : 0.0;
+          const double u = p[1] / R * a;
+          return dealii::Point<2>(d * n + u * tau - s * (d + std::sqrt(R * R - u * u)) * n);
+        },
+        mesh);
+    // The arc lies on the drum's circle about the axis: the same manifold.
+    mesh.set_manifold(0, dealii::SphericalManifold<2>(dealii::Point<2>()));
+  }
+
+  GridFunction::GridFunction(const Grid &grid, std::vector<double> values, unsigned int components)
+      : dealii::Function<2>(components)
+      , grid(grid)
+      , values(std::move(values))
+      , stride(components)
+  {
+    if (grid.coordinates != Coordinates::cross_section ||
+        this->values.size() != grid.n_nodes() * components)
+      throw std::invalid_argument("GridFunction: values do not match the cross-section's grid");
+  }
+
+  double GridFunction::value(const dealii::Point<2> &p, unsigned int component) const
+  {
+    const double fx = (p[0] - grid.origin[0]) / grid.spacing;
+    const double fz = (p[1] - grid.origin[1]) / grid.spacing;
+    if (fx < 0 || fz < 0 || fx > grid.n[0] - 1 || fz > grid.n[1] - 1)
+      return 0;
+    const std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(fx), grid.n[0] - 2);
+    const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(fz), grid.n[1] - 2);
+    const double wx = fx - i, wz = fz - k;
+    auto at = [&](std::size_t a, std::size_t b) {
+      return values[(a * grid.n[1] + b) * stride + component];
+    };
+    return (1 - wx) * ((1 - wz) * at(i, k) + wz * at(i, k + 1)) +
+           wx * ((1 - wz) * at(i + 1, k) + wz * at(i + 1, k + 1));
+  }
+
+  BedProjection::BedProjection(const dealii::Triangulation<2> &mesh, unsigned int degree)
+      : degree(degree)
+      , fe(degree)
+      , mapping(degree + 1)
+      , dof_handler(mesh)
+  {
+    setup_system();
+    assemble_system();
+  }
+
+  void BedProjection::setup_system()
+  {
+    dof_handler.distribute_dofs(fe);
+    dealii::DynamicSparsityPattern pattern(dof_handler.n_dofs());
+    dealii::DoFTools::make_sparsity_pattern(dof_handler, pattern);
+    sparsity_pattern.copy_from(pattern);
+    mass_matrix.reinit(sparsity_pattern);
+  }
+
+  // The mass matrix M_ij = (phi_i, phi_j) over the bed, factorised once: every
+  // projection is then one right-hand side and a pair of triangular solves.
+  void BedProjection::assemble_system()
+  {
+    const dealii::QGauss<2> quadrature(degree + 2);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_values | dealii::update_JxW_values);
+    const unsigned int dofs_per_cell = fe.n_dofs_per_cell();
+    dealii::FullMatrix<double> cell_matrix(dofs_per_cell, dofs_per_cell);
+    std::vector<dealii::types::global_dof_index> indices(dofs_per_cell);
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        cell_matrix = 0;
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          for (const unsigned int i : fe_values.dof_indices())
+            for (const unsigned int j : fe_values.dof_indices())
+              cell_matrix(i, j) +=
+                  fe_values.shape_value(i, q) * fe_values.shape_value(j, q) * fe_values.JxW(q);
+        cell->get_dof_indices(indices);
+        for (unsigned int i = 0; i < dofs_per_cell; ++i)
+          for (unsigned int j = 0; j < dofs_per_cell; ++j)
+            mass_matrix.add(indices[i], indices[j], cell_matrix(i, j));
+      }
+    mass_solver.initialize(mass_matrix);
+  }
+
+  // The right-hand side b_i = (f, phi_i), with quadrature of degree + 2
+  // points per direction (f, from a grid, is only piecewise bilinear).
+  dealii::Vector<double> BedProjection::project(const dealii::Function<2> &field) const
+  {
+    const dealii::QGauss<2> quadrature(degree + 2);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_values | dealii::update_quadrature_points |
+                                      dealii::update_JxW_values);
+    dealii::Vector<double> rhs(dof_handler.n_dofs());
+    dealii::Vector<double> cell_rhs(fe.n_dofs_per_cell());
+    std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        cell_rhs = 0;
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          {
+            const double f = field.value(fe_values.quadrature_point(q));
+            for (const unsigned int i : fe_values.dof_indices())
+              cell_rhs(i) += f * fe_values.shape_value(i, q) * fe_values.JxW(q);
+          }
+        cell->get_dof_indices(indices);
+        for (unsigned int i = 0; i < indices.size(); ++i)
+          rhs(indices[i]) += cell_rhs(i);
+      }
+    dealii::Vector<double> solution(dof_handler.n_dofs());
+    mass_solver.vmult(solution, rhs);
+    return solution;
+  }
+
+  double BedProjection::l2_error(const dealii::Function<2> &field,
+                                 const dealii::Vector<double> &projected) const
+  {
+    dealii::Vector<float> per_cell(dof_handler.get_triangulation().n_active_cells());
+    dealii::VectorTools::integrate_difference(mapping, dof_handler, projected, field, per_cell,
+                                              dealii::QGauss<2>(degree + 3),
+                                              dealii::VectorTools::L2_norm);
+    return dealii::VectorTools::compute_global_error(dof_handler.get_triangulation(), per_cell,
+                                                     dealii::VectorTools::L2_norm);
+  }
+
+  double BedProjection::integral(const dealii::Vector<double> &projected) const
+  {
+    const dealii::QGauss<2> quadrature(degree + 2);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_values | dealii::update_JxW_values);
+    std::vector<double> values(quadrature.size());
+    double sum = 0;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        fe_values.get_function_values(projected, values);
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          sum += values[q] * fe_values.JxW(q);
+      }
+    return sum;
+  }
+
+  void BedProjection::write_vtu(const std::filesystem::path &file,
+                                const std::map<std::string, dealii::Vector<double>> &fields) const
+  {
+    dealii::DataOut<2> data_out;
+    data_out.attach_dof_handler(dof_handler);
+    for (const auto &[name, values] : fields)
+      data_out.add_data_vector(values, name);
+    data_out.build_patches(mapping, degree, dealii::DataOut<2>::curved_inner_cells);
+    dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
+  }
+} // namespace coupling

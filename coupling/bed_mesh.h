@@ -1,0 +1,116 @@
+#pragma once
+
+#include <coupling/coarse_graining.h>
+
+#include <deal.II/base/function.h>
+#include <deal.II/base/point.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/mapping_q.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/lac/sparse_direct.h>
+#include <deal.II/lac/sparse_matrix.h>
+#include <deal.II/lac/sparsity_pattern.h>
+#include <deal.II/lac/vector.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace coupling
+{
+  /// The bed in the drum's cross-section: the part of the disk of the drum's
+  /// radius below its free surface, the line x . n = offset with n the
+  /// surface's unit normal pointing out of the bed.
+  struct BedRegion
+  {
+    double radius = 0;                 ///< of the drum [m]
+    dealii::Point<2> normal{0.0, 1.0}; ///< (n_x, n_z), out of the bed
+    double offset = 0;                 ///< of the surface from the axis along n [m]
+
+    /// beta from the horizontal [deg], as the DEM's observables give it.
+    double slope_angle() const;
+    /// The area of the circular segment [m^2].
+    double area() const;
+  };
+
+  /// Boundary ids of the bed mesh.
+  enum BedBoundary : dealii::types::boundary_id
+  {
+    drum_wall = 0,
+    free_surface = 1
+  };
+
+  /// The bed of a time-averaged cross-section: the free surface is the
+  /// line fitted (least squares) to the level where each column's solid
+  /// fraction falls to half the bulk value (the 95th percentile of nu) from
+  /// below, over the middle @p surface_share of the bed's extent along x.
+  /// Throws std::runtime_error when the field holds no bed.
+  BedRegion find_bed_region(const CoarseGrainedFields &cross_section, double drum_radius,
+                            double surface_share = 0.6);
+
+  /// A quadrilateral mesh of the bed in the x-z plane (deal.II's 2-D x, y
+  /// are the lab's x, z): the half disk's mesh, refined @p refinements
+  /// times, mapped onto the circular segment so that the half disk's arc
+  /// becomes the drum wall (boundary id drum_wall, manifold 0, a
+  /// SphericalManifold about the axis) and its flat side the free surface
+  /// (free_surface).
+  void make_bed_mesh(const BedRegion &bed, unsigned int refinements,
+                     dealii::Triangulation<2> &mesh);
+
+  /// A field of a regular cross-section grid (storage as CoarseGrainedFields:
+  /// node i_x * n_z + i_z, @p components values per node), interpolated
+  /// bilinearly between the nodes, zero outside the grid.
+  class GridFunction : public dealii::Function<2>
+  {
+  public:
+    GridFunction(const Grid &grid, std::vector<double> values, unsigned int components = 1);
+    double value(const dealii::Point<2> &p, unsigned int component = 0) const override;
+
+  private:
+    Grid grid;
+    std::vector<double> values;
+    unsigned int stride;
+  };
+
+  /// L2 projection of fields onto continuous Lagrange elements of degree
+  /// @p degree on the bed mesh, with a mapping of degree + 1 that follows the
+  /// drum's curved wall:
+  ///   find u_h in V_h with (u_h, v) = (f, v) for all v in V_h,
+  /// the mass matrix assembled and factorised once for all fields.
+  class BedProjection
+  {
+  public:
+    BedProjection(const dealii::Triangulation<2> &mesh, unsigned int degree);
+
+    /// The coefficients of the projection of @p field.
+    dealii::Vector<double> project(const dealii::Function<2> &field) const;
+
+    /// || f - P f ||_L2 over the bed, by Gauss quadrature of degree + 3.
+    double l2_error(const dealii::Function<2> &field,
+                    const dealii::Vector<double> &projected) const;
+
+    /// The integral of a projected field over the bed.
+    double integral(const dealii::Vector<double> &projected) const;
+
+    /// Writes the named fields as a VTU file (ParaView), atomically, with
+    /// cells subdivided to show the elements' degree.
+    void write_vtu(const std::filesystem::path &file,
+                   const std::map<std::string, dealii::Vector<double>> &fields) const;
+
+    const dealii::DoFHandler<2> &dofs() const { return dof_handler; }
+
+  private:
+    void setup_system();
+    void assemble_system();
+
+    unsigned int degree;
+    dealii::FE_Q<2> fe;
+    dealii::MappingQ<2> mapping;
+    dealii::DoFHandler<2> dof_handler;
+    dealii::SparsityPattern sparsity_pattern;
+    dealii::SparseMatrix<double> mass_matrix;
+    dealii::SparseDirectUMFPACK mass_solver;
+  };
+} // namespace coupling

@@ -1,0 +1,192 @@
+// The bed's mesh and the projection of fields onto it: the free surface is
+// found from a solid-fraction field, the mesh covers the circular segment
+// below it with the drum wall curved, and the L2 projection converges at the
+// rates of Q1 and Q2 elements (2 and 3) on three refinements.
+
+#include <coupling/bed_mesh.h>
+
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/fe/fe_values.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+namespace
+{
+  using dealii::Point;
+
+  constexpr double radius = 1e-3;
+
+  coupling::BedRegion tilted_bed(double angle_deg, double offset)
+  {
+    coupling::BedRegion bed;
+    bed.radius = radius;
+    const double beta = angle_deg * M_PI / 180;
+    bed.normal = Point<2>(std::sin(beta), std::cos(beta));
+    bed.offset = offset;
+    return bed;
+  }
+
+  // A cross-section whose solid fraction is 0.6 in the segment and falls
+  // to zero over a kernel's width across its free surface: the fitted
+  // surface is the segment's, within 0.05 degrees and 0.05 grid spacings
+  // (the half level of a symmetric fall is exact but for the interpolation).
+  TEST(BedMesh, FreeSurfaceIsFoundFromTheSolidFraction)
+  {
+    const coupling::BedRegion truth = tilted_bed(32, -0.25 * radius);
+    coupling::CoarseGrainedFields fields;
+    fields.grid.coordinates = coupling::Coordinates::cross_section;
+    fields.grid.spacing = radius / 50;
+    fields.grid.origin = {-1.2 * radius, -1.2 * radius};
+    fields.grid.n = {121, 121};
+    for (std::size_t i = 0; i < 121; ++i)
+      for (std::size_t k = 0; k < 121; ++k)
+        {
+          const Point<2> x(fields.grid.origin[0] + i * fields.grid.spacing,
+                           fields.grid.origin[1] + k * fields.grid.spacing);
+          const double above = x * truth.normal - truth.offset;
+          const double in_drum = x.norm() < radius ? 1.0 : 0.0;
+          fields.volume_fraction.push_back(0.3 * (1 - std::tanh(above / (0.05 * radius))) *
+                                           in_drum);
+        }
+    const coupling::BedRegion found = coupling::find_bed_region(fields, radius);
+    std::cout << "angle " << found.slope_angle() << " deg, offset error "
+              << (found.offset - truth.offset) / fields.grid.spacing << " spacings\n";
+    EXPECT_NEAR(found.slope_angle(), 32.0, 0.05);
+    EXPECT_NEAR(found.offset, truth.offset, 0.05 * fields.grid.spacing);
+  }
+
+  /// The area and the lengths of the two boundaries, by the projection's
+  /// mapping (degree + 1).
+  struct Measures
+  {
+    double area = 0, wall = 0, surface = 0;
+  };
+
+  Measures measure(const dealii::Triangulation<2> &mesh, unsigned int degree)
+  {
+    const dealii::MappingQ<2> mapping(degree + 1);
+    const dealii::FE_Q<2> fe(degree);
+    const dealii::QGauss<2> cells(degree + 3);
+    const dealii::QGauss<1> faces(degree + 3);
+    dealii::FEValues<2> cell_values(mapping, fe, cells, dealii::update_JxW_values);
+    dealii::FEFaceValues<2> face_values(mapping, fe, faces, dealii::update_JxW_values);
+    dealii::DoFHandler<2> dofs(mesh);
+    dofs.distribute_dofs(fe);
+    Measures result;
+    for (const auto &cell : dofs.active_cell_iterators())
+      {
+        cell_values.reinit(cell);
+        for (const unsigned int q : cell_values.quadrature_point_indices())
+          result.area += cell_values.JxW(q);
+        for (const unsigned int f : cell->face_indices())
+          if (cell->face(f)->at_boundary())
+            {
+              face_values.reinit(cell, f);
+              double length = 0;
+              for (const unsigned int q : face_values.quadrature_point_indices())
+                length += face_values.JxW(q);
+              (cell->face(f)->boundary_id() == coupling::drum_wall ? result.wall
+                                                                   : result.surface) += length;
+            }
+      }
+    return result;
+  }
+
+  // The mesh is the segment: its area and the lengths of its arc and chord
+  // against the circle's, to the accuracy of a cubic mapping of the arc
+  // (7e-10 and 9e-11 measured at 3 refinements).
+  TEST(BedMesh, MeshCoversTheSegmentWithACurvedDrumWall)
+  {
+    for (const double offset : {-0.4 * radius, 0.1 * radius})
+      {
+        const coupling::BedRegion bed = tilted_bed(40, offset);
+        dealii::Triangulation<2> mesh;
+        coupling::make_bed_mesh(bed, 3, mesh);
+        EXPECT_EQ(mesh.n_active_cells(), 4u * 64u);
+        const Measures found = measure(mesh, 2);
+        const double half_angle = std::acos(-offset / radius);
+        std::cout << "area " << found.area / bed.area() - 1 << ", wall "
+                  << found.wall / (2 * radius * half_angle) - 1 << ", surface "
+                  << found.surface / (2 * radius * std::sin(half_angle)) - 1 << "\n";
+        EXPECT_NEAR(found.area / bed.area(), 1.0, 1e-8);
+        EXPECT_NEAR(found.wall / (2 * radius * half_angle), 1.0, 1e-8);
+        EXPECT_NEAR(found.surface / (2 * radius * std::sin(half_angle)), 1.0, 1e-12);
+        // No cell is turned inside out by the map onto the segment.
+        for (const auto &cell : mesh.active_cell_iterators())
+          EXPECT_GT(cell->measure(), 0);
+      }
+  }
+
+  class SmoothField : public dealii::Function<2>
+  {
+  public:
+    double value(const Point<2> &p, unsigned int = 0) const override
+    {
+      const double x = p[0] / radius, z = p[1] / radius;
+      return std::sin(3 * x) * std::cos(2 * z) + x * z;
+    }
+  };
+
+  // The L2 projection onto Q_k converges as h^(k+1): on three refinements
+  // the measured orders exceed k + 1 - 0.1.
+  TEST(BedMesh, ProjectionConvergesAtTheElementsOrder)
+  {
+    const coupling::BedRegion bed = tilted_bed(35, -0.3 * radius);
+    const SmoothField field;
+    for (const unsigned int degree : {1u, 2u})
+      {
+        std::vector<double> errors;
+        for (const unsigned int refinements : {3u, 4u, 5u})
+          {
+            dealii::Triangulation<2> mesh;
+            coupling::make_bed_mesh(bed, refinements, mesh);
+            const coupling::BedProjection projection(mesh, degree);
+            errors.push_back(projection.l2_error(field, projection.project(field)));
+          }
+        std::cout << "Q" << degree << " L2 errors " << errors[0] << ", " << errors[1] << ", "
+                  << errors[2] << "\n";
+        for (std::size_t r = 1; r < errors.size(); ++r)
+          EXPECT_GT(std::log2(errors[r - 1] / errors[r]), degree + 1 - 0.1)
+              << "Q" << degree << ", errors " << errors[r - 1] << " -> " << errors[r];
+      }
+  }
+
+  // A linear field on the coarse-graining grid is interpolated exactly, and
+  // its projection keeps its integral over the bed.
+  TEST(BedMesh, GridFieldsAreInterpolatedAndProjected)
+  {
+    coupling::Grid grid;
+    grid.coordinates = coupling::Coordinates::cross_section;
+    grid.spacing = radius / 20;
+    grid.origin = {-1.1 * radius, -1.1 * radius};
+    grid.n = {45, 45};
+    std::vector<double> values;
+    for (std::size_t i = 0; i < 45; ++i)
+      for (std::size_t k = 0; k < 45; ++k)
+        values.push_back(0.5 + 0.2 * (grid.origin[0] + i * grid.spacing) / radius -
+                         0.1 * (grid.origin[1] + k * grid.spacing) / radius);
+    const coupling::GridFunction field(grid, values);
+    EXPECT_NEAR(field.value(Point<2>(0.37 * radius, -0.61 * radius)), 0.5 + 0.2 * 0.37 + 0.1 * 0.61,
+                1e-12);
+    EXPECT_EQ(field.value(Point<2>(2 * radius, 0)), 0.0);
+
+    const coupling::BedRegion bed = tilted_bed(30, -0.2 * radius);
+    dealii::Triangulation<2> mesh;
+    coupling::make_bed_mesh(bed, 3, mesh);
+    const coupling::BedProjection projection(mesh, 1);
+    const auto projected = projection.project(field);
+    // Constants lie in the space, so the projection keeps the integral: the
+    // segment's first moment is -(2/3) (R^2 - d^2)^(3/2) n.
+    const double moment = -2.0 / 3 * std::pow(radius * radius - bed.offset * bed.offset, 1.5);
+    const double exact =
+        0.5 * bed.area() + (0.2 * bed.normal[0] - 0.1 * bed.normal[1]) * moment / radius;
+    // To the quadratic mapping's error in the area (1.9e-6 measured).
+    EXPECT_NEAR(projection.integral(projected) / exact, 1.0, 5e-6);
+    // Linear functions are not quite in Q1 on the cells that the quadratic
+    // mapping curves along the wall: the error is that of those cells.
+    EXPECT_LT(projection.l2_error(field, projected) / (0.5 * std::sqrt(bed.area())), 1e-4);
+  }
+} // namespace
