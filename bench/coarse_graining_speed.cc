@@ -4,10 +4,11 @@
 // and the contact stress timed separately, medians of repeated runs at 1
 // and 2 OpenMP threads.
 //
-// The contacts are the particle pairs whose gap is below a small skin, as
-// many as the settled bed holds (about 3 per particle, 1.5e5), with forces
-// of random size along and across each branch: the cost depends on their
-// number and the branch lengths, not on the forces.
+// The contacts are 3 per particle (1.5e5, as many as a settled bed holds),
+// drawn from the particle pairs whose gap is below 0.45 d_min (the placement
+// leaves the particles apart), with forces of random size along and across
+// each branch: the cost depends on their number and the branch lengths, not
+// on the forces.
 //
 // Usage: coarse_graining_speed [N_PARTICLES [REPEATS]]
 
@@ -65,8 +66,11 @@ int main(int argc, char **argv)
   snapshot.size_class.assign(particles.size_class.begin(), particles.size_class.end());
   snapshot.n_classes = static_cast<int>(sample.n_size_classes);
   std::uniform_real_distribution<double> unit(-1, 1);
-  for (const auto &pair :
-       dem::find_pairs_within(particles.position, particles.radius, 0.2 * sample.minimum_diameter))
+  auto pairs =
+      dem::find_pairs_within(particles.position, particles.radius, 0.45 * sample.minimum_diameter);
+  std::shuffle(pairs.begin(), pairs.end(), random);
+  pairs.resize(std::min(pairs.size(), 3 * particles.size()));
+  for (const auto &pair : pairs)
     {
       const Eigen::Vector3d branch =
           particles.position[pair.first] - particles.position[pair.second];
