@@ -221,6 +221,38 @@ namespace coupling
     return solution;
   }
 
+  dealii::Vector<double> BedProjection::project_curl(const SolenoidalProjection &stream,
+                                                     const dealii::Vector<double> &psi,
+                                                     unsigned int component) const
+  {
+    const dealii::QGauss<2> quadrature(degree + 2);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_values | dealii::update_JxW_values);
+    dealii::FEValues<2> psi_values(stream.mapping_of_the_bed(), stream.dofs().get_fe(), quadrature,
+                                   dealii::update_gradients);
+    std::vector<dealii::Tensor<1, 2>> gradients(quadrature.size());
+    dealii::Vector<double> rhs(dof_handler.n_dofs());
+    std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        // The same cell of the stream function's DoFHandler.
+        psi_values.reinit(dealii::DoFHandler<2>::active_cell_iterator(
+            &dof_handler.get_triangulation(), cell->level(), cell->index(), &stream.dofs()));
+        psi_values.get_function_gradients(psi, gradients);
+        cell->get_dof_indices(indices);
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          {
+            const double u = component == 0 ? gradients[q][1] : -gradients[q][0];
+            for (const unsigned int i : fe_values.dof_indices())
+              rhs(indices[i]) += u * fe_values.shape_value(i, q) * fe_values.JxW(q);
+          }
+      }
+    dealii::Vector<double> solution(dof_handler.n_dofs());
+    mass_solver.vmult(solution, rhs);
+    return solution;
+  }
+
   double BedProjection::l2_error(const dealii::Function<2> &field,
                                  const dealii::Vector<double> &projected) const
   {
@@ -258,5 +290,233 @@ namespace coupling
       data_out.add_data_vector(values, name);
     data_out.build_patches(mapping, degree, dealii::DataOut<2>::curved_inner_cells);
     dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
+  }
+
+  SolenoidalProjection::SolenoidalProjection(const dealii::Triangulation<2> &mesh,
+                                             unsigned int degree)
+      : degree(degree)
+      , fe(degree + 1)
+      , mapping(degree + 1)
+      , dof_handler(mesh)
+  {
+    setup_system();
+    assemble_system();
+  }
+
+  // psi = 0 on the drum wall and on the free surface: the boundary is one
+  // closed curve, on which a stream function of a field without normal flux
+  // is constant.
+  void SolenoidalProjection::setup_system()
+  {
+    dof_handler.distribute_dofs(fe);
+    constraints.clear();
+    for (const dealii::types::boundary_id boundary : {drum_wall, free_surface})
+      dealii::VectorTools::interpolate_boundary_values(
+          mapping, dof_handler, boundary, dealii::Functions::ZeroFunction<2>(), constraints);
+    constraints.close();
+    dealii::DynamicSparsityPattern pattern(dof_handler.n_dofs());
+    dealii::DoFTools::make_sparsity_pattern(dof_handler, pattern, constraints, false);
+    sparsity_pattern.copy_from(pattern);
+    stiffness_matrix.reinit(sparsity_pattern);
+  }
+
+  // A_ij = (grad phi_i, grad phi_j) = (curl phi_i, curl phi_j), with the
+  // boundary rows eliminated, factorised once.
+  void SolenoidalProjection::assemble_system()
+  {
+    const dealii::QGauss<2> quadrature(degree + 2);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_gradients | dealii::update_JxW_values);
+    const unsigned int n = fe.n_dofs_per_cell();
+    dealii::FullMatrix<double> cell_matrix(n, n);
+    std::vector<dealii::types::global_dof_index> indices(n);
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        cell_matrix = 0;
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          for (const unsigned int i : fe_values.dof_indices())
+            for (const unsigned int j : fe_values.dof_indices())
+              cell_matrix(i, j) +=
+                  fe_values.shape_grad(i, q) * fe_values.shape_grad(j, q) * fe_values.JxW(q);
+        cell->get_dof_indices(indices);
+        constraints.distribute_local_to_global(cell_matrix, indices, stiffness_matrix);
+      }
+    solver.initialize(stiffness_matrix);
+  }
+
+  // b_i = (q, curl phi_i) = int q_x d phi_i/dz - q_z d phi_i/dx.
+  dealii::Vector<double> SolenoidalProjection::project(const dealii::Function<2> &q_x,
+                                                       const dealii::Function<2> &q_z) const
+  {
+    const dealii::QGauss<2> quadrature(degree + 2);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_gradients | dealii::update_quadrature_points |
+                                      dealii::update_JxW_values);
+    const unsigned int n = fe.n_dofs_per_cell();
+    dealii::Vector<double> cell_rhs(n);
+    std::vector<dealii::types::global_dof_index> indices(n);
+    dealii::Vector<double> rhs(dof_handler.n_dofs());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        cell_rhs = 0;
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          {
+            const dealii::Point<2> &x = fe_values.quadrature_point(q);
+            const double fx = q_x.value(x), fz = q_z.value(x);
+            for (const unsigned int i : fe_values.dof_indices())
+              {
+                const dealii::Tensor<1, 2> grad = fe_values.shape_grad(i, q);
+                cell_rhs(i) += (fx * grad[1] - fz * grad[0]) * fe_values.JxW(q);
+              }
+          }
+        cell->get_dof_indices(indices);
+        constraints.distribute_local_to_global(cell_rhs, indices, rhs);
+      }
+    dealii::Vector<double> psi(dof_handler.n_dofs());
+    solver.vmult(psi, rhs);
+    constraints.distribute(psi);
+    return psi;
+  }
+
+  double SolenoidalProjection::l2_distance(const dealii::Vector<double> &psi,
+                                           const dealii::Function<2> &q_x,
+                                           const dealii::Function<2> &q_z) const
+  {
+    const dealii::QGauss<2> quadrature(degree + 3);
+    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
+                                  dealii::update_gradients | dealii::update_quadrature_points |
+                                      dealii::update_JxW_values);
+    std::vector<dealii::Tensor<1, 2>> gradients(quadrature.size());
+    double sum = 0;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        fe_values.get_function_gradients(psi, gradients);
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          {
+            const dealii::Point<2> &x = fe_values.quadrature_point(q);
+            const double ex = gradients[q][1] - q_x.value(x);
+            const double ez = -gradients[q][0] - q_z.value(x);
+            sum += (ex * ex + ez * ez) * fe_values.JxW(q);
+          }
+      }
+    return std::sqrt(sum);
+  }
+
+  namespace
+  {
+    /// The defect of a flux whose value and divergence at a quadrature point
+    /// come from @p evaluate(fe_values, fe_face_values or nullptr, q) on each
+    /// cell and boundary face of @p dofs.
+    template <typename CellFlux, typename FaceFlux>
+    FluxDefect defect_of(const dealii::Mapping<2> &mapping, const dealii::DoFHandler<2> &dofs,
+                         unsigned int quadrature_degree, double radius, CellFlux &&cell_flux,
+                         FaceFlux &&face_flux)
+    {
+      const dealii::QGauss<2> quadrature(quadrature_degree);
+      const dealii::QGauss<1> face_quadrature(quadrature_degree);
+      dealii::FEValues<2> fe_values(mapping, dofs.get_fe(), quadrature,
+                                    dealii::update_values | dealii::update_gradients |
+                                        dealii::update_hessians | dealii::update_JxW_values);
+      dealii::FEFaceValues<2> face_values(mapping, dofs.get_fe(), face_quadrature,
+                                          dealii::update_values | dealii::update_gradients |
+                                              dealii::update_normal_vectors |
+                                              dealii::update_JxW_values);
+      double divergence = 0, magnitude = 0, normal = 0, boundary = 0;
+      for (const auto &cell : dofs.active_cell_iterators())
+        {
+          fe_values.reinit(cell);
+          const auto [flux, div] = cell_flux(fe_values, cell);
+          for (const unsigned int q : fe_values.quadrature_point_indices())
+            {
+              divergence += div[q] * div[q] * fe_values.JxW(q);
+              magnitude += flux[q].norm_square() * fe_values.JxW(q);
+            }
+          for (const unsigned int f : cell->face_indices())
+            if (cell->face(f)->at_boundary())
+              {
+                face_values.reinit(cell, f);
+                const auto values = face_flux(face_values, cell);
+                for (const unsigned int q : face_values.quadrature_point_indices())
+                  {
+                    const double across = values[q] * face_values.normal_vector(q);
+                    normal += across * across * face_values.JxW(q);
+                    boundary += values[q].norm_square() * face_values.JxW(q);
+                  }
+              }
+        }
+      FluxDefect result;
+      result.divergence = magnitude > 0 ? std::sqrt(divergence / magnitude) * radius : 0;
+      result.boundary_flux = boundary > 0 ? std::sqrt(normal / boundary) : 0;
+      return result;
+    }
+
+    double radius_of(const dealii::DoFHandler<2> &dofs)
+    {
+      double radius = 0;
+      for (const auto &vertex : dofs.get_triangulation().get_vertices())
+        radius = std::max(radius, vertex.norm());
+      return radius;
+    }
+  } // namespace
+
+  FluxDefect SolenoidalProjection::defect(const dealii::Vector<double> &psi) const
+  {
+    using Values = std::vector<dealii::Tensor<1, 2>>;
+    auto curl = [](const std::vector<dealii::Tensor<1, 2>> &gradients) {
+      Values flux(gradients.size());
+      for (std::size_t q = 0; q < gradients.size(); ++q)
+        flux[q] = dealii::Tensor<1, 2>({gradients[q][1], -gradients[q][0]});
+      return flux;
+    };
+    return defect_of(
+        mapping, dof_handler, degree + 3, radius_of(dof_handler),
+        [&](const dealii::FEValues<2> &values, const auto &) {
+          std::vector<dealii::Tensor<1, 2>> gradients(values.n_quadrature_points);
+          std::vector<dealii::Tensor<2, 2>> hessians(values.n_quadrature_points);
+          values.get_function_gradients(psi, gradients);
+          values.get_function_hessians(psi, hessians);
+          std::vector<double> divergence(values.n_quadrature_points);
+          for (std::size_t q = 0; q < divergence.size(); ++q)
+            divergence[q] = hessians[q][0][1] - hessians[q][1][0];
+          return std::pair{curl(gradients), divergence};
+        },
+        [&](const dealii::FEFaceValues<2> &values, const auto &) {
+          std::vector<dealii::Tensor<1, 2>> gradients(values.n_quadrature_points);
+          values.get_function_gradients(psi, gradients);
+          return curl(gradients);
+        });
+  }
+
+  FluxDefect flux_defect(const BedProjection &projection, const dealii::Vector<double> &q_x,
+                         const dealii::Vector<double> &q_z)
+  {
+    using Values = std::vector<dealii::Tensor<1, 2>>;
+    auto both = [&](const auto &values) {
+      const unsigned int n = values.n_quadrature_points;
+      std::vector<double> x(n), z(n);
+      values.get_function_values(q_x, x);
+      values.get_function_values(q_z, z);
+      Values flux(n);
+      for (unsigned int q = 0; q < n; ++q)
+        flux[q] = dealii::Tensor<1, 2>({x[q], z[q]});
+      return flux;
+    };
+    return defect_of(
+        projection.mapping_of_the_bed(), projection.dofs(), projection.element_degree() + 3,
+        radius_of(projection.dofs()),
+        [&](const dealii::FEValues<2> &values, const auto &) {
+          const unsigned int n = values.n_quadrature_points;
+          std::vector<dealii::Tensor<1, 2>> grad_x(n), grad_z(n);
+          values.get_function_gradients(q_x, grad_x);
+          values.get_function_gradients(q_z, grad_z);
+          std::vector<double> divergence(n);
+          for (unsigned int q = 0; q < n; ++q)
+            divergence[q] = grad_x[q][0] + grad_z[q][1];
+          return std::pair{both(values), divergence};
+        },
+        [&](const dealii::FEFaceValues<2> &values, const auto &) { return both(values); });
   }
 } // namespace coupling

@@ -8,6 +8,7 @@
 #include <deal.II/fe/fe_q.h>
 #include <deal.II/fe/mapping_q.h>
 #include <deal.II/grid/tria.h>
+#include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/sparse_direct.h>
 #include <deal.II/lac/sparse_matrix.h>
 #include <deal.II/lac/sparsity_pattern.h>
@@ -87,6 +88,12 @@ namespace coupling
     /// The coefficients of the projection of @p field.
     dealii::Vector<double> project(const dealii::Function<2> &field) const;
 
+    /// The projection of a component of u = curl psi (0: x, 1: z), for the
+    /// figures: u itself is discontinuous across cells.
+    dealii::Vector<double> project_curl(const class SolenoidalProjection &stream,
+                                        const dealii::Vector<double> &psi,
+                                        unsigned int component) const;
+
     /// || f - P f ||_L2 over the bed, by Gauss quadrature of degree + 3.
     double l2_error(const dealii::Function<2> &field,
                     const dealii::Vector<double> &projected) const;
@@ -100,6 +107,8 @@ namespace coupling
                    const std::map<std::string, dealii::Vector<double>> &fields) const;
 
     const dealii::DoFHandler<2> &dofs() const { return dof_handler; }
+    const dealii::Mapping<2> &mapping_of_the_bed() const { return mapping; }
+    unsigned int element_degree() const { return degree; }
 
   private:
     void setup_system();
@@ -113,4 +122,61 @@ namespace coupling
     dealii::SparseMatrix<double> mass_matrix;
     dealii::SparseDirectUMFPACK mass_solver;
   };
+  /// How far a flux field q on the bed is from conserving mass: the L2 norm
+  /// of div q over the bed in units of ||q|| / R, and the rms of q . n over
+  /// the boundary in units of the rms of |q| there.
+  struct FluxDefect
+  {
+    double divergence = 0;
+    double boundary_flux = 0;
+  };
+
+  /// The projection of a flux field q onto the fields with no divergence and
+  /// no flux through the bed's boundary (the Helmholtz-Leray projection), in
+  /// two dimensions by a stream function: u = curl psi = (d psi/dz, -d psi/dx)
+  /// with psi = 0 on the whole boundary, and psi in H^1_0 the minimiser of
+  /// ||curl psi - q||, i.e.
+  ///   (grad psi, grad v) = (q, curl v)   for all v in V_h with v = 0 on the boundary.
+  /// u_h = curl psi_h is divergence-free in each cell, its normal component
+  /// is continuous across faces and vanishes on the boundary (the tangential
+  /// derivative of psi), so it conserves mass exactly on the mesh; q - u_h
+  /// is the gradient part that the projection removes.
+  class SolenoidalProjection
+  {
+  public:
+    /// psi of degree @p degree + 1, so that u_h has the degree of the fields.
+    SolenoidalProjection(const dealii::Triangulation<2> &mesh, unsigned int degree);
+
+    /// The stream function of the projection of q = (q_x, q_z).
+    dealii::Vector<double> project(const dealii::Function<2> &q_x,
+                                   const dealii::Function<2> &q_z) const;
+
+    /// || curl psi - (q_x, q_z) ||_L2 over the bed.
+    double l2_distance(const dealii::Vector<double> &psi, const dealii::Function<2> &q_x,
+                       const dealii::Function<2> &q_z) const;
+
+    /// The defect of curl psi (zero to rounding, as the tests check).
+    FluxDefect defect(const dealii::Vector<double> &psi) const;
+
+    const dealii::DoFHandler<2> &dofs() const { return dof_handler; }
+    const dealii::Mapping<2> &mapping_of_the_bed() const { return mapping; }
+
+  private:
+    void setup_system();
+    void assemble_system();
+
+    unsigned int degree;
+    dealii::FE_Q<2> fe;
+    dealii::MappingQ<2> mapping;
+    dealii::DoFHandler<2> dof_handler;
+    dealii::AffineConstraints<double> constraints;
+    dealii::SparsityPattern sparsity_pattern;
+    dealii::SparseMatrix<double> stiffness_matrix;
+    dealii::SparseDirectUMFPACK solver;
+  };
+
+  /// The defect of a flux field given by its continuous components on the
+  /// projection's elements (the L2 projections of nu u_x and nu u_z).
+  FluxDefect flux_defect(const BedProjection &projection, const dealii::Vector<double> &q_x,
+                         const dealii::Vector<double> &q_z);
 } // namespace coupling

@@ -322,7 +322,58 @@ namespace coupling
         }
       project("shear_rate", mean.shear_rate);
       project("pressure", mean.pressure);
+
+      // The continuum needs a velocity that conserves mass on the mesh: the
+      // volume flux nu u (the model with the DEM's dilatancy) and u itself
+      // (nu taken constant, as the Lueptow group's model) projected onto
+      // fields without divergence or flux through the boundary.
+      const SolenoidalProjection stream(mesh, static_cast<unsigned int>(parameters.element_degree));
+      auto component = [&](auto &&value) { return GridFunction(mean.grid, per_node(value)); };
+      const GridFunction flux_x = component(
+          [&](std::size_t node) { return mean.volume_fraction[node] * mean.velocity[3 * node]; });
+      const GridFunction flux_z = component([&](std::size_t node) {
+        return mean.volume_fraction[node] * mean.velocity[3 * node + 2];
+      });
+      const GridFunction velocity_x =
+          component([&](std::size_t node) { return mean.velocity[3 * node]; });
+      const GridFunction velocity_z =
+          component([&](std::size_t node) { return mean.velocity[3 * node + 2]; });
+      const dealii::Vector<double> flux_stream = stream.project(flux_x, flux_z);
+      const dealii::Vector<double> velocity_stream = stream.project(velocity_x, velocity_z);
+      projected["solenoidal_volume_flux_x"] = projection.project_curl(stream, flux_stream, 0);
+      projected["solenoidal_volume_flux_z"] = projection.project_curl(stream, flux_stream, 1);
+      projected["solenoidal_velocity_x"] = projection.project_curl(stream, velocity_stream, 0);
+      projected["solenoidal_velocity_z"] = projection.project_curl(stream, velocity_stream, 1);
       projection.write_vtu(file, projected);
+
+      const double mean_solid_fraction =
+          projection.integral(projected.at("volume_fraction")) / bed.area();
+      const dealii::Functions::ZeroFunction<2> zero;
+      auto report = [&](const dealii::Vector<double> &psi, const GridFunction &x,
+                        const GridFunction &z, const std::string &x_name,
+                        const std::string &z_name) {
+        const FluxDefect before =
+            flux_defect(projection, projected.at(x_name), projected.at(z_name));
+        const FluxDefect after = stream.defect(psi);
+        const dealii::Vector<double> none(psi.size());
+        return nlohmann::json{
+            {"before",
+             {{"divergence", before.divergence}, {"boundary_flux", before.boundary_flux}}},
+            {"after", {{"divergence", after.divergence}, {"boundary_flux", after.boundary_flux}}},
+            {"relative_change", stream.l2_distance(psi, x, z) / stream.l2_distance(none, x, z)}};
+      };
+      // The two models' volume fluxes: curl psi_q against nu_mean curl psi_u.
+      dealii::Vector<double> difference = flux_stream;
+      difference.add(-mean_solid_fraction, velocity_stream);
+      const nlohmann::json flux_projection = {
+          {"method", "stream function psi = 0 on the boundary, u = curl psi (L2-closest)"},
+          {"defect_units", "divergence: ||div q|| R / ||q||; boundary_flux: rms(q.n) / rms(|q|)"},
+          {"volume_flux", report(flux_stream, flux_x, flux_z, "volume_flux_x", "volume_flux_z")},
+          {"velocity_constant_nu",
+           report(velocity_stream, velocity_x, velocity_z, "velocity_x", "velocity_z")},
+          {"mean_solid_fraction", mean_solid_fraction},
+          {"flux_difference_constant_nu", stream.l2_distance(difference, zero, zero) /
+                                              stream.l2_distance(flux_stream, zero, zero)}};
 
       // The share of the (y-averaged) solid that lies inside the mesh: the
       // rest is the kernel's fringe above the surface and beyond the wall.
@@ -339,7 +390,8 @@ namespace coupling
           {"element_degree", parameters.element_degree},
           {"cells", mesh.n_active_cells()},
           {"dofs_per_field", projection.dofs().n_dofs()},
-          {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid}};
+          {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid},
+          {"flux_projection", flux_projection}};
     }
 
     double median(std::vector<double> values)

@@ -366,6 +366,15 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_LT(bed["solid_share_inside"].get<double>(), 1.0);
   EXPECT_GT(bed["slope_angle_from_horizontal_deg"].get<double>(), 0.0);
   EXPECT_LT(bed["slope_angle_from_horizontal_deg"].get<double>(), 70.0);
+  // The projected volume flux and velocity conserve mass on the mesh, which
+  // the L2 projections of the coarse-grained fields do not.
+  for (const std::string field : {"volume_flux", "velocity_constant_nu"})
+    {
+      const auto &defect = bed["flux_projection"][field];
+      EXPECT_LT(defect["after"]["divergence"].get<double>(), 1e-9) << field;
+      EXPECT_LT(defect["after"]["boundary_flux"].get<double>(), 1e-9) << field;
+      EXPECT_GT(defect["before"]["divergence"].get<double>(), 1e-3) << field;
+    }
   // Where the profile holds particles, the concentrations sum to one (to the
   // rounding of five values written with 9 significant digits).
   std::istringstream profile(read_file(work / "fit" / "fields" / "profile_y_average.csv"));

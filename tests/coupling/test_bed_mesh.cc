@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 
 namespace
@@ -188,5 +189,83 @@ namespace
     // Linear functions are not quite in Q1 on the cells that the quadratic
     // mapping curves along the wall: the error is that of those cells.
     EXPECT_LT(projection.l2_error(field, projected) / (0.5 * std::sqrt(bed.area())), 1e-4);
+  }
+  /// q = curl psi_0 + grad g on the bed: psi_0 = U (R^2 - |x|^2)(d - x . n) / R^2
+  /// vanishes on the drum wall and on the surface, so curl psi_0 is the
+  /// solenoidal, tangential part of q and grad g the rest, with
+  /// g = U (x^2 + x z + 2 z^2) / R: div grad g = 6 U / R, and a flux through
+  /// the boundary.
+  struct HelmholtzField
+  {
+    coupling::BedRegion bed;
+    double speed = 1e-2;
+
+    dealii::Tensor<1, 2> solenoidal(const Point<2> &p) const
+    {
+      const double A = radius * radius - p.norm_square();
+      const double B = bed.offset - p * bed.normal;
+      const double scale = speed / (radius * radius);
+      return dealii::Tensor<1, 2>({scale * (-2 * p[1] * B - A * bed.normal[1]),
+                                   scale * (2 * p[0] * B + A * bed.normal[0])});
+    }
+    dealii::Tensor<1, 2> total(const Point<2> &p) const
+    {
+      return solenoidal(p) +
+             speed / radius * dealii::Tensor<1, 2>({2 * p[0] + p[1], 4 * p[1] + p[0]});
+    }
+  };
+
+  class Component : public dealii::Function<2>
+  {
+  public:
+    Component(std::function<dealii::Tensor<1, 2>(const Point<2> &)> field, unsigned int axis)
+        : field(std::move(field))
+        , axis(axis)
+    {
+    }
+    double value(const Point<2> &p, unsigned int = 0) const override { return field(p)[axis]; }
+
+  private:
+    std::function<dealii::Tensor<1, 2>(const Point<2> &)> field;
+    unsigned int axis;
+  };
+
+  // The stream-function projection removes the gradient part of a flux:
+  // curl psi_h converges to curl psi_0 at the order of psi's elements
+  // (cubic: h^3 in L2), has no divergence and no flux through the boundary
+  // to rounding, while the L2 projections of q's components have both.
+  TEST(BedMesh, SolenoidalProjectionRemovesTheGradientPart)
+  {
+    HelmholtzField field;
+    field.bed = tilted_bed(30, -0.3 * radius);
+    auto total = [&](const Point<2> &p) { return field.total(p); };
+    auto solenoidal = [&](const Point<2> &p) { return field.solenoidal(p); };
+    const Component q_x(total, 0), q_z(total, 1), u_x(solenoidal, 0), u_z(solenoidal, 1);
+    const dealii::Functions::ZeroFunction<2> zero;
+    std::vector<double> distances;
+    for (const unsigned int refinements : {3u, 4u})
+      {
+        dealii::Triangulation<2> mesh;
+        coupling::make_bed_mesh(field.bed, refinements, mesh);
+        const coupling::SolenoidalProjection stream(mesh, 2);
+        const auto psi = stream.project(q_x, q_z);
+        const coupling::FluxDefect after = stream.defect(psi);
+        EXPECT_LT(after.divergence, 1e-9);
+        EXPECT_LT(after.boundary_flux, 1e-9);
+        // A zero psi is a zero flux: its distance from u is ||u||.
+        distances.push_back(stream.l2_distance(psi, u_x, u_z) /
+                            stream.l2_distance(dealii::Vector<double>(psi.size()), u_x, u_z));
+
+        const coupling::BedProjection projection(mesh, 2);
+        const coupling::FluxDefect before =
+            coupling::flux_defect(projection, projection.project(q_x), projection.project(q_z));
+        EXPECT_GT(before.divergence, 0.5);
+        EXPECT_GT(before.boundary_flux, 0.1);
+        std::cout << "refinements " << refinements << ": before " << before.divergence << ", "
+                  << before.boundary_flux << "; after " << after.divergence << ", "
+                  << after.boundary_flux << "; distance " << distances.back() << "\n";
+      }
+    EXPECT_LT(distances.back(), 1e-3);
+    EXPECT_GT(std::log2(distances[0] / distances[1]), 2.9);
   }
 } // namespace
