@@ -3,6 +3,7 @@ add_library(coupling
   bed_mesh.cc
   case_parameters.cc
   coarse_graining.cc
+  coarse_graining_io.cc
   coarse_graining_stage.cc
   command_line.cc
   dem_stage.cc

@@ -4,6 +4,7 @@
 // column, and the width plateau of a homogeneous packing.
 
 #include <coupling/coarse_graining.h>
+#include <coupling/coarse_graining_io.h>
 
 #include <dem/simulation.h>
 
@@ -12,6 +13,7 @@
 #include <array>
 
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <random>
 
@@ -403,5 +405,50 @@ namespace
     EXPECT_NEAR(wide[0] / narrow[0], 1.0, 0.02);
     for (int a = 1; a < 4; ++a)
       EXPECT_NEAR(wide[a] / narrow[a], 1.0, 0.05) << "stress " << a;
+  }
+  // What the stage writes, the fitting stage reads back: every field of
+  // every node, in the grid's own order, bit for bit.
+  TEST(CoarseGraining, FieldsRoundTripThroughTheirHdf5File)
+  {
+    const Vector3d side(6 * d, 6 * d, 6 * d);
+    auto packing = random_packing(200, side, 6);
+    std::mt19937_64 random(7);
+    std::uniform_real_distribution<double> unit(-1, 1);
+    for (std::size_t i = 0; i < packing.position.size(); ++i)
+      {
+        packing.velocity[i] = Vector3d(unit(random), unit(random), unit(random));
+        if (i > 0)
+          packing.contacts.push_back({static_cast<std::int64_t>(i),
+                                      static_cast<std::int64_t>(i - 1), packing.position[i],
+                                      Vector3d(unit(random), unit(random), unit(random))});
+      }
+    const auto settings = settings_for(KernelType::lucy, d, side);
+    for (const auto coordinates : {Coordinates::cross_section, Coordinates::volume})
+      {
+        const Grid grid = grid_over(coordinates, Vector3d::Zero(), side, d / 2, d);
+        const auto fields = coupling::coarse_grain(packing, grid, settings);
+        const std::filesystem::path file =
+            std::filesystem::temp_directory_path() / "drum_test_fields_round_trip.h5";
+        {
+          dem::Hdf5Writer writer(file);
+          coupling::write_coarse_grained_fields(writer, "snapshot_0", fields, 1.5, 0.25);
+          coupling::write_grid(writer, fields);
+          writer.commit();
+        }
+        const auto read = coupling::read_coarse_grained_fields(file, "snapshot_0");
+        std::filesystem::remove(file);
+        EXPECT_EQ(read.grid.n, grid.n);
+        EXPECT_EQ(read.grid.origin, grid.origin);
+        EXPECT_EQ(read.grid.coordinates, coordinates);
+        EXPECT_EQ(read.n_classes, fields.n_classes);
+        EXPECT_EQ(read.volume_fraction, fields.volume_fraction);
+        EXPECT_EQ(read.class_volume_fraction, fields.class_volume_fraction);
+        EXPECT_EQ(read.velocity, fields.velocity);
+        EXPECT_EQ(read.contact_stress, fields.contact_stress);
+        EXPECT_EQ(read.kinetic_stress, fields.kinetic_stress);
+        EXPECT_EQ(read.velocity_gradient, fields.velocity_gradient);
+        EXPECT_EQ(read.pressure, fields.pressure);
+        EXPECT_EQ(read.shear_rate, fields.shear_rate);
+      }
   }
 } // namespace
