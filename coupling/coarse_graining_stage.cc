@@ -3,6 +3,8 @@
 #include <coupling/bed_mesh.h>
 #include <coupling/coarse_graining_io.h>
 
+#include <deal.II/base/data_out_base.h>
+
 #include <dem/atomic_file.h>
 #include <dem/hdf5_file.h>
 #include <dem/input_error.h>
@@ -127,17 +129,15 @@ namespace coupling
     /// the averaged fields projected onto it, written as a VTU file.
     nlohmann::json project_onto_bed(const CoarseGrainingParameters &parameters,
                                     const CoarseGrainedFields &mean, double drum_radius,
-                                    const fs::path &file)
+                                    const fs::path &folder, const fs::path &snapshots_file,
+                                    const std::vector<std::pair<std::string, double>> &groups)
     {
+      const fs::path file = folder / "bed_average.vtu";
       const BedRegion bed = find_bed_region(mean, drum_radius);
       dealii::Triangulation<2> mesh;
       make_bed_mesh(bed, static_cast<unsigned int>(parameters.mesh_refinements), mesh);
       const BedProjection projection(mesh, static_cast<unsigned int>(parameters.element_degree));
 
-      std::map<std::string, dealii::Vector<double>> projected;
-      auto project = [&](const std::string &name, std::vector<double> values) {
-        projected[name] = projection.project(GridFunction(mean.grid, std::move(values)));
-      };
       const std::size_t n = mean.grid.n_nodes();
       auto per_node = [&](auto &&value) {
         std::vector<double> values(n);
@@ -145,18 +145,45 @@ namespace coupling
           values[node] = value(node);
         return values;
       };
-      project("volume_fraction", mean.volume_fraction);
-      for (int k = 0; k < mean.n_classes; ++k)
-        project("concentration_class_" + std::to_string(k),
-                per_node([&](std::size_t node) { return mean.concentration(node, k); }));
-      for (const auto &[a, axis] : {std::pair{0, "x"}, std::pair{2, "z"}})
+      // nu, the concentrations, u and the volume flux of @p fields.
+      auto project_basic_fields = [&](const CoarseGrainedFields &fields) {
+        std::map<std::string, dealii::Vector<double>> result;
+        auto project = [&](const std::string &name, std::vector<double> values) {
+          result[name] = projection.project(GridFunction(fields.grid, std::move(values)));
+        };
+        project("volume_fraction", fields.volume_fraction);
+        for (int k = 0; k < fields.n_classes; ++k)
+          project("concentration_class_" + std::to_string(k),
+                  per_node([&](std::size_t node) { return fields.concentration(node, k); }));
+        for (const auto &[a, axis] : {std::pair{0, "x"}, std::pair{2, "z"}})
+          {
+            project(std::string("velocity_") + axis, per_node([&, a = a](std::size_t node) {
+                      return fields.velocity[3 * node + a];
+                    }));
+            project(std::string("volume_flux_") + axis, per_node([&, a = a](std::size_t node) {
+                      return fields.volume_fraction[node] * fields.velocity[3 * node + a];
+                    }));
+          }
+        return result;
+      };
+
+      // Each snapshot on the same mesh, as a time series for ParaView.
+      std::vector<std::pair<double, std::string>> series;
+      for (const auto &[group, rotations] : groups)
         {
-          project(std::string("velocity_") + axis,
-                  per_node([&, a = a](std::size_t node) { return mean.velocity[3 * node + a]; }));
-          project(std::string("volume_flux_") + axis, per_node([&, a = a](std::size_t node) {
-                    return mean.volume_fraction[node] * mean.velocity[3 * node + a];
-                  }));
+          const std::string name = "bed_" + group + ".vtu";
+          projection.write_vtu(folder / name, project_basic_fields(read_coarse_grained_fields(
+                                                  snapshots_file, group)));
+          series.emplace_back(rotations, name);
         }
+      dem::write_text_file_atomically(folder / "bed.pvd", [&](std::ostream &out) {
+        dealii::DataOutBase::write_pvd_record(out, series);
+      });
+
+      std::map<std::string, dealii::Vector<double>> projected = project_basic_fields(mean);
+      auto project = [&](const std::string &name, std::vector<double> values) {
+        projected[name] = projection.project(GridFunction(mean.grid, std::move(values)));
+      };
       project("shear_rate", mean.shear_rate);
       project("pressure", mean.pressure);
 
@@ -220,6 +247,7 @@ namespace coupling
       on_grid *= mean.grid.spacing * mean.grid.spacing;
       return {
           {"file", (fs::path("fields") / file.filename()).string()},
+          {"snapshots", "fields/bed.pvd"},
           {"slope_angle_from_horizontal_deg", bed.slope_angle()},
           {"surface_offset_m", bed.offset},
           {"area_m2", bed.area()},
@@ -348,8 +376,6 @@ namespace coupling
     for (GridRun &run : runs)
       {
         const CoarseGrainedFields mean = run.average.result();
-        if (run.name == "cross_section")
-          bed_mesh = project_onto_bed(parameters, mean, radius, folder / "bed_average.vtu");
         write_coarse_grained_fields(*run.file, "average", mean, last, 0);
         write_grid(*run.file, mean);
         auto &file = *run.file;
@@ -376,6 +402,9 @@ namespace coupling
                        std::vector<double>{settings.line_direction[0], settings.line_direction[1]});
           }
         file.commit();
+        if (run.name == "cross_section")
+          bed_mesh = project_onto_bed(parameters, mean, radius, folder, folder / "cross_section.h5",
+                                      run.groups);
         files[run.name] = (fs::path("fields") / (run.name + ".h5")).string();
         if (run.grid.dimension() > 1)
           {

@@ -355,7 +355,8 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   for (const std::string file :
        {"fields/cross_section.h5", "fields/cross_section.xdmf", "fields/cross_section_average.xdmf",
         "fields/profile_y.h5", "fields/profile_r.h5", "fields/profile_y_average.csv",
-        "fields/profile_r_average.csv", "fields/bed_average.vtu", "plots/fields_cross_section.png",
+        "fields/profile_r_average.csv", "fields/bed_average.vtu", "fields/bed.pvd",
+        "fields/bed_snapshot_0.vtu", "fields/bed_snapshot_1.vtu", "plots/fields_cross_section.png",
         "plots/fields_profiles.png"})
     EXPECT_GT(fs::file_size(work / "fit" / file), 100u) << file;
   // The bed's mesh lies below the free surface and holds most of the solid
