@@ -44,6 +44,9 @@ namespace coupling
     dem::require_in_range("Output/Interval", interval, interval_range);
     dem::require_in_range("Output/Checkpoint interval", checkpoint_interval,
                           checkpoint_interval_range);
+    dem::require_in_range("Output/Snapshots per rotation",
+                          static_cast<double>(snapshots_per_rotation),
+                          snapshots_per_rotation_range);
   }
 
   CaseParameters::CaseParameters()
@@ -163,6 +166,12 @@ namespace coupling
     add("Checkpoint interval", output.checkpoint_interval, "s", output.checkpoint_interval_range,
         "Wall time between two checkpoints (<output>/checkpoint.h5, written at an output time, "
         "atomically), from which --resume continues; 0: at every output.");
+    add("Snapshots per rotation", output.snapshots_per_rotation,
+        output.snapshots_per_rotation_range,
+        "Particle snapshots with their contacts (snapshots/rotation_N.h5, or rotation_N_M.h5 "
+        "for the M-th of each rotation), written at the first output after each 1/n of a "
+        "rotation: the coarse-graining stage's input, whose time averages have as many "
+        "samples. At most one per output interval.");
     leave();
 
     enter("Observables");

@@ -19,10 +19,12 @@ namespace coupling
   {
     static constexpr dem::Range interval_range{0, 1e6, true};
     static constexpr dem::Range checkpoint_interval_range{0, 1e9};
+    static constexpr dem::Range snapshots_per_rotation_range{1, 1000};
 
     std::string directory;            ///< empty: output/<case folder name> in the working directory
     double interval = 0.01;           ///< simulated time between outputs [s]
     double checkpoint_interval = 900; ///< wall time between checkpoints [s]; 0: every output
+    std::int64_t snapshots_per_rotation = 1; ///< particle snapshots for the coarse-graining
 
     void validate() const;
   };

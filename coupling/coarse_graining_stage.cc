@@ -14,6 +14,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <sstream>
 
 namespace coupling
@@ -121,6 +122,9 @@ namespace coupling
       CoarseGrainingSettings settings;
       std::unique_ptr<dem::Hdf5Writer> file;
       TimeAverage average;
+      /// Per rotation N: the snapshots with N < N_r <= N + 1 (the first, at
+      /// N_r near 0, in rotation 0).
+      std::map<std::int64_t, TimeAverage> per_rotation;
       std::vector<std::pair<std::string, double>> groups;
       std::vector<double> particle_seconds, contact_seconds;
     };
@@ -367,6 +371,9 @@ namespace coupling
             run.groups.emplace_back(group, rotations);
             if (rotations >= window_start - 1e-9)
               run.average.add(fields);
+            run.per_rotation[std::max<std::int64_t>(
+                                 0, static_cast<std::int64_t>(std::ceil(rotations - 1e-9)) - 1)]
+                .add(fields);
           }
         per_snapshot.push_back(entry);
       }
@@ -377,6 +384,15 @@ namespace coupling
       {
         const CoarseGrainedFields mean = run.average.result();
         write_coarse_grained_fields(*run.file, "average", mean, last, 0);
+        std::vector<std::pair<std::string, double>> rotation_groups;
+        for (const auto &[rotation, average] : run.per_rotation)
+          {
+            const std::string group = "rotation_" + std::to_string(rotation);
+            write_coarse_grained_fields(*run.file, group, average.result(), rotation + 1.0, 0);
+            run.file->write_attribute(group, "averaged_snapshots",
+                                      static_cast<std::int64_t>(average.size()));
+            rotation_groups.emplace_back(group, rotation + 1.0);
+          }
         write_grid(*run.file, mean);
         auto &file = *run.file;
         file.write_attribute("/", "coordinates",
@@ -410,6 +426,8 @@ namespace coupling
           {
             write_xdmf(folder / (run.name + ".xdmf"), folder / (run.name + ".h5"), run.grid,
                        n_classes, run.groups);
+            write_xdmf(folder / (run.name + "_per_rotation.xdmf"), folder / (run.name + ".h5"),
+                       run.grid, n_classes, rotation_groups);
             write_xdmf(folder / (run.name + "_average.xdmf"), folder / (run.name + ".h5"), run.grid,
                        n_classes, {{"average", last}});
           }
@@ -433,6 +451,7 @@ namespace coupling
             {"average_from_rotations", window_start},
             {"average_to_rotations", last},
             {"snapshots", per_snapshot},
+            {"averaged_snapshots", runs.front().average.size()},
             {"largest_mass_relative_error", worst_mass_error},
             {"timing", timing},
             {"files", files},

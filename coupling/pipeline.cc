@@ -222,6 +222,7 @@ namespace coupling
               control.output_directory = output;
               control.progress_style = progress;
               control.checkpoint_interval = parameters.output.checkpoint_interval;
+              control.snapshots_per_rotation = parameters.output.snapshots_per_rotation;
               control.max_wall_time = line.max_wall_time;
               control.resume = line.resume;
               // The checkpoint must belong to the same run: every parameter

@@ -358,12 +358,14 @@ namespace dem
           {
             observables.sample(engine, rotations);
             observables.write_files(control.output_directory);
-            // A snapshot at the first output of each rotation, and at the end.
+            // A snapshot at the first output of each 1/k of a rotation, and at the end.
+            const std::int64_t k = control.snapshots_per_rotation;
             const std::int64_t before = engine.step_count() - state.rotation_start - n_steps;
-            const auto whole = static_cast<std::int64_t>(std::floor(rotations));
-            if (before == 0 || std::floor(before * dt / result.geometry.period) < whole)
+            const auto part = static_cast<std::int64_t>(std::floor(rotations * k));
+            if (before == 0 || std::floor(before * dt / result.geometry.period * k) < part)
               write_snapshot(control.output_directory / "snapshots" /
-                                 ("rotation_" + std::to_string(whole) + ".h5"),
+                                 ("rotation_" + std::to_string(part / k) +
+                                  (k > 1 ? "_" + std::to_string(part % k) : std::string()) + ".h5"),
                              engine, rotations);
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);

@@ -53,7 +53,8 @@ namespace dem
     ProgressReporter::Style progress_style = ProgressReporter::Style::quiet;
     double checkpoint_interval = 900; ///< [s] of wall time between checkpoints; 0: every output
     double max_wall_time = INFINITY;  ///< [s]; then a checkpoint, and the run stops
-    bool resume = false;              ///< continue from <output>/checkpoint.h5
+    std::int64_t snapshots_per_rotation = 1; ///< particle snapshots while the drum turns
+    bool resume = false;                     ///< continue from <output>/checkpoint.h5
     std::string parameters; ///< what identifies the run: a checkpoint of another is refused
   };
 

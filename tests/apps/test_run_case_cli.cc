@@ -245,8 +245,10 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
 TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
 {
   const fs::path work = fresh_directory("dem_ci");
-  const Result result =
-      run_case("'" + case_alpha5.string() + "' --mode dem --preset ci --quiet --output run", work);
+  const Result result = run_case("'" + case_alpha5.string() +
+                                     "' --mode dem --preset ci --quiet --output run"
+                                     " --set 'Output/Snapshots per rotation=4'",
+                                 work);
   ASSERT_EQ(result.status, 0) << result.output;
   const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
   const auto &dem = summary["dem"];
@@ -275,7 +277,8 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   // Every file of the seed's observables and every figure.
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
-        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0.h5"})
+        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
+        "snapshots/rotation_0_3.h5"})
     EXPECT_GT(fs::file_size(work / "run" / file), 100u) << file;
   EXPECT_EQ(summary["plots"], "done");
   for (const std::string figure :
@@ -349,15 +352,18 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   const auto fitted = nlohmann::json::parse(read_file(work / "fit" / "summary.json"));
   EXPECT_EQ(fitted["stages"]["coarse_graining"], "done");
   const auto &fields = fitted["coarse_graining"];
-  EXPECT_EQ(fields["snapshots"].size(), 2u); // rotation_0.h5 and the final particles.h5
+  // rotation_0_0.h5 to rotation_0_3.h5 and the final particles.h5; the
+  // average over the second half of the rotation: N_r = 0.5, 0.75 and 1.
+  EXPECT_EQ(fields["snapshots"].size(), 5u);
+  EXPECT_EQ(fields["averaged_snapshots"], 3);
   EXPECT_LT(fields["largest_mass_relative_error"].get<double>(), 1e-5);
   EXPECT_EQ(fields["plots"], "done");
   for (const std::string file :
        {"fields/cross_section.h5", "fields/cross_section.xdmf", "fields/cross_section_average.xdmf",
-        "fields/profile_y.h5", "fields/profile_r.h5", "fields/profile_y_average.csv",
-        "fields/profile_r_average.csv", "fields/bed_average.vtu", "fields/bed.pvd",
-        "fields/bed_snapshot_0.vtu", "fields/bed_snapshot_1.vtu", "plots/fields_cross_section.png",
-        "plots/fields_profiles.png"})
+        "fields/cross_section_per_rotation.xdmf", "fields/profile_y.h5", "fields/profile_r.h5",
+        "fields/profile_y_average.csv", "fields/profile_r_average.csv", "fields/bed_average.vtu",
+        "fields/bed.pvd", "fields/bed_snapshot_0.vtu", "fields/bed_snapshot_4.vtu",
+        "plots/fields_cross_section.png", "plots/fields_profiles.png"})
     EXPECT_GT(fs::file_size(work / "fit" / file), 100u) << file;
   // The bed's mesh lies below the free surface and holds most of the solid
   // (the rest is the kernels' fringe above the surface and beyond the wall).
@@ -428,7 +434,8 @@ TEST(RunCaseRestart, StopAtTheWallTimeLimitThenResumeWritesWhatAnUninterruptedRu
             read_file(work / "whole" / "dem_statistics.csv"));
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
-        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0.h5"})
+        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
+        "snapshots/rotation_0_3.h5"})
     EXPECT_EQ(read_file(work / "parts" / file), read_file(work / "whole" / file)) << file;
   const auto whole = nlohmann::json::parse(read_file(work / "whole" / "summary.json"));
   const auto parts = nlohmann::json::parse(read_file(work / "parts" / "summary.json"));
@@ -465,7 +472,8 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
             read_file(work / "whole" / "dem_statistics.csv"));
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
-        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0.h5"})
+        "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
+        "snapshots/rotation_0_3.h5"})
     EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
 }
 
