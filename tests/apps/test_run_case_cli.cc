@@ -171,6 +171,28 @@ TEST(RunCase, MissingCaseUnknownPresetUnknownModeAndUnwritableOutput)
                  {"cannot create output folder", "a_file"});
 }
 
+TEST(RunCaseFit, FoldersWithoutAFinishedDemRunAreRefused)
+{
+  const fs::path work = fresh_directory("fit_refusals");
+  const std::string fit = "'" + case_alpha5.string() + "' --mode fit --quiet";
+  fs::create_directories(work / "empty");
+  expect_refused(run_case(fit + " --from empty --output a", work),
+                 {"--from empty", "no summary.json"});
+  fs::create_directories(work / "settings_only");
+  std::ofstream(work / "settings_only" / "summary.json") << "{\"stages\": {}}";
+  expect_refused(run_case(fit + " --from settings_only --output b", work),
+                 {"no finished DEM stage"});
+  expect_refused(run_case(fit + " --from no_such_folder --output c", work),
+                 {"no_such_folder", "no such folder"});
+  // (--mode fit needs --from; out-of-range values are refused before anything runs.)
+  expect_refused(
+      run_case("'" + case_alpha5.string() + "' --validate --set 'Coarse graining/Element degree=7'",
+               work),
+      {"Element degree", "7"});
+  expect_refused(run_case("'" + case_alpha5.string() + "' --mode fit --output e", work),
+                 {"--mode fit needs --from"});
+}
+
 TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
 {
   const fs::path work = fresh_directory("run");
