@@ -118,6 +118,38 @@ namespace coupling
     mesh.set_manifold(0, dealii::SphericalManifold<2>(dealii::Point<2>()));
   }
 
+  void make_bed_mesh(const BedRegion &bed, unsigned int refinements, double half_length,
+                     dealii::Triangulation<3> &mesh)
+  {
+    dealii::Triangulation<2> section, coarse;
+    make_bed_mesh(bed, refinements, section);
+    dealii::GridGenerator::flatten_triangulation(section, coarse);
+    const double cell_width = bed.radius / std::pow(2.0, refinements + 1);
+    const auto layers =
+        std::max(1U, static_cast<unsigned int>(std::lround(2 * half_length / cell_width)));
+    // deal.II extrudes along its z from 0 to 2L, with n_slices planes of
+    // vertices; the map (X, Y, Z) -> (X, L - Z, Y) turns that into the lab's
+    // y from L to -L, with the cross-section's (X, Y) the lab's (x, z), and
+    // keeps the orientation of the cells (its determinant is 1).
+    dealii::GridGenerator::extrude_triangulation(coarse, layers + 1, 2 * half_length, mesh);
+    dealii::GridTools::transform(
+        [half_length](const dealii::Point<3> &p) {
+          return dealii::Point<3>(p[0], half_length - p[2], p[1]);
+        },
+        mesh);
+    for (const auto &cell : mesh.active_cell_iterators())
+      for (const auto &face : cell->face_iterators())
+        if (face->at_boundary())
+          {
+            if (face->boundary_id() > free_surface)
+              face->set_boundary_id(lateral_walls);
+            else if (face->boundary_id() == drum_wall)
+              face->set_all_manifold_ids(0);
+          }
+    mesh.set_manifold(0, dealii::CylindricalManifold<3>(dealii::Tensor<1, 3>({0.0, 1.0, 0.0}),
+                                                        dealii::Point<3>()));
+  }
+
   GridFunction::GridFunction(const Grid &grid, std::vector<double> values, unsigned int components)
       : dealii::Function<2>(components)
       , grid(grid)

@@ -40,7 +40,8 @@ namespace coupling
   enum BedBoundary : dealii::types::boundary_id
   {
     drum_wall = 0,
-    free_surface = 1
+    free_surface = 1,
+    lateral_walls = 2 ///< the end walls y = -L and y = L of the 3-D bed
   };
 
   /// The bed of a time-averaged cross-section: the free surface is the
@@ -59,6 +60,14 @@ namespace coupling
   /// (free_surface).
   void make_bed_mesh(const BedRegion &bed, unsigned int refinements,
                      dealii::Triangulation<2> &mesh);
+
+  /// The 3-D bed over the drum's length, -L <= y <= L: the 2-D mesh of
+  /// make_bed_mesh extruded along y into layers of cells about as thick as
+  /// the cross-section's cells are wide; the drum wall (manifold 0, a
+  /// CylindricalManifold about the y axis) and the surface keep their ids,
+  /// the end walls get lateral_walls.
+  void make_bed_mesh(const BedRegion &bed, unsigned int refinements, double half_length,
+                     dealii::Triangulation<3> &mesh);
 
   /// A field of a regular cross-section grid (storage as CoarseGrainedFields:
   /// node i_x * n_z + i_z, @p components values per node), interpolated

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <functional>
 #include <iostream>
+#include <map>
 
 namespace
 {
@@ -267,5 +268,46 @@ namespace
       }
     EXPECT_LT(distances.back(), 1e-3);
     EXPECT_GT(std::log2(distances[0] / distances[1]), 2.9);
+  }
+  // The 3-D bed is the segment times the drum's length: its volume and the
+  // areas of its drum wall, free surface and end walls, with a quadratic
+  // mapping of the cylindrical wall, and every cell the right way round.
+  TEST(BedMesh, ThreeDimensionalBedIsTheSegmentOverTheLength)
+  {
+    const coupling::BedRegion bed = tilted_bed(35, -0.3 * radius);
+    const double half_length = 0.4 * radius;
+    dealii::Triangulation<3> mesh;
+    coupling::make_bed_mesh(bed, 2, half_length, mesh);
+    const dealii::MappingQ<3> mapping(3);
+    const dealii::FE_Q<3> fe(1);
+    dealii::DoFHandler<3> dofs(mesh);
+    dofs.distribute_dofs(fe);
+    dealii::FEValues<3> cell_values(mapping, fe, dealii::QGauss<3>(4), dealii::update_JxW_values);
+    dealii::FEFaceValues<3> face_values(mapping, fe, dealii::QGauss<2>(4),
+                                        dealii::update_JxW_values);
+    double volume = 0;
+    std::map<dealii::types::boundary_id, double> area;
+    for (const auto &cell : dofs.active_cell_iterators())
+      {
+        EXPECT_GT(cell->measure(), 0);
+        cell_values.reinit(cell);
+        for (const unsigned int q : cell_values.quadrature_point_indices())
+          volume += cell_values.JxW(q);
+        for (const unsigned int f : cell->face_indices())
+          if (cell->face(f)->at_boundary())
+            {
+              face_values.reinit(cell, f);
+              for (const unsigned int q : face_values.quadrature_point_indices())
+                area[cell->face(f)->boundary_id()] += face_values.JxW(q);
+            }
+      }
+    const double half_angle = std::acos(-bed.offset / radius);
+    const double length = 2 * half_length;
+    EXPECT_EQ(area.size(), 3u);
+    EXPECT_NEAR(volume / (bed.area() * length), 1.0, 1e-6);
+    EXPECT_NEAR(area[coupling::drum_wall] / (2 * radius * half_angle * length), 1.0, 1e-6);
+    EXPECT_NEAR(area[coupling::free_surface] / (2 * radius * std::sin(half_angle) * length), 1.0,
+                1e-12);
+    EXPECT_NEAR(area[coupling::lateral_walls] / (2 * bed.area()), 1.0, 1e-6);
   }
 } // namespace
