@@ -13,6 +13,7 @@
 #include <deal.II/numerics/vector_tools.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -150,34 +151,51 @@ namespace coupling
                                                         dealii::Point<3>()));
   }
 
-  GridFunction::GridFunction(const Grid &grid, std::vector<double> values, unsigned int components)
-      : dealii::Function<2>(components)
+  template <int dim>
+  GridFunction<dim>::GridFunction(const Grid &grid, std::vector<double> values,
+                                  unsigned int components)
+      : dealii::Function<dim>(components)
       , grid(grid)
       , values(std::move(values))
       , stride(components)
   {
-    if (grid.coordinates != Coordinates::cross_section ||
-        this->values.size() != grid.n_nodes() * components)
-      throw std::invalid_argument("GridFunction: values do not match the cross-section's grid");
+    const Coordinates expected = dim == 2 ? Coordinates::cross_section : Coordinates::volume;
+    if (grid.coordinates != expected || this->values.size() != grid.n_nodes() * components)
+      throw std::invalid_argument("GridFunction: values do not match the grid");
   }
 
-  double GridFunction::value(const dealii::Point<2> &p, unsigned int component) const
+  // Multilinear interpolation between the 2^dim nodes around p.
+  template <int dim>
+  double GridFunction<dim>::value(const dealii::Point<dim> &p, unsigned int component) const
   {
-    const double fx = (p[0] - grid.origin[0]) / grid.spacing;
-    const double fz = (p[1] - grid.origin[1]) / grid.spacing;
-    if (fx < 0 || fz < 0 || fx > grid.n[0] - 1 || fz > grid.n[1] - 1)
-      return 0;
-    const std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(fx), grid.n[0] - 2);
-    const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(fz), grid.n[1] - 2);
-    const double wx = fx - i, wz = fz - k;
-    auto at = [&](std::size_t a, std::size_t b) {
-      return values[(a * grid.n[1] + b) * stride + component];
-    };
-    return (1 - wx) * ((1 - wz) * at(i, k) + wz * at(i, k + 1)) +
-           wx * ((1 - wz) * at(i + 1, k) + wz * at(i + 1, k + 1));
+    std::array<std::size_t, dim> lower;
+    std::array<double, dim> weight;
+    for (int a = 0; a < dim; ++a)
+      {
+        const double f = (p[a] - grid.origin[a]) / grid.spacing;
+        if (f < 0 || f > grid.n[a] - 1)
+          return 0;
+        lower[a] = std::min<std::size_t>(static_cast<std::size_t>(f), grid.n[a] - 2);
+        weight[a] = f - lower[a];
+      }
+    double sum = 0;
+    for (unsigned int corner = 0; corner < (1U << dim); ++corner)
+      {
+        double w = 1;
+        std::size_t node = 0;
+        for (int a = 0; a < dim; ++a)
+          {
+            const bool upper = (corner >> a) & 1U;
+            w *= upper ? weight[a] : 1 - weight[a];
+            node = node * grid.n[a] + lower[a] + upper;
+          }
+        sum += w * values[node * stride + component];
+      }
+    return sum;
   }
 
-  BedProjection::BedProjection(const dealii::Triangulation<2> &mesh, unsigned int degree)
+  template <int dim>
+  BedProjection<dim>::BedProjection(const dealii::Triangulation<dim> &mesh, unsigned int degree)
       : degree(degree)
       , fe(degree)
       , mapping(degree + 1)
@@ -187,7 +205,8 @@ namespace coupling
     assemble_system();
   }
 
-  void BedProjection::setup_system()
+  template <int dim>
+  void BedProjection<dim>::setup_system()
   {
     dof_handler.distribute_dofs(fe);
     dealii::DynamicSparsityPattern pattern(dof_handler.n_dofs());
@@ -198,11 +217,12 @@ namespace coupling
 
   // The mass matrix M_ij = (phi_i, phi_j) over the bed, factorised once: every
   // projection is then one right-hand side and a pair of triangular solves.
-  void BedProjection::assemble_system()
+  template <int dim>
+  void BedProjection<dim>::assemble_system()
   {
-    const dealii::QGauss<2> quadrature(degree + 2);
-    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
-                                  dealii::update_values | dealii::update_JxW_values);
+    const dealii::QGauss<dim> quadrature(degree + 2);
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
+                                    dealii::update_values | dealii::update_JxW_values);
     const unsigned int dofs_per_cell = fe.n_dofs_per_cell();
     dealii::FullMatrix<double> cell_matrix(dofs_per_cell, dofs_per_cell);
     std::vector<dealii::types::global_dof_index> indices(dofs_per_cell);
@@ -225,12 +245,13 @@ namespace coupling
 
   // The right-hand side b_i = (f, phi_i), with quadrature of degree + 2
   // points per direction (f, from a grid, is only piecewise bilinear).
-  dealii::Vector<double> BedProjection::project(const dealii::Function<2> &field) const
+  template <int dim>
+  dealii::Vector<double> BedProjection<dim>::project(const dealii::Function<dim> &field) const
   {
-    const dealii::QGauss<2> quadrature(degree + 2);
-    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
-                                  dealii::update_values | dealii::update_quadrature_points |
-                                      dealii::update_JxW_values);
+    const dealii::QGauss<dim> quadrature(degree + 2);
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
+                                    dealii::update_values | dealii::update_quadrature_points |
+                                        dealii::update_JxW_values);
     dealii::Vector<double> rhs(dof_handler.n_dofs());
     dealii::Vector<double> cell_rhs(fe.n_dofs_per_cell());
     std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
@@ -253,9 +274,52 @@ namespace coupling
     return solution;
   }
 
-  dealii::Vector<double> BedProjection::project_curl(const SolenoidalProjection &stream,
-                                                     const dealii::Vector<double> &psi,
-                                                     unsigned int component) const
+  template <int dim>
+  double BedProjection<dim>::l2_error(const dealii::Function<dim> &field,
+                                      const dealii::Vector<double> &projected) const
+  {
+    dealii::Vector<float> per_cell(dof_handler.get_triangulation().n_active_cells());
+    dealii::VectorTools::integrate_difference(mapping, dof_handler, projected, field, per_cell,
+                                              dealii::QGauss<dim>(degree + 3),
+                                              dealii::VectorTools::L2_norm);
+    return dealii::VectorTools::compute_global_error(dof_handler.get_triangulation(), per_cell,
+                                                     dealii::VectorTools::L2_norm);
+  }
+
+  template <int dim>
+  double BedProjection<dim>::integral(const dealii::Vector<double> &projected) const
+  {
+    const dealii::QGauss<dim> quadrature(degree + 2);
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
+                                    dealii::update_values | dealii::update_JxW_values);
+    std::vector<double> values(quadrature.size());
+    double sum = 0;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        fe_values.get_function_values(projected, values);
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          sum += values[q] * fe_values.JxW(q);
+      }
+    return sum;
+  }
+
+  template <int dim>
+  void
+  BedProjection<dim>::write_vtu(const std::filesystem::path &file,
+                                const std::map<std::string, dealii::Vector<double>> &fields) const
+  {
+    dealii::DataOut<dim> data_out;
+    data_out.attach_dof_handler(dof_handler);
+    for (const auto &[name, values] : fields)
+      data_out.add_data_vector(values, name);
+    data_out.build_patches(mapping, degree, dealii::DataOut<dim>::curved_inner_cells);
+    dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
+  }
+  template <>
+  dealii::Vector<double> BedProjection<2>::project_curl(const SolenoidalProjection &stream,
+                                                        const dealii::Vector<double> &psi,
+                                                        unsigned int component) const
   {
     const dealii::QGauss<2> quadrature(degree + 2);
     dealii::FEValues<2> fe_values(mapping, fe, quadrature,
@@ -285,44 +349,10 @@ namespace coupling
     return solution;
   }
 
-  double BedProjection::l2_error(const dealii::Function<2> &field,
-                                 const dealii::Vector<double> &projected) const
-  {
-    dealii::Vector<float> per_cell(dof_handler.get_triangulation().n_active_cells());
-    dealii::VectorTools::integrate_difference(mapping, dof_handler, projected, field, per_cell,
-                                              dealii::QGauss<2>(degree + 3),
-                                              dealii::VectorTools::L2_norm);
-    return dealii::VectorTools::compute_global_error(dof_handler.get_triangulation(), per_cell,
-                                                     dealii::VectorTools::L2_norm);
-  }
-
-  double BedProjection::integral(const dealii::Vector<double> &projected) const
-  {
-    const dealii::QGauss<2> quadrature(degree + 2);
-    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
-                                  dealii::update_values | dealii::update_JxW_values);
-    std::vector<double> values(quadrature.size());
-    double sum = 0;
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        fe_values.reinit(cell);
-        fe_values.get_function_values(projected, values);
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          sum += values[q] * fe_values.JxW(q);
-      }
-    return sum;
-  }
-
-  void BedProjection::write_vtu(const std::filesystem::path &file,
-                                const std::map<std::string, dealii::Vector<double>> &fields) const
-  {
-    dealii::DataOut<2> data_out;
-    data_out.attach_dof_handler(dof_handler);
-    for (const auto &[name, values] : fields)
-      data_out.add_data_vector(values, name);
-    data_out.build_patches(mapping, degree, dealii::DataOut<2>::curved_inner_cells);
-    dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
-  }
+  template class GridFunction<2>;
+  template class GridFunction<3>;
+  template class BedProjection<2>;
+  template class BedProjection<3>;
 
   SolenoidalProjection::SolenoidalProjection(const dealii::Triangulation<2> &mesh,
                                              unsigned int degree)
@@ -522,7 +552,7 @@ namespace coupling
         });
   }
 
-  FluxDefect flux_defect(const BedProjection &projection, const dealii::Vector<double> &q_x,
+  FluxDefect flux_defect(const BedProjection<2> &projection, const dealii::Vector<double> &q_x,
                          const dealii::Vector<double> &q_z)
   {
     using Values = std::vector<dealii::Tensor<1, 2>>;

@@ -69,14 +69,16 @@ namespace coupling
   void make_bed_mesh(const BedRegion &bed, unsigned int refinements, double half_length,
                      dealii::Triangulation<3> &mesh);
 
-  /// A field of a regular cross-section grid (storage as CoarseGrainedFields:
-  /// node i_x * n_z + i_z, @p components values per node), interpolated
-  /// bilinearly between the nodes, zero outside the grid.
-  class GridFunction : public dealii::Function<2>
+  /// A field of a regular grid, the cross-section's in 2-D (x, z) or the
+  /// volume's in 3-D (x, y, z), stored as CoarseGrainedFields stores it
+  /// (first grid axis slowest, @p components values per node), interpolated
+  /// multilinearly between the nodes, zero outside the grid.
+  template <int dim>
+  class GridFunction : public dealii::Function<dim>
   {
   public:
     GridFunction(const Grid &grid, std::vector<double> values, unsigned int components = 1);
-    double value(const dealii::Point<2> &p, unsigned int component = 0) const override;
+    double value(const dealii::Point<dim> &p, unsigned int component = 0) const override;
 
   private:
     Grid grid;
@@ -84,27 +86,30 @@ namespace coupling
     unsigned int stride;
   };
 
+  class SolenoidalProjection;
+
   /// L2 projection of fields onto continuous Lagrange elements of degree
   /// @p degree on the bed mesh, with a mapping of degree + 1 that follows the
   /// drum's curved wall:
   ///   find u_h in V_h with (u_h, v) = (f, v) for all v in V_h,
   /// the mass matrix assembled and factorised once for all fields.
+  template <int dim>
   class BedProjection
   {
   public:
-    BedProjection(const dealii::Triangulation<2> &mesh, unsigned int degree);
+    BedProjection(const dealii::Triangulation<dim> &mesh, unsigned int degree);
 
     /// The coefficients of the projection of @p field.
-    dealii::Vector<double> project(const dealii::Function<2> &field) const;
+    dealii::Vector<double> project(const dealii::Function<dim> &field) const;
 
     /// The projection of a component of u = curl psi (0: x, 1: z), for the
-    /// figures: u itself is discontinuous across cells.
-    dealii::Vector<double> project_curl(const class SolenoidalProjection &stream,
+    /// figures: u itself is discontinuous across cells. 2-D only.
+    dealii::Vector<double> project_curl(const SolenoidalProjection &stream,
                                         const dealii::Vector<double> &psi,
                                         unsigned int component) const;
 
     /// || f - P f ||_L2 over the bed, by Gauss quadrature of degree + 3.
-    double l2_error(const dealii::Function<2> &field,
+    double l2_error(const dealii::Function<dim> &field,
                     const dealii::Vector<double> &projected) const;
 
     /// The integral of a projected field over the bed.
@@ -115,8 +120,8 @@ namespace coupling
     void write_vtu(const std::filesystem::path &file,
                    const std::map<std::string, dealii::Vector<double>> &fields) const;
 
-    const dealii::DoFHandler<2> &dofs() const { return dof_handler; }
-    const dealii::Mapping<2> &mapping_of_the_bed() const { return mapping; }
+    const dealii::DoFHandler<dim> &dofs() const { return dof_handler; }
+    const dealii::Mapping<dim> &mapping_of_the_bed() const { return mapping; }
     unsigned int element_degree() const { return degree; }
 
   private:
@@ -124,9 +129,9 @@ namespace coupling
     void assemble_system();
 
     unsigned int degree;
-    dealii::FE_Q<2> fe;
-    dealii::MappingQ<2> mapping;
-    dealii::DoFHandler<2> dof_handler;
+    dealii::FE_Q<dim> fe;
+    dealii::MappingQ<dim> mapping;
+    dealii::DoFHandler<dim> dof_handler;
     dealii::SparsityPattern sparsity_pattern;
     dealii::SparseMatrix<double> mass_matrix;
     dealii::SparseDirectUMFPACK mass_solver;
@@ -186,6 +191,6 @@ namespace coupling
 
   /// The defect of a flux field given by its continuous components on the
   /// projection's elements (the L2 projections of nu u_x and nu u_z).
-  FluxDefect flux_defect(const BedProjection &projection, const dealii::Vector<double> &q_x,
+  FluxDefect flux_defect(const BedProjection<2> &projection, const dealii::Vector<double> &q_x,
                          const dealii::Vector<double> &q_z);
 } // namespace coupling

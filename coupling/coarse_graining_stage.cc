@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace coupling
@@ -132,15 +133,14 @@ namespace coupling
     /// The bed below the averaged cross-section's free surface, meshed, and
     /// the averaged fields projected onto it, written as a VTU file.
     nlohmann::json project_onto_bed(const CoarseGrainingParameters &parameters,
-                                    const CoarseGrainedFields &mean, double drum_radius,
+                                    const BedRegion &bed, const CoarseGrainedFields &mean,
                                     const fs::path &folder, const fs::path &snapshots_file,
                                     const std::vector<std::pair<std::string, double>> &groups)
     {
       const fs::path file = folder / "bed_average.vtu";
-      const BedRegion bed = find_bed_region(mean, drum_radius);
       dealii::Triangulation<2> mesh;
       make_bed_mesh(bed, static_cast<unsigned int>(parameters.mesh_refinements), mesh);
-      const BedProjection projection(mesh, static_cast<unsigned int>(parameters.element_degree));
+      const BedProjection<2> projection(mesh, static_cast<unsigned int>(parameters.element_degree));
 
       const std::size_t n = mean.grid.n_nodes();
       auto per_node = [&](auto &&value) {
@@ -153,7 +153,7 @@ namespace coupling
       auto project_basic_fields = [&](const CoarseGrainedFields &fields) {
         std::map<std::string, dealii::Vector<double>> result;
         auto project = [&](const std::string &name, std::vector<double> values) {
-          result[name] = projection.project(GridFunction(fields.grid, std::move(values)));
+          result[name] = projection.project(GridFunction<2>(fields.grid, std::move(values)));
         };
         project("volume_fraction", fields.volume_fraction);
         for (int k = 0; k < fields.n_classes; ++k)
@@ -186,7 +186,7 @@ namespace coupling
 
       std::map<std::string, dealii::Vector<double>> projected = project_basic_fields(mean);
       auto project = [&](const std::string &name, std::vector<double> values) {
-        projected[name] = projection.project(GridFunction(mean.grid, std::move(values)));
+        projected[name] = projection.project(GridFunction<2>(mean.grid, std::move(values)));
       };
       project("shear_rate", mean.shear_rate);
       project("pressure", mean.pressure);
@@ -196,15 +196,15 @@ namespace coupling
       // (nu taken constant, as the Lueptow group's model) projected onto
       // fields without divergence or flux through the boundary.
       const SolenoidalProjection stream(mesh, static_cast<unsigned int>(parameters.element_degree));
-      auto component = [&](auto &&value) { return GridFunction(mean.grid, per_node(value)); };
-      const GridFunction flux_x = component(
+      auto component = [&](auto &&value) { return GridFunction<2>(mean.grid, per_node(value)); };
+      const GridFunction<2> flux_x = component(
           [&](std::size_t node) { return mean.volume_fraction[node] * mean.velocity[3 * node]; });
-      const GridFunction flux_z = component([&](std::size_t node) {
+      const GridFunction<2> flux_z = component([&](std::size_t node) {
         return mean.volume_fraction[node] * mean.velocity[3 * node + 2];
       });
-      const GridFunction velocity_x =
+      const GridFunction<2> velocity_x =
           component([&](std::size_t node) { return mean.velocity[3 * node]; });
-      const GridFunction velocity_z =
+      const GridFunction<2> velocity_z =
           component([&](std::size_t node) { return mean.velocity[3 * node + 2]; });
       const dealii::Vector<double> flux_stream = stream.project(flux_x, flux_z);
       const dealii::Vector<double> velocity_stream = stream.project(velocity_x, velocity_z);
@@ -217,8 +217,8 @@ namespace coupling
       const double mean_solid_fraction =
           projection.integral(projected.at("volume_fraction")) / bed.area();
       const dealii::Functions::ZeroFunction<2> zero;
-      auto report = [&](const dealii::Vector<double> &psi, const GridFunction &x,
-                        const GridFunction &z, const std::string &x_name,
+      auto report = [&](const dealii::Vector<double> &psi, const GridFunction<2> &x,
+                        const GridFunction<2> &z, const std::string &x_name,
                         const std::string &z_name) {
         const FluxDefect before =
             flux_defect(projection, projected.at(x_name), projected.at(z_name));
@@ -261,6 +261,42 @@ namespace coupling
           {"dofs_per_field", projection.dofs().n_dofs()},
           {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid},
           {"flux_projection", flux_projection}};
+    }
+
+    /// The averaged 3-D fields projected onto the 3-D bed: nu, the
+    /// concentrations and u, written as a VTU file.
+    nlohmann::json project_onto_bed(const CoarseGrainingParameters &parameters,
+                                    const BedRegion &bed, double half_length,
+                                    const CoarseGrainedFields &mean, const fs::path &file)
+    {
+      dealii::Triangulation<3> mesh;
+      make_bed_mesh(bed, static_cast<unsigned int>(parameters.mesh_refinements), half_length, mesh);
+      const BedProjection<3> projection(mesh, static_cast<unsigned int>(parameters.element_degree));
+      const std::size_t n = mean.grid.n_nodes();
+      std::map<std::string, dealii::Vector<double>> projected;
+      auto project = [&](const std::string &name, auto &&value) {
+        std::vector<double> values(n);
+        for (std::size_t node = 0; node < n; ++node)
+          values[node] = value(node);
+        projected[name] = projection.project(GridFunction<3>(mean.grid, std::move(values)));
+      };
+      project("volume_fraction", [&](std::size_t node) { return mean.volume_fraction[node]; });
+      for (int k = 0; k < mean.n_classes; ++k)
+        project("concentration_class_" + std::to_string(k),
+                [&](std::size_t node) { return mean.concentration(node, k); });
+      for (int a = 0; a < 3; ++a)
+        project(std::string("velocity_") + "xyz"[a],
+                [&](std::size_t node) { return mean.velocity[3 * node + a]; });
+      projection.write_vtu(file, projected);
+      double on_grid = 0;
+      for (const double nu : mean.volume_fraction)
+        on_grid += nu;
+      on_grid *= std::pow(mean.grid.spacing, 3);
+      return {
+          {"file", (fs::path("fields") / file.filename()).string()},
+          {"cells", mesh.n_active_cells()},
+          {"dofs_per_field", projection.dofs().n_dofs()},
+          {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid}};
     }
 
     double median(std::vector<double> values)
@@ -379,7 +415,8 @@ namespace coupling
       }
 
     nlohmann::json files = nlohmann::json::object();
-    nlohmann::json bed_mesh;
+    nlohmann::json bed_mesh, bed_mesh_3d;
+    std::optional<BedRegion> bed;
     for (GridRun &run : runs)
       {
         const CoarseGrainedFields mean = run.average.result();
@@ -419,8 +456,14 @@ namespace coupling
           }
         file.commit();
         if (run.name == "cross_section")
-          bed_mesh = project_onto_bed(parameters, mean, radius, folder, folder / "cross_section.h5",
-                                      run.groups);
+          {
+            bed = find_bed_region(mean, radius);
+            bed_mesh = project_onto_bed(parameters, *bed, mean, folder, folder / "cross_section.h5",
+                                        run.groups);
+          }
+        if (run.name == "volume")
+          bed_mesh_3d =
+              project_onto_bed(parameters, *bed, half_length, mean, folder / "bed3d_average.vtu");
         files[run.name] = (fs::path("fields") / (run.name + ".h5")).string();
         if (run.grid.dimension() > 1)
           {
@@ -456,6 +499,7 @@ namespace coupling
             {"timing", timing},
             {"files", files},
             {"bed_mesh", bed_mesh},
+            {"bed_mesh_3d", bed_mesh_3d},
             {"wall_seconds", seconds_since(started)}};
   }
 } // namespace coupling

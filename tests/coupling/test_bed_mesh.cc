@@ -145,7 +145,7 @@ namespace
           {
             dealii::Triangulation<2> mesh;
             coupling::make_bed_mesh(bed, refinements, mesh);
-            const coupling::BedProjection projection(mesh, degree);
+            const coupling::BedProjection<2> projection(mesh, degree);
             errors.push_back(projection.l2_error(field, projection.project(field)));
           }
         std::cout << "Q" << degree << " L2 errors " << errors[0] << ", " << errors[1] << ", "
@@ -170,7 +170,7 @@ namespace
       for (std::size_t k = 0; k < 45; ++k)
         values.push_back(0.5 + 0.2 * (grid.origin[0] + i * grid.spacing) / radius -
                          0.1 * (grid.origin[1] + k * grid.spacing) / radius);
-    const coupling::GridFunction field(grid, values);
+    const coupling::GridFunction<2> field(grid, values);
     EXPECT_NEAR(field.value(Point<2>(0.37 * radius, -0.61 * radius)), 0.5 + 0.2 * 0.37 + 0.1 * 0.61,
                 1e-12);
     EXPECT_EQ(field.value(Point<2>(2 * radius, 0)), 0.0);
@@ -178,7 +178,7 @@ namespace
     const coupling::BedRegion bed = tilted_bed(30, -0.2 * radius);
     dealii::Triangulation<2> mesh;
     coupling::make_bed_mesh(bed, 3, mesh);
-    const coupling::BedProjection projection(mesh, 1);
+    const coupling::BedProjection<2> projection(mesh, 1);
     const auto projected = projection.project(field);
     // Constants lie in the space, so the projection keeps the integral: the
     // segment's first moment is -(2/3) (R^2 - d^2)^(3/2) n.
@@ -257,7 +257,7 @@ namespace
         distances.push_back(stream.l2_distance(psi, u_x, u_z) /
                             stream.l2_distance(dealii::Vector<double>(psi.size()), u_x, u_z));
 
-        const coupling::BedProjection projection(mesh, 2);
+        const coupling::BedProjection<2> projection(mesh, 2);
         const coupling::FluxDefect before =
             coupling::flux_defect(projection, projection.project(q_x), projection.project(q_z));
         EXPECT_GT(before.divergence, 0.5);
@@ -309,5 +309,49 @@ namespace
     EXPECT_NEAR(area[coupling::free_surface] / (2 * radius * std::sin(half_angle) * length), 1.0,
                 1e-12);
     EXPECT_NEAR(area[coupling::lateral_walls] / (2 * bed.area()), 1.0, 1e-6);
+  }
+  class SmoothField3d : public dealii::Function<3>
+  {
+  public:
+    double value(const Point<3> &p, unsigned int = 0) const override
+    {
+      const double x = p[0] / radius, y = p[1] / radius, z = p[2] / radius;
+      return std::sin(3 * x) * std::cos(2 * z) + x * y + std::cos(4 * y);
+    }
+  };
+
+  // In 3-D the projection onto Q1 converges as h^2 too, and the volume
+  // grid's trilinear interpolant reproduces a linear field.
+  TEST(BedMesh, ProjectionConvergesInThreeDimensions)
+  {
+    const coupling::BedRegion bed = tilted_bed(35, -0.3 * radius);
+    const SmoothField3d field;
+    std::vector<double> errors;
+    for (const unsigned int refinements : {1u, 2u, 3u})
+      {
+        dealii::Triangulation<3> mesh;
+        coupling::make_bed_mesh(bed, refinements, 0.4 * radius, mesh);
+        const coupling::BedProjection<3> projection(mesh, 1);
+        errors.push_back(projection.l2_error(field, projection.project(field)));
+      }
+    std::cout << "3-D Q1 L2 errors " << errors[0] << ", " << errors[1] << ", " << errors[2] << "\n";
+    for (std::size_t r = 1; r < errors.size(); ++r)
+      EXPECT_GT(std::log2(errors[r - 1] / errors[r]), 1.9) << errors[r - 1] << " -> " << errors[r];
+
+    coupling::Grid grid;
+    grid.coordinates = coupling::Coordinates::volume;
+    grid.spacing = radius / 10;
+    grid.origin = {-radius, -radius, -radius};
+    grid.n = {21, 21, 21};
+    std::vector<double> values;
+    for (std::size_t i = 0; i < 21; ++i)
+      for (std::size_t j = 0; j < 21; ++j)
+        for (std::size_t k = 0; k < 21; ++k)
+          values.push_back(1 + 2 * (i * grid.spacing - radius) / radius -
+                           3 * (j * grid.spacing - radius) / radius +
+                           0.5 * (k * grid.spacing - radius) / radius);
+    const coupling::GridFunction<3> linear(grid, values);
+    EXPECT_NEAR(linear.value(Point<3>(0.31 * radius, -0.47 * radius, 0.12 * radius)),
+                1 + 2 * 0.31 + 3 * 0.47 + 0.5 * 0.12, 1e-12);
   }
 } // namespace
