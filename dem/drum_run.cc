@@ -112,6 +112,21 @@ namespace dem
       file.commit();
     }
 
+    /// The snapshots a previous run left in the output folder, which the
+    /// coarse-graining stage would otherwise take for this run's.
+    void remove_old_snapshots(const std::filesystem::path &folder)
+    {
+      if (!std::filesystem::is_directory(folder))
+        return;
+      std::vector<std::filesystem::path> old;
+      for (const auto &entry : std::filesystem::directory_iterator(folder))
+        if (entry.path().extension() == ".h5" &&
+            entry.path().filename().string().rfind("rotation_", 0) == 0)
+          old.push_back(entry.path());
+      for (const auto &file : old)
+        std::filesystem::remove(file);
+    }
+
     /// Empty if the state is sound, else what failed.
     std::string blow_up_of(const Simulation &simulation, double d_min, double maximum_overlap)
     {
@@ -254,6 +269,8 @@ namespace dem
         state = read_checkpoint(checkpoint, engine, observables, random, control.parameters);
         result.resumed = true;
       }
+    else
+      remove_old_snapshots(control.output_directory / "snapshots");
 
     const double dt = simulation.time_step;
     const std::int64_t steps_per_output =

@@ -267,6 +267,9 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
 TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
 {
   const fs::path work = fresh_directory("dem_ci");
+  // A snapshot an earlier run left in the folder is not taken for this run's.
+  fs::create_directories(work / "run" / "snapshots");
+  std::ofstream(work / "run" / "snapshots" / "rotation_7.h5") << "an earlier run's";
   const Result result = run_case("'" + case_alpha5.string() +
                                      "' --mode dem --preset ci --quiet --output run"
                                      " --set 'Output/Snapshots per rotation=4'",
@@ -377,6 +380,7 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   // rotation_0_0.h5 to rotation_0_3.h5 and the final particles.h5; the
   // average over the second half of the rotation: N_r = 0.5, 0.75 and 1.
   EXPECT_EQ(fields["snapshots"].size(), 5u);
+  EXPECT_FALSE(fs::exists(work / "run" / "snapshots" / "rotation_7.h5"));
   EXPECT_EQ(fields["averaged_snapshots"], 3);
   EXPECT_LT(fields["largest_mass_relative_error"].get<double>(), 1e-5);
   EXPECT_EQ(fields["plots"], "done");
