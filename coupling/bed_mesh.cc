@@ -316,6 +316,40 @@ namespace coupling
     data_out.build_patches(mapping, degree, dealii::DataOut<dim>::curved_inner_cells);
     dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
   }
+  template <int dim>
+  dealii::Vector<double>
+  BedProjection<dim>::project_corrected(const dealii::Function<dim> &q_a,
+                                        const dealii::DoFHandler<dim> &potential_dofs,
+                                        const dealii::Vector<double> &phi, unsigned int axis) const
+  {
+    const dealii::QGauss<dim> quadrature(degree + 2);
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
+                                    dealii::update_values | dealii::update_quadrature_points |
+                                        dealii::update_JxW_values);
+    dealii::FEValues<dim> phi_values(mapping, potential_dofs.get_fe(), quadrature,
+                                     dealii::update_gradients);
+    std::vector<dealii::Tensor<1, dim>> gradients(quadrature.size());
+    dealii::Vector<double> rhs(dof_handler.n_dofs());
+    std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        phi_values.reinit(typename dealii::DoFHandler<dim>::active_cell_iterator(
+            &dof_handler.get_triangulation(), cell->level(), cell->index(), &potential_dofs));
+        phi_values.get_function_gradients(phi, gradients);
+        cell->get_dof_indices(indices);
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          {
+            const double u = q_a.value(fe_values.quadrature_point(q)) - gradients[q][axis];
+            for (const unsigned int i : fe_values.dof_indices())
+              rhs(indices[i]) += u * fe_values.shape_value(i, q) * fe_values.JxW(q);
+          }
+      }
+    dealii::Vector<double> solution(dof_handler.n_dofs());
+    mass_solver.vmult(solution, rhs);
+    return solution;
+  }
+
   template <>
   dealii::Vector<double> BedProjection<2>::project_curl(const SolenoidalProjection &stream,
                                                         const dealii::Vector<double> &psi,
@@ -349,10 +383,105 @@ namespace coupling
     return solution;
   }
 
+  template <int dim>
+  WeakLerayProjection<dim>::WeakLerayProjection(const dealii::Triangulation<dim> &mesh,
+                                                unsigned int degree)
+      : degree(degree)
+      , fe(degree)
+      , mapping(degree + 1)
+      , dof_handler(mesh)
+  {
+    dof_handler.distribute_dofs(fe);
+    // The Neumann problem's solution is unique up to a constant: fix phi at
+    // the first node.
+    constraints.clear();
+    constraints.add_line(0);
+    constraints.close();
+    dealii::DynamicSparsityPattern pattern(dof_handler.n_dofs());
+    dealii::DoFTools::make_sparsity_pattern(dof_handler, pattern, constraints, false);
+    sparsity_pattern.copy_from(pattern);
+    stiffness_matrix.reinit(sparsity_pattern);
+
+    const dealii::QGauss<dim> quadrature(degree + 2);
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
+                                    dealii::update_gradients | dealii::update_JxW_values);
+    const unsigned int n = fe.n_dofs_per_cell();
+    dealii::FullMatrix<double> cell_matrix(n, n);
+    std::vector<dealii::types::global_dof_index> indices(n);
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        cell_matrix = 0;
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          for (const unsigned int i : fe_values.dof_indices())
+            for (const unsigned int j : fe_values.dof_indices())
+              cell_matrix(i, j) +=
+                  fe_values.shape_grad(i, q) * fe_values.shape_grad(j, q) * fe_values.JxW(q);
+        cell->get_dof_indices(indices);
+        constraints.distribute_local_to_global(cell_matrix, indices, stiffness_matrix);
+      }
+    solver.initialize(stiffness_matrix);
+  }
+
+  template <int dim>
+  dealii::Vector<double>
+  WeakLerayProjection<dim>::tested_flux(const std::vector<const dealii::Function<dim> *> &q,
+                                        const dealii::Vector<double> *phi) const
+  {
+    if (q.size() != dim)
+      throw std::invalid_argument("WeakLerayProjection: the flux needs dim components");
+    const dealii::QGauss<dim> quadrature(degree + 2);
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
+                                    dealii::update_gradients | dealii::update_quadrature_points |
+                                        dealii::update_JxW_values);
+    std::vector<dealii::Tensor<1, dim>> gradients(quadrature.size());
+    std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
+    dealii::Vector<double> tested(dof_handler.n_dofs());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        if (phi)
+          fe_values.get_function_gradients(*phi, gradients);
+        cell->get_dof_indices(indices);
+        for (const unsigned int k : fe_values.quadrature_point_indices())
+          {
+            dealii::Tensor<1, dim> flux;
+            for (unsigned int a = 0; a < dim; ++a)
+              flux[a] = q[a]->value(fe_values.quadrature_point(k)) - (phi ? gradients[k][a] : 0.0);
+            for (const unsigned int i : fe_values.dof_indices())
+              tested(indices[i]) += flux * fe_values.shape_grad(i, k) * fe_values.JxW(k);
+          }
+      }
+    return tested;
+  }
+
+  template <int dim>
+  dealii::Vector<double>
+  WeakLerayProjection<dim>::potential(const std::vector<const dealii::Function<dim> *> &q) const
+  {
+    dealii::Vector<double> rhs = tested_flux(q, nullptr);
+    constraints.condense(rhs);
+    dealii::Vector<double> phi(dof_handler.n_dofs());
+    solver.vmult(phi, rhs);
+    constraints.distribute(phi);
+    return phi;
+  }
+
+  template <int dim>
+  double
+  WeakLerayProjection<dim>::weak_divergence(const std::vector<const dealii::Function<dim> *> &q,
+                                            const dealii::Vector<double> &phi) const
+  {
+    const double scale = tested_flux(q, nullptr).linfty_norm();
+    return scale > 0 ? tested_flux(q, &phi).linfty_norm() / scale : 0;
+  }
+
   template class GridFunction<2>;
   template class GridFunction<3>;
   template class BedProjection<2>;
   template class BedProjection<3>;
+  template class WeakLerayProjection<2>;
+  template class WeakLerayProjection<3>;
 
   SolenoidalProjection::SolenoidalProjection(const dealii::Triangulation<2> &mesh,
                                              unsigned int degree)

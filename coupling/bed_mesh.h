@@ -108,6 +108,14 @@ namespace coupling
                                         const dealii::Vector<double> &psi,
                                         unsigned int component) const;
 
+    /// The projection of q_a - d phi / dx_a, the component @p axis of a flux
+    /// corrected by the gradient of a potential on @p potential_dofs (a
+    /// WeakLerayProjection's) over the same mesh.
+    dealii::Vector<double> project_corrected(const dealii::Function<dim> &q_a,
+                                             const dealii::DoFHandler<dim> &potential_dofs,
+                                             const dealii::Vector<double> &phi,
+                                             unsigned int axis) const;
+
     /// || f - P f ||_L2 over the bed, by Gauss quadrature of degree + 3.
     double l2_error(const dealii::Function<dim> &field,
                     const dealii::Vector<double> &projected) const;
@@ -183,6 +191,46 @@ namespace coupling
     dealii::FE_Q<2> fe;
     dealii::MappingQ<2> mapping;
     dealii::DoFHandler<2> dof_handler;
+    dealii::AffineConstraints<double> constraints;
+    dealii::SparsityPattern sparsity_pattern;
+    dealii::SparseMatrix<double> stiffness_matrix;
+    dealii::SparseDirectUMFPACK solver;
+  };
+
+  /// The Helmholtz-Leray projection in its weak form, for 2-D and 3-D beds:
+  /// u = q - grad phi with phi in V_h the solution of the Neumann problem
+  ///   (grad phi, grad v) = (q, grad v)   for all v in V_h
+  /// (phi fixed at one node; the right-hand side is compatible since
+  /// constants give zero). Then (u, grad v) = 0 for every v in V_h: u has no
+  /// divergence and no flux through the boundary when tested with V_h, which
+  /// is what a Galerkin advection of concentrations in V_h, written in
+  /// conservation form -(u c, grad v), needs to keep c = 1 a solution, that
+  /// is sum c_k = 1. Pointwise, div u is not zero inside the cells.
+  template <int dim>
+  class WeakLerayProjection
+  {
+  public:
+    WeakLerayProjection(const dealii::Triangulation<dim> &mesh, unsigned int degree);
+
+    /// phi for the flux q with components @p q (dim of them).
+    dealii::Vector<double> potential(const std::vector<const dealii::Function<dim> *> &q) const;
+
+    /// max_i |(q - grad phi, grad v_i)| over max_i |(q, grad v_i)|: 1 for a
+    /// zero phi, zero to rounding for the potential of q.
+    double weak_divergence(const std::vector<const dealii::Function<dim> *> &q,
+                           const dealii::Vector<double> &phi) const;
+
+    const dealii::DoFHandler<dim> &dofs() const { return dof_handler; }
+
+  private:
+    /// (q - grad phi, grad v_i) for every i.
+    dealii::Vector<double> tested_flux(const std::vector<const dealii::Function<dim> *> &q,
+                                       const dealii::Vector<double> *phi) const;
+
+    unsigned int degree;
+    dealii::FE_Q<dim> fe;
+    dealii::MappingQ<dim> mapping;
+    dealii::DoFHandler<dim> dof_handler;
     dealii::AffineConstraints<double> constraints;
     dealii::SparsityPattern sparsity_pattern;
     dealii::SparseMatrix<double> stiffness_matrix;

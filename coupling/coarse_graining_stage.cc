@@ -287,6 +287,33 @@ namespace coupling
       for (int a = 0; a < 3; ++a)
         project(std::string("velocity_") + "xyz"[a],
                 [&](std::size_t node) { return mean.velocity[3 * node + a]; });
+
+      // The volume flux made divergence-free and tangential to the boundary
+      // in the weak sense of the elements (the stream function is 2-D only).
+      std::vector<GridFunction<3>> flux;
+      for (int a = 0; a < 3; ++a)
+        {
+          std::vector<double> values(n);
+          for (std::size_t node = 0; node < n; ++node)
+            values[node] = mean.volume_fraction[node] * mean.velocity[3 * node + a];
+          flux.emplace_back(mean.grid, std::move(values));
+        }
+      const std::vector<const dealii::Function<3> *> q{&flux[0], &flux[1], &flux[2]};
+      const WeakLerayProjection<3> leray(mesh,
+                                         static_cast<unsigned int>(parameters.element_degree));
+      const dealii::Vector<double> phi = leray.potential(q);
+      double change = 0, size = 0;
+      for (unsigned int a = 0; a < 3; ++a)
+        {
+          const std::string axis(1, "xyz"[a]);
+          projected["volume_flux_" + axis] = projection.project(flux[a]);
+          projected["solenoidal_volume_flux_" + axis] =
+              projection.project_corrected(flux[a], leray.dofs(), phi, a);
+          dealii::Vector<double> difference = projected["solenoidal_volume_flux_" + axis];
+          difference -= projected["volume_flux_" + axis];
+          change += difference.norm_sqr();
+          size += projected["volume_flux_" + axis].norm_sqr();
+        }
       projection.write_vtu(file, projected);
       double on_grid = 0;
       for (const double nu : mean.volume_fraction)
@@ -296,7 +323,11 @@ namespace coupling
           {"file", (fs::path("fields") / file.filename()).string()},
           {"cells", mesh.n_active_cells()},
           {"dofs_per_field", projection.dofs().n_dofs()},
-          {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid}};
+          {"solid_share_inside", projection.integral(projected.at("volume_fraction")) / on_grid},
+          {"flux_projection",
+           {{"method", "weak Leray: u = q - grad phi, (grad phi, grad v) = (q, grad v)"},
+            {"weak_divergence_after", leray.weak_divergence(q, phi)},
+            {"relative_change_of_the_nodal_values", std::sqrt(change / size)}}}};
     }
 
     double median(std::vector<double> values)

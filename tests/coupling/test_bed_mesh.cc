@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -353,5 +354,71 @@ namespace
     const coupling::GridFunction<3> linear(grid, values);
     EXPECT_NEAR(linear.value(Point<3>(0.31 * radius, -0.47 * radius, 0.12 * radius)),
                 1 + 2 * 0.31 + 3 * 0.47 + 0.5 * 0.12, 1e-12);
+  }
+  /// A 3-D flux: the 2-D field's solenoidal part in every slice (no y
+  /// component, so no flux through the end walls either) plus a gradient.
+  class Flux3d : public dealii::Function<3>
+  {
+  public:
+    Flux3d(const HelmholtzField &field, unsigned int axis, bool with_gradient)
+        : field(field)
+        , axis(axis)
+        , with_gradient(with_gradient)
+    {
+    }
+    double value(const Point<3> &p, unsigned int = 0) const override
+    {
+      const Point<2> section(p[0], p[2]);
+      const dealii::Tensor<1, 2> u = field.solenoidal(section);
+      const double solenoidal = axis == 0 ? u[0] : axis == 2 ? u[1] : 0.0;
+      if (!with_gradient)
+        return solenoidal;
+      // g = U (x^2 + y^2 + x z) / R: div grad g = 4 U / R, flux through every boundary.
+      const double gradient = axis == 0 ? 2 * p[0] + p[2] : axis == 1 ? 2 * p[1] : p[0];
+      return solenoidal + field.speed / radius * gradient;
+    }
+
+  private:
+    const HelmholtzField &field;
+    unsigned int axis;
+    bool with_gradient;
+  };
+
+  // The weak Leray projection, in 3-D: u = q - grad phi is divergence-free
+  // and without boundary flux when tested with the elements (to rounding,
+  // where q had a residual of order one), and converges to q's solenoidal
+  // part as the mesh is refined.
+  TEST(BedMesh, WeakLerayProjectionInThreeDimensions)
+  {
+    HelmholtzField field;
+    field.bed = tilted_bed(30, -0.3 * radius);
+    const Flux3d q_x(field, 0, true), q_y(field, 1, true), q_z(field, 2, true);
+    const Flux3d s_x(field, 0, false), s_y(field, 1, false), s_z(field, 2, false);
+    const std::vector<const dealii::Function<3> *> q{&q_x, &q_y, &q_z};
+    const std::array<const dealii::Function<3> *, 3> target{{&s_x, &s_y, &s_z}};
+    std::vector<double> distances;
+    for (const unsigned int refinements : {2u, 3u})
+      {
+        dealii::Triangulation<3> mesh;
+        coupling::make_bed_mesh(field.bed, refinements, 0.4 * radius, mesh);
+        const coupling::WeakLerayProjection<3> leray(mesh, 1);
+        const auto phi = leray.potential(q);
+        EXPECT_LT(leray.weak_divergence(q, phi), 1e-10);
+        EXPECT_EQ(leray.weak_divergence(q, dealii::Vector<double>(phi.size())), 1.0);
+        const coupling::BedProjection<3> projection(mesh, 1);
+        double error = 0, norm = 0;
+        for (unsigned int a = 0; a < 3; ++a)
+          {
+            const auto u_a = projection.project_corrected(*q[a], leray.dofs(), phi, a);
+            error += std::pow(projection.l2_error(*target[a], u_a), 2);
+            norm +=
+                std::pow(projection.l2_error(*target[a], dealii::Vector<double>(u_a.size())), 2);
+          }
+        distances.push_back(std::sqrt(error / norm));
+      }
+    std::cout << "3-D weak Leray: distance to the solenoidal part " << distances[0] << ", "
+              << distances[1] << "\n";
+    EXPECT_LT(distances[1], 0.1);
+    EXPECT_GT(distances[0] / distances[1], 1.6);
   }
 } // namespace
