@@ -358,23 +358,73 @@ namespace
     EXPECT_GT(checked, 20u);
   }
 
-  // The width plateau: in the bulk of the settled column (the middle 4 d by
-  // 4 d of its cross-section, mid-height) with the velocity of a homogeneous
-  // shear superposed, the volume fraction changes by less than 2 % and the
-  // stress by less than 5 % when w goes from 1 to 2 mean diameters. (The
-  // engine has no sheared periodic box: the contact forces are those of the
-  // settled bed; the stress varies linearly with depth there, which a
-  // symmetric kernel averages without bias.)
+  /// A homogeneous jammed packing without gravity: 13^3 frictionless
+  /// spheres (diameters 0.9 d to 1.1 d) on a jittered lattice 0.917 d apart,
+  /// so that they overlap, relaxed with strong damping inside a closed box of
+  /// frictionless walls until they are at rest, pressed together at a solid
+  /// fraction near 0.67: the same stress everywhere away from the walls.
+  const coupling::ParticleSnapshot &jammed_packing()
+  {
+    static const coupling::ParticleSnapshot packing = [] {
+      std::mt19937_64 random(8);
+      std::uniform_real_distribution<double> unit(-1, 1);
+      dem::ParticleSet particles;
+      const double spacing = d / 1.09;
+      const double side = 13 * spacing;
+      for (int i = 0; i < 13; ++i)
+        for (int j = 0; j < 13; ++j)
+          for (int k = 0; k < 13; ++k)
+            particles.add(spacing * Vector3d(i + 0.5, j + 0.5, k + 0.5) +
+                              0.03 * d * Vector3d(unit(random), unit(random), unit(random)),
+                          0.5 * d * (1 + 0.1 * unit(random)), density);
+      dem::Walls walls;
+      for (int a = 0; a < 3; ++a)
+        {
+          walls.planes.push_back({Vector3d::Zero(), Vector3d::Unit(a)});
+          walls.planes.push_back({side * Vector3d::Ones(), -Vector3d::Unit(a)});
+        }
+      dem::SimulationSettings settings;
+      settings.gravity = Vector3d::Zero();
+      settings.contact.normal_stiffness = 10;
+      settings.contact.tangential_stiffness = 8;
+      settings.contact.normal_damping = 2.5e-3;
+      settings.contact.tangential_damping = 2.5e-3;
+      settings.contact.friction_coefficient = 0;
+      settings.time_step = 2.5e-5;
+      settings.skin = 0.3 * d;
+      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+      for (int step = 0; step < 4000; ++step)
+        simulation.step();
+      simulation.record_contact_forces(true);
+      simulation.step();
+      return coupling::snapshot_of(simulation, 1);
+    }();
+    return packing;
+  }
+
+  // The width plateau: in the bulk of a homogeneous jammed packing (the
+  // middle 3 d by 3 d of its cross-section, more than a kernel's reach from
+  // the walls at either width) with the velocity of a homogeneous shear
+  // superposed, the volume fraction changes by less than 2 % and the stress
+  // by less than 5 % when w goes from 1 to 2 mean diameters. (The engine has
+  // no sheared periodic box: the contact forces are those of the packing at
+  // rest.)
   TEST(CoarseGraining, BulkFieldsHaveAPlateauInTheWidth)
   {
-    coupling::ParticleSnapshot sheared = settled_column().snapshot;
-    const double height = settled_column().height;
+    coupling::ParticleSnapshot sheared = jammed_packing();
+    // At rest against the shear superposed below (up to 24 mm/s across the box).
+    double squared_speeds = 0;
+    for (const Vector3d &v : sheared.velocity)
+      squared_speeds += v.squaredNorm();
+    ASSERT_LT(std::sqrt(squared_speeds / sheared.velocity.size()), 2e-3)
+        << "the packing has not come to rest";
     for (std::size_t i = 0; i < sheared.position.size(); ++i)
       sheared.velocity[i] += Vector3d(2.0 * sheared.position[i].z(), 0, 0);
-    const Vector3d side(10 * d, 10 * d, height);
+    const double side = 13 * d / 1.09;
+    const Vector3d box(side, side, side);
     auto bulk = [&](double w) {
-      const auto settings = settings_for(KernelType::lucy, w, side);
-      const Grid grid = grid_over(Coordinates::cross_section, Vector3d::Zero(), side, d / 4, 0);
+      const auto settings = settings_for(KernelType::lucy, w, box);
+      const Grid grid = grid_over(Coordinates::cross_section, Vector3d::Zero(), box, d / 4, 0);
       const auto fields = coupling::coarse_grain(sheared, grid, settings);
       std::array<double, 4> mean{}; // nu, sigma_xx, sigma_zz, p
       int count = 0;
@@ -382,7 +432,7 @@ namespace
         for (std::size_t k = 0; k < grid.n[1]; ++k)
           {
             const double x = i * grid.spacing, z = k * grid.spacing;
-            if (std::abs(x - 5 * d) > 2 * d || std::abs(z - 0.5 * height) > 2 * d)
+            if (std::abs(x - 0.5 * side) > 1.5 * d || std::abs(z - 0.5 * side) > 1.5 * d)
               continue;
             const std::size_t node = i * grid.n[1] + k;
             const double *kinetic = &fields.kinetic_stress[9 * node];
@@ -401,11 +451,13 @@ namespace
     std::cout << "nu " << narrow[0] << " -> " << wide[0] << ", sigma_xx " << narrow[1] << " -> "
               << wide[1] << ", sigma_zz " << narrow[2] << " -> " << wide[2] << ", p " << narrow[3]
               << " -> " << wide[3] << " Pa\n";
-    EXPECT_GT(narrow[0], 0.5);
+    EXPECT_GT(narrow[0], 0.6);
+    EXPECT_GT(narrow[3], 0.0);
     EXPECT_NEAR(wide[0] / narrow[0], 1.0, 0.02);
     for (int a = 1; a < 4; ++a)
       EXPECT_NEAR(wide[a] / narrow[a], 1.0, 0.05) << "stress " << a;
   }
+
   // What the stage writes, the fitting stage reads back: every field of
   // every node, in the grid's own order, bit for bit.
   TEST(CoarseGraining, FieldsRoundTripThroughTheirHdf5File)
