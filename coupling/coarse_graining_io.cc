@@ -66,12 +66,17 @@ namespace coupling
     /// The fields as written, with their components per node and units.
     std::vector<StoredField> stored_fields(int n_classes)
     {
-      std::vector<StoredField> fields{
-          {"volume_fraction", 1, "1"},     {"density", 1, "kg/m^3"},
-          {"velocity", 3, "m/s"},          {"kinetic_stress", 9, "Pa"},
-          {"contact_stress", 9, "Pa"},     {"stress", 9, "Pa"},
-          {"velocity_gradient", 9, "1/s"}, {"shear_rate", 1, "1/s"},
-          {"pressure", 1, "Pa"},           {"granular_temperature", 1, "m^2/s^2"}};
+      std::vector<StoredField> fields{{"volume_fraction", 1, "1"},
+                                      {"density", 1, "kg/m^3"},
+                                      {"velocity", 3, "m/s"},
+                                      {"kinetic_stress", 9, "Pa"},
+                                      {"contact_stress", 9, "Pa"},
+                                      {"stress", 9, "Pa"},
+                                      {"velocity_gradient", 9, "1/s"},
+                                      {"strain_rate", 9, "1/s"},
+                                      {"shear_rate", 1, "1/s"},
+                                      {"pressure", 1, "Pa"},
+                                      {"granular_temperature", 1, "m^2/s^2"}};
       for (int k = 0; k < n_classes; ++k)
         {
           fields.push_back({"volume_fraction_class_" + std::to_string(k), 1, "1"});
@@ -103,6 +108,11 @@ namespace coupling
           out[ab] = fields.kinetic_stress[9 * node + ab] + fields.contact_stress[9 * node + ab];
       else if (name == "velocity_gradient")
         copy(fields.velocity_gradient, 9);
+      else if (name == "strain_rate") // E = (L + L^T) / 2
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b)
+            out[3 * a + b] = 0.5 * (fields.velocity_gradient[9 * node + 3 * a + b] +
+                                    fields.velocity_gradient[9 * node + 3 * b + a]);
       else if (name == "shear_rate")
         copy(fields.shear_rate, 1);
       else if (name == "pressure")
