@@ -1,5 +1,6 @@
 # The continuum solver on deal.II (with PETSc).
 add_library(continuum
+  flowing_layer.cc
   library_versions.cc
 )
 deal_ii_setup_target(continuum)

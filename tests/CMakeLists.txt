@@ -37,6 +37,9 @@ drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOU
 drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOURCES
   coupling/test_coarse_graining.cc coupling/test_bed_mesh.cc)
 
+drum_add_test(test_continuum LABEL physics LIBRARIES continuum DEAL_II SOURCES
+  continuum/test_flowing_layer.cc)
+
 drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_cli.cc)
 target_compile_definitions(test_run_case_cli PRIVATE
