@@ -30,6 +30,37 @@ namespace coupling
     return radius * radius * std::acos(-d / radius) + d * std::sqrt(radius * radius - d * d);
   }
 
+  namespace
+  {
+    /// A_ij = (grad phi_i, grad phi_j) over the bed, with @p constraints
+    /// eliminated, into @p matrix (its sparsity pattern already set).
+    template <int dim>
+    void assemble_laplace_matrix(const dealii::Mapping<dim> &mapping,
+                                 const dealii::DoFHandler<dim> &dofs, unsigned int points,
+                                 const dealii::AffineConstraints<double> &constraints,
+                                 dealii::SparseMatrix<double> &matrix)
+    {
+      const dealii::FiniteElement<dim> &fe = dofs.get_fe();
+      dealii::FEValues<dim> fe_values(mapping, fe, dealii::QGauss<dim>(points),
+                                      dealii::update_gradients | dealii::update_JxW_values);
+      const unsigned int n = fe.n_dofs_per_cell();
+      dealii::FullMatrix<double> cell_matrix(n, n);
+      std::vector<dealii::types::global_dof_index> indices(n);
+      for (const auto &cell : dofs.active_cell_iterators())
+        {
+          fe_values.reinit(cell);
+          cell_matrix = 0;
+          for (const unsigned int q : fe_values.quadrature_point_indices())
+            for (const unsigned int i : fe_values.dof_indices())
+              for (const unsigned int j : fe_values.dof_indices())
+                cell_matrix(i, j) +=
+                    fe_values.shape_grad(i, q) * fe_values.shape_grad(j, q) * fe_values.JxW(q);
+          cell->get_dof_indices(indices);
+          constraints.distribute_local_to_global(cell_matrix, indices, matrix);
+        }
+    }
+  } // namespace
+
   BedRegion find_bed_region(const CoarseGrainedFields &cross_section, double drum_radius,
                             double surface_share)
   {
@@ -316,31 +347,34 @@ namespace coupling
     data_out.build_patches(mapping, degree, dealii::DataOut<dim>::curved_inner_cells);
     dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
   }
+  // b_i = (value(x, grad v(x)), phi_i), with v on another DoFHandler of the
+  // same mesh, visited cell by cell alongside this one's.
   template <int dim>
+  template <typename Value>
   dealii::Vector<double>
-  BedProjection<dim>::project_corrected(const dealii::Function<dim> &q_a,
-                                        const dealii::DoFHandler<dim> &potential_dofs,
-                                        const dealii::Vector<double> &phi, unsigned int axis) const
+  BedProjection<dim>::project_with_gradient(const dealii::DoFHandler<dim> &other_dofs,
+                                            const dealii::Vector<double> &other,
+                                            Value &&value) const
   {
     const dealii::QGauss<dim> quadrature(degree + 2);
     dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
                                     dealii::update_values | dealii::update_quadrature_points |
                                         dealii::update_JxW_values);
-    dealii::FEValues<dim> phi_values(mapping, potential_dofs.get_fe(), quadrature,
-                                     dealii::update_gradients);
+    dealii::FEValues<dim> other_values(mapping, other_dofs.get_fe(), quadrature,
+                                       dealii::update_gradients);
     std::vector<dealii::Tensor<1, dim>> gradients(quadrature.size());
     dealii::Vector<double> rhs(dof_handler.n_dofs());
     std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
     for (const auto &cell : dof_handler.active_cell_iterators())
       {
         fe_values.reinit(cell);
-        phi_values.reinit(typename dealii::DoFHandler<dim>::active_cell_iterator(
-            &dof_handler.get_triangulation(), cell->level(), cell->index(), &potential_dofs));
-        phi_values.get_function_gradients(phi, gradients);
+        other_values.reinit(typename dealii::DoFHandler<dim>::active_cell_iterator(
+            &dof_handler.get_triangulation(), cell->level(), cell->index(), &other_dofs));
+        other_values.get_function_gradients(other, gradients);
         cell->get_dof_indices(indices);
         for (const unsigned int q : fe_values.quadrature_point_indices())
           {
-            const double u = q_a.value(fe_values.quadrature_point(q)) - gradients[q][axis];
+            const double u = value(fe_values.quadrature_point(q), gradients[q]);
             for (const unsigned int i : fe_values.dof_indices())
               rhs(indices[i]) += u * fe_values.shape_value(i, q) * fe_values.JxW(q);
           }
@@ -350,37 +384,28 @@ namespace coupling
     return solution;
   }
 
+  template <int dim>
+  dealii::Vector<double>
+  BedProjection<dim>::project_corrected(const dealii::Function<dim> &q_a,
+                                        const dealii::DoFHandler<dim> &potential_dofs,
+                                        const dealii::Vector<double> &phi, unsigned int axis) const
+  {
+    return project_with_gradient(
+        potential_dofs, phi,
+        [&](const dealii::Point<dim> &x, const dealii::Tensor<1, dim> &grad_phi) {
+          return q_a.value(x) - grad_phi[axis];
+        });
+  }
+
   template <>
   dealii::Vector<double> BedProjection<2>::project_curl(const SolenoidalProjection &stream,
                                                         const dealii::Vector<double> &psi,
                                                         unsigned int component) const
   {
-    const dealii::QGauss<2> quadrature(degree + 2);
-    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
-                                  dealii::update_values | dealii::update_JxW_values);
-    dealii::FEValues<2> psi_values(stream.mapping_of_the_bed(), stream.dofs().get_fe(), quadrature,
-                                   dealii::update_gradients);
-    std::vector<dealii::Tensor<1, 2>> gradients(quadrature.size());
-    dealii::Vector<double> rhs(dof_handler.n_dofs());
-    std::vector<dealii::types::global_dof_index> indices(fe.n_dofs_per_cell());
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        fe_values.reinit(cell);
-        // The same cell of the stream function's DoFHandler.
-        psi_values.reinit(dealii::DoFHandler<2>::active_cell_iterator(
-            &dof_handler.get_triangulation(), cell->level(), cell->index(), &stream.dofs()));
-        psi_values.get_function_gradients(psi, gradients);
-        cell->get_dof_indices(indices);
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          {
-            const double u = component == 0 ? gradients[q][1] : -gradients[q][0];
-            for (const unsigned int i : fe_values.dof_indices())
-              rhs(indices[i]) += u * fe_values.shape_value(i, q) * fe_values.JxW(q);
-          }
-      }
-    dealii::Vector<double> solution(dof_handler.n_dofs());
-    mass_solver.vmult(solution, rhs);
-    return solution;
+    return project_with_gradient(
+        stream.dofs(), psi, [&](const dealii::Point<2> &, const dealii::Tensor<1, 2> &grad_psi) {
+          return component == 0 ? grad_psi[1] : -grad_psi[0];
+        });
   }
 
   template <int dim>
@@ -402,24 +427,7 @@ namespace coupling
     sparsity_pattern.copy_from(pattern);
     stiffness_matrix.reinit(sparsity_pattern);
 
-    const dealii::QGauss<dim> quadrature(degree + 2);
-    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
-                                    dealii::update_gradients | dealii::update_JxW_values);
-    const unsigned int n = fe.n_dofs_per_cell();
-    dealii::FullMatrix<double> cell_matrix(n, n);
-    std::vector<dealii::types::global_dof_index> indices(n);
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        fe_values.reinit(cell);
-        cell_matrix = 0;
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          for (const unsigned int i : fe_values.dof_indices())
-            for (const unsigned int j : fe_values.dof_indices())
-              cell_matrix(i, j) +=
-                  fe_values.shape_grad(i, q) * fe_values.shape_grad(j, q) * fe_values.JxW(q);
-        cell->get_dof_indices(indices);
-        constraints.distribute_local_to_global(cell_matrix, indices, stiffness_matrix);
-      }
+    assemble_laplace_matrix(mapping, dof_handler, degree + 2, constraints, stiffness_matrix);
     solver.initialize(stiffness_matrix);
   }
 
@@ -515,24 +523,7 @@ namespace coupling
   // boundary rows eliminated, factorised once.
   void SolenoidalProjection::assemble_system()
   {
-    const dealii::QGauss<2> quadrature(degree + 2);
-    dealii::FEValues<2> fe_values(mapping, fe, quadrature,
-                                  dealii::update_gradients | dealii::update_JxW_values);
-    const unsigned int n = fe.n_dofs_per_cell();
-    dealii::FullMatrix<double> cell_matrix(n, n);
-    std::vector<dealii::types::global_dof_index> indices(n);
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        fe_values.reinit(cell);
-        cell_matrix = 0;
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          for (const unsigned int i : fe_values.dof_indices())
-            for (const unsigned int j : fe_values.dof_indices())
-              cell_matrix(i, j) +=
-                  fe_values.shape_grad(i, q) * fe_values.shape_grad(j, q) * fe_values.JxW(q);
-        cell->get_dof_indices(indices);
-        constraints.distribute_local_to_global(cell_matrix, indices, stiffness_matrix);
-      }
+    assemble_laplace_matrix(mapping, dof_handler, degree + 2, constraints, stiffness_matrix);
     solver.initialize(stiffness_matrix);
   }
 

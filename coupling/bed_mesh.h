@@ -136,6 +136,13 @@ namespace coupling
     void setup_system();
     void assemble_system();
 
+    /// The projection of value(x, grad v(x)) for v on @p other_dofs, a
+    /// DoFHandler of the same mesh.
+    template <typename Value>
+    dealii::Vector<double> project_with_gradient(const dealii::DoFHandler<dim> &other_dofs,
+                                                 const dealii::Vector<double> &other,
+                                                 Value &&value) const;
+
     unsigned int degree;
     dealii::FE_Q<dim> fe;
     dealii::MappingQ<dim> mapping;

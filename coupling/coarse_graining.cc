@@ -225,24 +225,17 @@ namespace coupling
       }
     };
 
-    /// The measure that turns the sums into densities: the slab's length for
-    /// the cross-section, the slice's bulk volume per unit length for the
-    /// 1-D profiles, 1 in 3-D.
-    std::vector<double> measures(const Grid &grid, const CoarseGrainingSettings &settings,
-                                 const std::vector<double> &sums, const Layout &layout)
+    /// 1 over the measure that turns a node's sums into densities: the
+    /// slab's length for the cross-section, the slice's bulk volume per unit
+    /// length (its solid volume per length @p solid over the reference
+    /// fraction) for the 1-D profiles, 1 in 3-D; 0 where a profile is empty.
+    double per_measure(const Grid &grid, const CoarseGrainingSettings &settings, double solid)
     {
-      std::vector<double> measure(grid.n_nodes(), 1.0);
-      for (std::size_t node = 0; node < measure.size(); ++node)
-        if (grid.coordinates == Coordinates::cross_section)
-          measure[node] = 2 * settings.slab_half_length;
-        else if (grid.dimension() == 1)
-          {
-            double solid = 0;
-            for (int k = 0; k < layout.n_classes; ++k)
-              solid += sums[node * layout.stride() + layout.classes() + k];
-            measure[node] = solid > 0 ? solid / settings.reference_solid_fraction : 0;
-          }
-      return measure;
+      if (grid.coordinates == Coordinates::cross_section)
+        return 1 / (2 * settings.slab_half_length);
+      if (grid.dimension() == 1)
+        return solid > 0 ? settings.reference_solid_fraction / solid : 0;
+      return 1;
     }
 
     /// du_a/dx_b in grid coordinates from the kernel-weighted least-squares
@@ -362,12 +355,14 @@ namespace coupling
       fields.kinetic_stress.assign(9 * n, 0);
       fields.contact_stress.assign(9 * n, 0);
       fields.velocity_gradient.assign(9 * n, 0);
-      const std::vector<double> measure = measures(grid, settings, sums, layout);
       const bool profile = dim == 1;
       for (std::size_t node = 0; node < n; ++node)
         {
           const double *sum = &sums[node * stride];
-          const double per = measure[node] > 0 ? 1 / measure[node] : 0;
+          double solid = 0;
+          for (int k = 0; k < snapshot.n_classes; ++k)
+            solid += sum[layout.classes() + k];
+          const double per = per_measure(grid, settings, solid);
           for (int k = 0; k < snapshot.n_classes; ++k)
             {
               const double nu_k = sum[layout.classes() + k] * (profile ? 1 : per);
@@ -462,16 +457,11 @@ namespace coupling
             }
         }
 
-      // The 1-D profiles' measure is the slice's solid volume, as the
-      // particle fields' (their volume fractions hold it per unit length).
+      // The same measure as the particle fields' (the 1-D profiles' volume
+      // fractions hold the solid volume per unit length).
       for (std::size_t node = 0; node < n; ++node)
         {
-          double measure = 1;
-          if (grid.coordinates == Coordinates::cross_section)
-            measure = 2 * settings.slab_half_length;
-          else if (dim == 1)
-            measure = fields.volume_fraction[node] / settings.reference_solid_fraction;
-          const double per = measure > 0 ? 1 / measure : 0;
+          const double per = per_measure(grid, settings, fields.volume_fraction[node]);
           for (int ab = 0; ab < 9; ++ab)
             fields.contact_stress[9 * node + ab] = sums[9 * node + ab] * per;
         }

@@ -263,6 +263,30 @@ namespace
     double weight_times_diameter = 0;       ///< m g d of a mean particle [J]
   };
 
+  /// Relaxes @p particles among @p walls, frictionless (so the walls carry
+  /// no shear), with damping of restitution about 0.05 and a twentieth of the
+  /// contact time of two d-spheres (k_n = 10 N/m) per step, for @p steps
+  /// steps, and returns the state of one more step with its contacts.
+  coupling::ParticleSnapshot relaxed(dem::ParticleSet particles, dem::Walls walls,
+                                     const Vector3d &gravity, int steps)
+  {
+    dem::SimulationSettings settings;
+    settings.gravity = gravity;
+    settings.contact.normal_stiffness = 10;
+    settings.contact.tangential_stiffness = 8;
+    settings.contact.normal_damping = 2.5e-3;
+    settings.contact.tangential_damping = 2.5e-3;
+    settings.contact.friction_coefficient = 0;
+    settings.time_step = 2.5e-5;
+    settings.skin = 0.3 * d;
+    dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+    for (int step = 0; step < steps; ++step)
+      simulation.step();
+    simulation.record_contact_forces(true);
+    simulation.step();
+    return coupling::snapshot_of(simulation, 1);
+  }
+
   const SettledColumn &settled_column()
   {
     static const SettledColumn column = [] {
@@ -287,20 +311,8 @@ namespace
           walls.planes.push_back({result.width * Vector3d::Ones(), -Vector3d::Unit(a)});
         }
       walls.planes.push_back({Vector3d::Zero(), Vector3d::UnitZ()});
-      dem::SimulationSettings settings;
-      settings.contact.normal_stiffness = 10;
-      settings.contact.tangential_stiffness = 8;
-      settings.contact.normal_damping = 2.5e-3; // restitution about 0.05
-      settings.contact.tangential_damping = 2.5e-3;
-      settings.contact.friction_coefficient = 0;
-      settings.time_step = 2.5e-5; // a twentieth of the contact time of two d-spheres
-      settings.skin = 0.3 * d;
-      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
-      for (int step = 0; step < 14000; ++step)
-        simulation.step();
-      simulation.record_contact_forces(true);
-      simulation.step();
-      result.snapshot = coupling::snapshot_of(simulation, 1);
+      result.snapshot =
+          relaxed(std::move(particles), std::move(walls), Vector3d(0, 0, -9.81), 14000);
       for (std::size_t i = 0; i < result.snapshot.position.size(); ++i)
         {
           result.height =
@@ -383,21 +395,7 @@ namespace
           walls.planes.push_back({Vector3d::Zero(), Vector3d::Unit(a)});
           walls.planes.push_back({side * Vector3d::Ones(), -Vector3d::Unit(a)});
         }
-      dem::SimulationSettings settings;
-      settings.gravity = Vector3d::Zero();
-      settings.contact.normal_stiffness = 10;
-      settings.contact.tangential_stiffness = 8;
-      settings.contact.normal_damping = 2.5e-3;
-      settings.contact.tangential_damping = 2.5e-3;
-      settings.contact.friction_coefficient = 0;
-      settings.time_step = 2.5e-5;
-      settings.skin = 0.3 * d;
-      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
-      for (int step = 0; step < 4000; ++step)
-        simulation.step();
-      simulation.record_contact_forces(true);
-      simulation.step();
-      return coupling::snapshot_of(simulation, 1);
+      return relaxed(std::move(particles), std::move(walls), Vector3d::Zero(), 4000);
     }();
     return packing;
   }
