@@ -1,5 +1,6 @@
 #pragma once
 
+#include <deal.II/base/function.h>
 #include <deal.II/base/point.h>
 #include <deal.II/base/tensor.h>
 
@@ -49,5 +50,36 @@ namespace continuum
 
     double radius, offset, omega, delta_0, half_length;
     dealii::Tensor<1, 2> normal, tangent;
+  };
+
+  /// A FlowingLayer's stream function or shear rate as a deal.II Function of
+  /// the 2-D cross-section (x, z) or of the 3-D bed (x, y, z), where it does
+  /// not depend on y: the kinematics of a SegregationProblem.
+  template <int dim>
+  class FlowingLayerField : public dealii::Function<dim>
+  {
+  public:
+    enum Quantity
+    {
+      stream_function,
+      shear_rate
+    };
+
+    FlowingLayerField(const FlowingLayer &layer, Quantity quantity)
+        : layer(layer)
+        , quantity(quantity)
+    {
+    }
+
+    double value(const dealii::Point<dim> &p, unsigned int = 0) const override
+    {
+      const dealii::Point<2> section(p[0], p[dim - 1]);
+      return quantity == stream_function ? layer.stream_function(section)
+                                         : layer.shear_rate(section);
+    }
+
+  private:
+    const FlowingLayer &layer;
+    Quantity quantity;
   };
 } // namespace continuum

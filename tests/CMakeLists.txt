@@ -6,13 +6,20 @@ include(GoogleTest)
 set(DRUM_TEST_ENVIRONMENT
   "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
-# drum_add_test(NAME LABEL unit|physics|case SOURCES ... LIBRARIES ... [DEAL_II])
+# drum_add_test(NAME LABEL unit|physics|case SOURCES ... LIBRARIES ... [DEAL_II] [MPI_MAIN])
 # One GoogleTest executable; each of its tests becomes a CTest test with LABEL.
+# MPI_MAIN: a main that initialises MPI and PETSc (support/mpi_main.cc).
 function(drum_add_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "DEAL_II" "LABEL" "SOURCES;LIBRARIES")
-  add_executable(${name} ${ARG_SOURCES})
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "DEAL_II;MPI_MAIN" "LABEL" "SOURCES;LIBRARIES")
+  if(ARG_MPI_MAIN)
+    add_executable(${name} ${ARG_SOURCES} support/mpi_main.cc)
+    set(main GTest::gtest)
+  else()
+    add_executable(${name} ${ARG_SOURCES})
+    set(main GTest::gtest_main)
+  endif()
   # Plain signature throughout: deal_ii_setup_target links with it.
-  target_link_libraries(${name} GTest::gtest_main ${ARG_LIBRARIES})
+  target_link_libraries(${name} ${main} ${ARG_LIBRARIES})
   if(ARG_DEAL_II)
     deal_ii_setup_target(${name})
   endif()
@@ -37,8 +44,17 @@ drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOU
 drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOURCES
   coupling/test_coarse_graining.cc coupling/test_bed_mesh.cc)
 
-drum_add_test(test_continuum LABEL physics LIBRARIES continuum DEAL_II SOURCES
-  continuum/test_flowing_layer.cc)
+drum_add_test(test_continuum LABEL physics LIBRARIES continuum coupling DEAL_II MPI_MAIN SOURCES
+  continuum/test_flowing_layer.cc continuum/test_segregation_problem.cc)
+
+# Two MPI ranks give the answer of one to the solvers' tolerances.
+add_executable(test_continuum_mpi continuum/test_segregation_mpi.cc support/mpi_main.cc)
+target_link_libraries(test_continuum_mpi GTest::gtest continuum coupling)
+deal_ii_setup_target(test_continuum_mpi)
+add_test(NAME SegregationProblem.TwoRanksGiveTheAnswerOfOne
+  COMMAND mpirun -np 2 --oversubscribe $<TARGET_FILE:test_continuum_mpi>)
+set_tests_properties(SegregationProblem.TwoRanksGiveTheAnswerOfOne PROPERTIES
+  LABELS physics ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 300)
 
 drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_cli.cc)

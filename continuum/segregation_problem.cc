@@ -1,0 +1,796 @@
+#include <continuum/segregation_problem.h>
+
+#include <deal.II/base/function_lib.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/petsc_precondition.h>
+#include <deal.II/lac/petsc_solver.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/sparsity_tools.h>
+#include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/data_postprocessor.h>
+#include <deal.II/numerics/vector_tools.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace continuum
+{
+  using namespace dealii;
+
+  namespace
+  {
+    void require(bool condition, const std::string &key, double value, const std::string &allowed)
+    {
+      if (!condition)
+        {
+          std::ostringstream message;
+          message << key << " = " << value << " is outside the allowed range " << allowed;
+          throw std::invalid_argument(message.str());
+        }
+    }
+
+    /// The SUPG parameter of Brooks and Hughes for elements of size @p h
+    /// (the cell's width over the degree): tau = h / (2|u|) (coth Pe - 1/Pe),
+    /// Pe = |u| h / (2 D), which makes linear elements nodally exact in 1-D
+    /// steady advection-diffusion.
+    double supg_parameter(double speed, double diffusivity, double h)
+    {
+      if (speed == 0)
+        return 0;
+      if (!(diffusivity > 0))
+        return h / (2 * speed);
+      const double peclet = speed * h / (2 * diffusivity);
+      const double upwinding = peclet < 1e-3 ? peclet / 3 : 1 / std::tanh(peclet) - 1 / peclet;
+      return h / (2 * speed) * upwinding;
+    }
+
+    /// u = e_y x grad psi: (d psi/dy, -d psi/dx) in deal.II's 2-D x-y (the
+    /// lab's x-z), (d psi/dz, 0, -d psi/dx) in 3-D.
+    template <int dim>
+    Tensor<1, dim> velocity_of_stream_function(const Tensor<1, dim> &gradient)
+    {
+      Tensor<1, dim> u;
+      u[0] = gradient[dim - 1];
+      u[dim - 1] = -gradient[0];
+      return u;
+    }
+
+    /// The antisymmetric s_kj of F_k = gammadot c_k sum_j s_kj c_j e.
+    std::vector<std::vector<double>> make_segregation_matrix(const SegregationParameters &p)
+    {
+      const unsigned int n = p.n_classes();
+      std::vector<std::vector<double>> s(n, std::vector<double>(n, 0.0));
+      if (p.closure == SegregationClosure::bidisperse)
+        {
+          s[1][0] = p.segregation_length;
+          s[0][1] = -p.segregation_length;
+          return s;
+        }
+      for (unsigned int k = 0; k < n; ++k)
+        for (unsigned int j = 0; j < n; ++j)
+          s[k][j] = p.segregation_length * std::log(p.diameters[k] / p.diameters[j]);
+      return s;
+    }
+
+    /// The values f(x, k) of a function given class by class, as a
+    /// function of one component per class.
+    template <int dim>
+    class PerClass : public Function<dim>
+    {
+    public:
+      PerClass(const Function<dim> &f, unsigned int n_classes, int only = -1)
+          : Function<dim>(n_classes)
+          , f(f)
+          , only(only)
+      {
+      }
+      double value(const Point<dim> &p, unsigned int k) const override
+      {
+        return only < 0 || int(k) == only ? f.value(p, k) : 0.0;
+      }
+
+    private:
+      const Function<dim> &f;
+      int only;
+    };
+
+    /// dbar = sum_k d_k c_k, for the output.
+    template <int dim>
+    class MeanDiameter : public DataPostprocessorScalar<dim>
+    {
+    public:
+      explicit MeanDiameter(std::vector<double> diameters)
+          : DataPostprocessorScalar<dim>("mean_diameter", update_values)
+          , diameters(std::move(diameters))
+      {
+      }
+      void evaluate_vector_field(const DataPostprocessorInputs::Vector<dim> &inputs,
+                                 std::vector<Vector<double>> &computed) const override
+      {
+        for (unsigned int q = 0; q < computed.size(); ++q)
+          {
+            computed[q](0) = 0;
+            for (unsigned int k = 0; k < diameters.size(); ++k)
+              computed[q](0) += diameters[k] * inputs.solution_values[q](k);
+          }
+      }
+
+    private:
+      std::vector<double> diameters;
+    };
+  } // namespace
+
+  void SegregationParameters::validate() const
+  {
+    require(!diameters.empty(), "Continuum/Number of size classes", 0, "[1, inf)");
+    for (const double d : diameters)
+      require(d > 0, "Continuum/Diameters", d, "(0, inf) m");
+    if (closure == SegregationClosure::bidisperse)
+      {
+        require(diameters.size() == 2, "Continuum/Number of size classes", diameters.size(),
+                "[2, 2] for the bidisperse closure");
+        require(diameters[1] > diameters[0], "Continuum/Diameters (large, second)", diameters[1],
+                "(d_small, inf) for the bidisperse closure");
+      }
+    require(segregation_length >= 0, "Continuum/Segregation length", segregation_length,
+            "[0, inf) m");
+    require(diffusion_coefficient >= 0, "Continuum/Diffusion coefficient", diffusion_coefficient,
+            "[0, inf)");
+    require(minimum_diffusivity >= 0, "Continuum/Minimum diffusivity", minimum_diffusivity,
+            "[0, inf) m^2/s");
+    require(maximum_viscosity_coefficient >= 0, "Continuum/Maximum viscosity coefficient",
+            maximum_viscosity_coefficient, "[0, inf)");
+    require(residual_viscosity_coefficient >= 0, "Continuum/Residual viscosity coefficient",
+            residual_viscosity_coefficient, "[0, inf)");
+    require(degree >= 1 && degree <= 4, "Continuum/Element degree", degree, "[1, 4]");
+    require(time_step > 0, "Continuum/Time step", time_step, "(0, inf) s");
+    require(nonlinear_tolerance > 0, "Continuum/Nonlinear tolerance", nonlinear_tolerance,
+            "(0, inf)");
+    require(max_nonlinear_iterations >= 1, "Continuum/Maximum nonlinear iterations",
+            max_nonlinear_iterations, "[1, inf)");
+    require(linear_tolerance > 0 && linear_tolerance < 1, "Continuum/Linear tolerance",
+            linear_tolerance, "(0, 1)");
+  }
+
+  template <int dim>
+  SegregationProblem<dim>::SegregationProblem(
+      const SegregationParameters &parameters_in,
+      const std::function<void(Triangulation<dim> &)> &make_mesh, MPI_Comm communicator_in)
+      : communicator(communicator_in)
+      , parameters((parameters_in.validate(), parameters_in))
+      , segregation_matrix(make_segregation_matrix(parameters))
+      , triangulation(communicator)
+      , fe(FE_Q<dim>(parameters.degree), parameters.n_classes())
+      , mapping(parameters.degree + 1)
+      , dof_handler(triangulation)
+      , stream_fe(parameters.degree + 1)
+      , field_fe(parameters.degree)
+      , stream_dofs(kinematics_triangulation)
+      , field_dofs(kinematics_triangulation)
+  {
+    make_mesh(triangulation);
+    make_mesh(kinematics_triangulation);
+    AssertThrow(triangulation.n_active_cells() == kinematics_triangulation.n_active_cells(),
+                ExcMessage("make_mesh built two different meshes"));
+    setup_system();
+  }
+
+  /// The degrees of freedom of the concentrations (one component per class,
+  /// numbered node by node, which suits ILU) and of the kinematic fields,
+  /// the sparsity (every class couples to every other through F) and the
+  /// vectors.
+  template <int dim>
+  void SegregationProblem<dim>::setup_system()
+  {
+    dof_handler.distribute_dofs(fe);
+    locally_owned_dofs = dof_handler.locally_owned_dofs();
+    DoFTools::extract_locally_relevant_dofs(dof_handler, locally_relevant_dofs);
+    setup_constraints();
+
+    DynamicSparsityPattern pattern(locally_relevant_dofs);
+    DoFTools::make_sparsity_pattern(dof_handler, pattern);
+    SparsityTools::distribute_sparsity_pattern(pattern, locally_owned_dofs, communicator,
+                                               locally_relevant_dofs);
+    system_matrix.reinit(locally_owned_dofs, locally_owned_dofs, pattern, communicator);
+
+    for (auto *vector : {&solution, &old_solution, &iterate})
+      vector->reinit(locally_owned_dofs, locally_relevant_dofs, communicator);
+    system_rhs.reinit(locally_owned_dofs, communicator);
+    artificial_viscosity.reinit(triangulation.n_active_cells());
+
+    stream_dofs.distribute_dofs(stream_fe);
+    field_dofs.distribute_dofs(field_fe);
+    stream_function.reinit(stream_dofs.n_dofs());
+    shear_rate.reinit(field_dofs.n_dofs());
+  }
+
+  /// No flux needs no constraint (it is the natural condition of the
+  /// conservative weak form below); fixed concentrations are constraints.
+  template <int dim>
+  void SegregationProblem<dim>::setup_constraints()
+  {
+    constraints.clear();
+    constraints.reinit(locally_relevant_dofs);
+    for (const auto &[boundary, values] : fixed_concentrations)
+      VectorTools::interpolate_boundary_values(
+          mapping, dof_handler, boundary, Functions::ConstantFunction<dim>(values), constraints);
+    constraints.close();
+  }
+
+  template <int dim>
+  void SegregationProblem<dim>::set_kinematics(const Kinematics<dim> &kinematics)
+  {
+    AssertThrow(kinematics.stream_function && kinematics.shear_rate,
+                ExcMessage("the kinematics need a stream function and a shear rate"));
+    VectorTools::interpolate(mapping, stream_dofs, *kinematics.stream_function, stream_function);
+    VectorTools::interpolate(mapping, field_dofs, *kinematics.shear_rate, shear_rate);
+    surface_normal = kinematics.surface_normal / kinematics.surface_normal.norm();
+    pressure.reinit(kinematics.pressure ? field_dofs.n_dofs() : 0);
+    if (kinematics.pressure)
+      VectorTools::interpolate(mapping, field_dofs, *kinematics.pressure, pressure);
+    pressure_gradient_scale = kinematics.pressure_gradient_scale;
+  }
+
+  template <int dim>
+  void SegregationProblem<dim>::set_initial_concentrations(const Function<dim> &initial)
+  {
+    PETScWrappers::MPI::Vector owned(locally_owned_dofs, communicator);
+    VectorTools::interpolate(mapping, dof_handler, PerClass<dim>(initial, parameters.n_classes()),
+                             owned);
+    constraints.distribute(owned);
+    solution = owned;
+    old_solution = owned;
+    current_time = 0;
+    timestep_number = 0;
+  }
+
+  template <int dim>
+  void SegregationProblem<dim>::set_source(Function<dim> &source_in)
+  {
+    source = &source_in;
+  }
+
+  template <int dim>
+  void SegregationProblem<dim>::fix_concentrations(types::boundary_id boundary,
+                                                   std::vector<double> values)
+  {
+    AssertThrow(values.size() == parameters.n_classes(),
+                ExcMessage("one fixed concentration per class"));
+    fixed_concentrations[boundary] = std::move(values);
+    setup_constraints();
+  }
+
+  template <int dim>
+  struct SegregationProblem<dim>::KinematicValues
+  {
+    KinematicValues(const SegregationProblem<dim> &problem, const Quadrature<dim> &quadrature)
+        : problem(problem)
+        , stream_values(problem.mapping, problem.stream_fe, quadrature, update_gradients)
+        , field_values(problem.mapping, problem.field_fe, quadrature,
+                       update_values | update_gradients)
+        , flow(quadrature.size())
+        , psi_gradients(quadrature.size())
+        , gamma_gradients(quadrature.size())
+        , p_gradients(quadrature.size())
+        , gamma_values(quadrature.size())
+    {
+    }
+
+    /// u = e_y x grad psi_h, gammadot_h clipped at zero, and e.
+    void reinit(const typename DoFHandler<dim>::active_cell_iterator &cell)
+    {
+      const auto &mesh = problem.kinematics_triangulation;
+      stream_values.reinit(typename DoFHandler<dim>::active_cell_iterator(
+          &mesh, cell->level(), cell->index(), &problem.stream_dofs));
+      field_values.reinit(typename DoFHandler<dim>::active_cell_iterator(
+          &mesh, cell->level(), cell->index(), &problem.field_dofs));
+      stream_values.get_function_gradients(problem.stream_function, psi_gradients);
+      field_values.get_function_values(problem.shear_rate, gamma_values);
+      field_values.get_function_gradients(problem.shear_rate, gamma_gradients);
+      const bool with_pressure = problem.pressure.size() > 0;
+      if (with_pressure)
+        field_values.get_function_gradients(problem.pressure, p_gradients);
+      const Tensor<1, dim> &n = problem.surface_normal;
+      for (unsigned int q = 0; q < flow.size(); ++q)
+        {
+          flow[q].velocity = velocity_of_stream_function(psi_gradients[q]);
+          flow[q].shear_rate = std::max(gamma_values[q], 0.0);
+          flow[q].shear_rate_gradient = gamma_values[q] > 0 ? gamma_gradients[q] : Tensor<1, dim>();
+          flow[q].direction = n;
+          const Tensor<1, dim> down = -p_gradients[q] + problem.pressure_gradient_scale * n;
+          if (with_pressure && down.norm() > 0)
+            flow[q].direction = down / down.norm();
+        }
+    }
+
+    const SegregationProblem<dim> &problem;
+    FEValues<dim> stream_values, field_values;
+    std::vector<FlowAtPoint> flow;
+    std::vector<Tensor<1, dim>> psi_gradients, gamma_gradients, p_gradients;
+    std::vector<double> gamma_values;
+  };
+
+  /// The closure at a point: with dbar = sum_j d_j c_j,
+  /// @f[ D = A \dot\gamma \bar d^2 + D_{min}, \qquad
+  ///     F_k = \dot\gamma c_k g_k e, \quad g_k = \sum_j s_{kj} c_j, @f]
+  /// and, for the SUPG residual, div F_k = e . grad(gammadot c_k g_k), which
+  /// leaves out gammadot c_k g_k div e (zero for the surface normal). Both
+  /// sum to zero over k for any c, as s_kj is antisymmetric.
+  template <int dim>
+  void SegregationProblem<dim>::evaluate_state(const std::vector<double> &c,
+                                               const std::vector<Tensor<1, dim>> &c_gradients,
+                                               const FlowAtPoint &flow, PointState &state) const
+  {
+    const unsigned int n = parameters.n_classes();
+    double mean_diameter = 0;
+    Tensor<1, dim> mean_diameter_gradient;
+    for (unsigned int j = 0; j < n; ++j)
+      {
+        mean_diameter += parameters.diameters[j] * c[j];
+        mean_diameter_gradient += parameters.diameters[j] * c_gradients[j];
+      }
+    const double A = parameters.diffusion_coefficient;
+    const double gamma = flow.shear_rate;
+    state.diffusivity = A * gamma * mean_diameter * mean_diameter + parameters.minimum_diffusivity;
+    state.diffusivity_gradient = A * (mean_diameter * mean_diameter * flow.shear_rate_gradient +
+                                      2 * gamma * mean_diameter * mean_diameter_gradient);
+
+    state.g.assign(n, 0.0);
+    state.g_gradient.assign(n, Tensor<1, dim>());
+    state.flux.resize(n);
+    state.flux_divergence.resize(n);
+    for (unsigned int k = 0; k < n; ++k)
+      {
+        for (unsigned int j = 0; j < n; ++j)
+          {
+            state.g[k] += segregation_matrix[k][j] * c[j];
+            state.g_gradient[k] += segregation_matrix[k][j] * c_gradients[j];
+          }
+        state.flux[k] = gamma * c[k] * state.g[k] * flow.direction;
+        state.flux_divergence[k] =
+            flow.direction * (c[k] * state.g[k] * flow.shear_rate_gradient +
+                              gamma * (state.g[k] * c_gradients[k] + c[k] * state.g_gradient[k]));
+      }
+  }
+
+  /// The weak form of one step, in conservation form and with no boundary
+  /// terms (no flux), for test functions v and, with SUPG, the streamline
+  /// test functions v + tau u . grad v; theta = 1 (BDF) or 1/2 (CN):
+  /// @f[
+  ///   (a_0 c^{n+1} - h^n, v + \tau u\cdot\nabla v)
+  ///   + \theta\big[-(u c + F, \nabla v) + (D \nabla c, \nabla v)
+  ///     + (\tau u\cdot\nabla v,\; u\cdot\nabla c + \nabla\cdot F
+  ///        - \nabla\cdot(D\nabla c) - s)\big]^{n+1} = -(1-\theta)[\dots]^n,
+  /// @f]
+  /// a_0 c^{n+1} - h^n = (c^{n+1} - c^n)/dt (CN, and BDF2's first step) or
+  /// (3 c^{n+1} - 4 c^n + c^{n-1}) / (2 dt). At n+1, D comes from the
+  /// iterate c^m, and the bilinear F(c) = F(c, c) is linearised about it,
+  /// F(c) ~ F(c, c^m) + F(c^m, c) - F(c^m, c^m), and div F likewise: the
+  /// Jacobian terms couple the classes. Summed over the classes, these terms
+  /// vanish (s_kj is antisymmetric), and the rest is the equation of sum c,
+  /// with sum c = 1 a solution (u is divergence-free on the mesh, the SUPG
+  /// weight is the same for all classes): the solved concentrations keep
+  /// sum c_k = 1 to the linear solver's tolerance.
+  template <int dim>
+  void SegregationProblem<dim>::assemble_system()
+  {
+    const unsigned int n_classes = parameters.n_classes();
+    const bool supg = parameters.stabilisation == Stabilisation::supg;
+    const bool crank_nicolson = parameters.time_scheme == TimeScheme::crank_nicolson;
+    const bool bdf2 = !crank_nicolson && timestep_number > 0;
+    const double dt = parameters.time_step;
+    const double a0 = bdf2 ? 1.5 / dt : 1 / dt;
+    const double theta = crank_nicolson ? 0.5 : 1.0;
+
+    const QGauss<dim> quadrature(fe.degree + 2);
+    FEValues<dim> fe_values(mapping, fe, quadrature,
+                            update_values | update_gradients | update_quadrature_points |
+                                update_JxW_values | (supg ? update_hessians : update_default));
+    KinematicValues kinematic_values(*this, quadrature);
+
+    const unsigned int n_dofs = fe.n_dofs_per_cell(), n_q = quadrature.size();
+    FullMatrix<double> cell_matrix(n_dofs, n_dofs);
+    Vector<double> cell_rhs(n_dofs);
+    std::vector<types::global_dof_index> dof_indices(n_dofs);
+    std::vector<unsigned int> class_of(n_dofs);
+    for (unsigned int i = 0; i < n_dofs; ++i)
+      class_of[i] = fe.system_to_component_index(i).first;
+
+    std::vector<Vector<double>> new_values(n_q, Vector<double>(n_classes)),
+        old_values = new_values, older_values = new_values, old_laplacians = new_values;
+    std::vector<std::vector<Tensor<1, dim>>> new_gradients(n_q,
+                                                           std::vector<Tensor<1, dim>>(n_classes)),
+        old_gradients = new_gradients;
+    std::vector<double> c(n_classes), c_old(n_classes);
+    std::vector<Tensor<1, dim>> grad_c(n_classes), grad_c_old(n_classes);
+    std::vector<double> source_new(n_classes, 0.0), source_old(n_classes, 0.0);
+    std::vector<double> phi(n_dofs), streamline(n_dofs), laplacian_phi(n_dofs);
+    std::vector<Tensor<1, dim>> grad_phi(n_dofs);
+    PointState state, old_state;
+
+    system_matrix = 0;
+    system_rhs = 0;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned())
+          continue;
+        fe_values.reinit(cell);
+        kinematic_values.reinit(cell);
+        fe_values.get_function_values(iterate, new_values);
+        fe_values.get_function_gradients(iterate, new_gradients);
+        fe_values.get_function_values(solution, old_values);
+        if (bdf2)
+          fe_values.get_function_values(old_solution, older_values);
+        if (crank_nicolson)
+          {
+            fe_values.get_function_gradients(solution, old_gradients);
+            if (supg)
+              fe_values.get_function_laplacians(solution, old_laplacians);
+          }
+        const double h = cell->diameter() / std::sqrt(double(dim)) / fe.degree;
+        const double nu = artificial_viscosity(cell->active_cell_index());
+
+        cell_matrix = 0;
+        cell_rhs = 0;
+        for (unsigned int q = 0; q < n_q; ++q)
+          {
+            const FlowAtPoint &flow = kinematic_values.flow[q];
+            for (unsigned int k = 0; k < n_classes; ++k)
+              {
+                c[k] = new_values[q](k);
+                grad_c[k] = new_gradients[q][k];
+                c_old[k] = old_values[q](k);
+                grad_c_old[k] = old_gradients[q][k];
+              }
+            evaluate_state(c, grad_c, flow, state);
+            if (crank_nicolson)
+              evaluate_state(c_old, grad_c_old, flow, old_state);
+            if (source)
+              {
+                const Point<dim> &x = fe_values.quadrature_point(q);
+                source->set_time(current_time + dt);
+                for (unsigned int k = 0; k < n_classes; ++k)
+                  source_new[k] = source->value(x, k);
+                source->set_time(current_time);
+                for (unsigned int k = 0; k < n_classes; ++k)
+                  source_old[k] = source->value(x, k);
+              }
+
+            const Tensor<1, dim> &u = flow.velocity, &e = flow.direction;
+            const double gamma = flow.shear_rate;
+            const double D = state.diffusivity;
+            const double tau = supg ? supg_parameter(u.norm(), D, h) : 0.0;
+            const double JxW = fe_values.JxW(q);
+            for (unsigned int i = 0; i < n_dofs; ++i)
+              {
+                phi[i] = fe_values.shape_value(i, q);
+                grad_phi[i] = fe_values.shape_grad(i, q);
+                streamline[i] = u * grad_phi[i];
+                laplacian_phi[i] = supg ? trace(fe_values.shape_hessian(i, q)) : 0.0;
+              }
+            for (unsigned int i = 0; i < n_dofs; ++i)
+              {
+                const unsigned int k = class_of[i];
+                const double test = phi[i] + tau * streamline[i];
+                const double e_grad_phi_i = e * grad_phi[i];
+                for (unsigned int j = 0; j < n_dofs; ++j)
+                  {
+                    const unsigned int l = class_of[j];
+                    // The Jacobian of F_k and of div F_k with respect to c_l.
+                    const double s = segregation_matrix[k][l];
+                    double flux = gamma * c[k] * s * phi[j];
+                    double divergence =
+                        s * (e * (c[k] * phi[j] * flow.shear_rate_gradient +
+                                  gamma * (phi[j] * grad_c[k] + c[k] * grad_phi[j])));
+                    double operator_terms = 0;
+                    if (k == l)
+                      {
+                        flux += gamma * state.g[k] * phi[j];
+                        divergence +=
+                            e * (phi[j] * state.g[k] * flow.shear_rate_gradient +
+                                 gamma * (state.g[k] * grad_phi[j] + phi[j] * state.g_gradient[k]));
+                        operator_terms = a0 * phi[j] * test +
+                                         theta * (-phi[j] * streamline[i] +
+                                                  (D + nu) * (grad_phi[j] * grad_phi[i]) +
+                                                  tau * streamline[i] *
+                                                      (streamline[j] - D * laplacian_phi[j] -
+                                                       state.diffusivity_gradient * grad_phi[j]));
+                      }
+                    cell_matrix(i, j) +=
+                        (operator_terms +
+                         theta * (-flux * e_grad_phi_i + tau * streamline[i] * divergence)) *
+                        JxW;
+                  }
+                const double history = bdf2 ? (2 * old_values[q](k) - 0.5 * older_values[q](k)) / dt
+                                            : old_values[q](k) / dt;
+                double rhs =
+                    test * history +
+                    theta * (-state.flux[k] * grad_phi[i] +
+                             tau * streamline[i] * state.flux_divergence[k] + test * source_new[k]);
+                if (crank_nicolson)
+                  rhs +=
+                      0.5 *
+                      (old_values[q](k) * streamline[i] -
+                       (old_state.diffusivity + nu) * (grad_c_old[k] * grad_phi[i]) -
+                       tau * streamline[i] *
+                           (u * grad_c_old[k] - old_state.diffusivity * old_laplacians[q](k) -
+                            old_state.diffusivity_gradient * grad_c_old[k]) +
+                       old_state.flux[k] * grad_phi[i] -
+                       tau * streamline[i] * old_state.flux_divergence[k] + test * source_old[k]);
+                cell_rhs(i) += rhs * JxW;
+              }
+          }
+        cell->get_dof_indices(dof_indices);
+        constraints.distribute_local_to_global(cell_matrix, cell_rhs, dof_indices, system_matrix,
+                                               system_rhs);
+      }
+    system_matrix.compress(VectorOperation::add);
+    system_rhs.compress(VectorOperation::add);
+  }
+
+  /// The residual viscosity (Nazarov and Hoffman 2013; the entropy
+  /// viscosity of Guermond et al. with the concentration's range, 1, as the
+  /// normalisation): in each cell,
+  /// @f[ \nu_K = \min\big(\beta h_K \max_K |b|,\;
+  ///       c_R h_K^2 \max_{K,k} |R_k|\big), \quad
+  ///     R_k = \frac{c_k^n - c_k^{n-1}}{\Delta t} + u\cdot\nabla c_k^n
+  ///       + \nabla\cdot F_k - \nabla\cdot(D\nabla c_k^n) - s_k, @f]
+  /// b the fastest of the classes' velocities u + gammadot g_k e, h_K the
+  /// cell's width over the degree. R is of the order of the truncation error
+  /// where c is smooth, so nu does not lower the order of convergence, and
+  /// of order 1/h at fronts, where nu is first-order upwinding.
+  template <int dim>
+  void SegregationProblem<dim>::compute_artificial_viscosity()
+  {
+    artificial_viscosity = 0;
+    if (!parameters.discontinuity_capturing)
+      return;
+    const unsigned int n_classes = parameters.n_classes();
+    const QGauss<dim> quadrature(fe.degree + 2);
+    FEValues<dim> fe_values(mapping, fe, quadrature,
+                            update_values | update_gradients | update_hessians |
+                                update_quadrature_points);
+    KinematicValues kinematic_values(*this, quadrature);
+    const unsigned int n_q = quadrature.size();
+    std::vector<Vector<double>> values(n_q, Vector<double>(n_classes)), old_values = values,
+                                                                        laplacians = values;
+    std::vector<std::vector<Tensor<1, dim>>> gradients(n_q, std::vector<Tensor<1, dim>>(n_classes));
+    std::vector<double> c(n_classes);
+    std::vector<Tensor<1, dim>> grad_c(n_classes);
+    PointState state;
+    const double dt = parameters.time_step;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned())
+          continue;
+        fe_values.reinit(cell);
+        kinematic_values.reinit(cell);
+        fe_values.get_function_values(solution, values);
+        fe_values.get_function_values(old_solution, old_values);
+        fe_values.get_function_gradients(solution, gradients);
+        fe_values.get_function_laplacians(solution, laplacians);
+        if (source)
+          source->set_time(current_time);
+        double speed = 0, residual = 0;
+        for (unsigned int q = 0; q < n_q; ++q)
+          {
+            const FlowAtPoint &flow = kinematic_values.flow[q];
+            for (unsigned int k = 0; k < n_classes; ++k)
+              {
+                c[k] = values[q](k);
+                grad_c[k] = gradients[q][k];
+              }
+            evaluate_state(c, grad_c, flow, state);
+            for (unsigned int k = 0; k < n_classes; ++k)
+              {
+                speed = std::max(
+                    speed, (flow.velocity + flow.shear_rate * state.g[k] * flow.direction).norm());
+                const double r = (values[q](k) - old_values[q](k)) / dt +
+                                 flow.velocity * grad_c[k] + state.flux_divergence[k] -
+                                 state.diffusivity * laplacians[q](k) -
+                                 state.diffusivity_gradient * grad_c[k] -
+                                 (source ? source->value(fe_values.quadrature_point(q), k) : 0.0);
+                residual = std::max(residual, std::abs(r));
+              }
+          }
+        const double h = cell->diameter() / std::sqrt(double(dim)) / fe.degree;
+        artificial_viscosity(cell->active_cell_index()) =
+            std::min(parameters.maximum_viscosity_coefficient * h * speed,
+                     parameters.residual_viscosity_coefficient * h * h * residual);
+      }
+  }
+
+  /// GMRES with block-Jacobi ILU(0) (one block per rank), started from the
+  /// Newton iterate.
+  template <int dim>
+  double SegregationProblem<dim>::solve_linear_system()
+  {
+    PETScWrappers::PreconditionBlockJacobi preconditioner(system_matrix);
+    PETScWrappers::MPI::Vector next(locally_owned_dofs, communicator), previous = next;
+    previous = iterate;
+    next = previous;
+    // The residual cannot fall much below rounding, eps ||A|| ||x||.
+    const double rounding = 1e3 * std::numeric_limits<double>::epsilon() *
+                            system_matrix.linfty_norm() * previous.l2_norm();
+    SolverControl control(2000,
+                          std::max(parameters.linear_tolerance * system_rhs.l2_norm(), rounding));
+    PETScWrappers::SolverGMRES solver(control, communicator,
+                                      PETScWrappers::SolverGMRES::AdditionalData(100));
+    solver.solve(system_matrix, next, system_rhs, preconditioner);
+    constraints.distribute(next);
+    total_linear_iterations += control.last_step();
+    previous -= next;
+    iterate = next;
+    return previous.linfty_norm();
+  }
+
+  /// Newton iterations from the extrapolation 2 c^n - c^{n-1} until no nodal
+  /// value changes by more than the tolerance; a model without dependence on
+  /// c (S = 0, A = 0) is linear and takes one solve.
+  template <int dim>
+  unsigned int SegregationProblem<dim>::solve_time_step()
+  {
+    PETScWrappers::MPI::Vector predictor(locally_owned_dofs, communicator), old = predictor;
+    predictor = solution;
+    if (timestep_number > 0)
+      {
+        old = old_solution;
+        predictor.sadd(2.0, -1.0, old);
+      }
+    iterate = predictor;
+    compute_artificial_viscosity();
+    const bool linear = parameters.segregation_length == 0 && parameters.diffusion_coefficient == 0;
+    double change = 0;
+    unsigned int iterations = 0;
+    do
+      {
+        assemble_system();
+        change = solve_linear_system();
+        ++iterations;
+      }
+    while (!linear && change > parameters.nonlinear_tolerance &&
+           iterations < parameters.max_nonlinear_iterations);
+    total_nonlinear_iterations += iterations;
+    if (!linear && change > parameters.nonlinear_tolerance)
+      {
+        std::ostringstream message;
+        message << "the Newton iterations of the step at t = " << current_time << " s stopped at "
+                << iterations << " (Continuum/Maximum nonlinear iterations) with a change of "
+                << change
+                << " above Continuum/Nonlinear tolerance = " << parameters.nonlinear_tolerance
+                << "; reduce Continuum/Time step";
+        throw ConvergenceFailure(message.str());
+      }
+    old_solution = solution;
+    solution = iterate;
+    current_time += parameters.time_step;
+    ++timestep_number;
+    return iterations;
+  }
+
+  template <int dim>
+  void SegregationProblem<dim>::output_results(const std::filesystem::path &directory)
+  {
+    DataOut<dim> data_out;
+    data_out.attach_dof_handler(dof_handler);
+    std::vector<std::string> names;
+    for (unsigned int k = 0; k < parameters.n_classes(); ++k)
+      names.push_back("c_" + std::to_string(k));
+    data_out.add_data_vector(solution, names);
+    const MeanDiameter<dim> mean_diameter(parameters.diameters);
+    data_out.add_data_vector(solution, mean_diameter);
+    data_out.build_patches(mapping, fe.degree, DataOut<dim>::curved_inner_cells);
+
+    std::filesystem::create_directories(directory);
+    const std::string record = data_out.write_vtu_with_pvtu_record(
+        directory.string() + "/", "concentrations", output_records.size(), communicator, 4);
+    output_records.emplace_back(current_time, record);
+    if (Utilities::MPI::this_mpi_process(communicator) == 0)
+      {
+        const std::filesystem::path pvd = directory / "concentrations.pvd";
+        const std::filesystem::path partial = directory / "concentrations.pvd.partial";
+        {
+          std::ofstream out(partial);
+          DataOutBase::write_pvd_record(out, output_records);
+        }
+        std::filesystem::rename(partial, pvd);
+      }
+  }
+
+  template <int dim>
+  void SegregationProblem<dim>::run(double end_time, double output_interval,
+                                    const std::filesystem::path &directory)
+  {
+    const bool write = !directory.empty();
+    if (write)
+      output_results(directory);
+    const double dt = parameters.time_step;
+    double next_output = current_time + output_interval;
+    while (current_time < end_time - 1e-9 * dt)
+      {
+        solve_time_step();
+        if (write && current_time >= next_output - 1e-9 * dt)
+          {
+            output_results(directory);
+            next_output += output_interval;
+          }
+      }
+  }
+
+  template <int dim>
+  std::vector<double>
+  SegregationProblem<dim>::integrate(const std::function<double(const Point<dim> &)> &weight) const
+  {
+    const QGauss<dim> quadrature(fe.degree + 2);
+    FEValues<dim> fe_values(mapping, fe, quadrature,
+                            update_values | update_quadrature_points | update_JxW_values);
+    const unsigned int n = parameters.n_classes();
+    std::vector<double> totals(n, 0.0);
+    std::vector<Vector<double>> values(quadrature.size(), Vector<double>(n));
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned())
+          continue;
+        fe_values.reinit(cell);
+        fe_values.get_function_values(solution, values);
+        for (unsigned int q = 0; q < quadrature.size(); ++q)
+          {
+            const double w = weight(fe_values.quadrature_point(q)) * fe_values.JxW(q);
+            for (unsigned int k = 0; k < n; ++k)
+              totals[k] += w * values[q](k);
+          }
+      }
+    Utilities::MPI::sum(ArrayView<const double>(totals), communicator, ArrayView<double>(totals));
+    return totals;
+  }
+
+  template <int dim>
+  double SegregationProblem<dim>::l2_error(unsigned int k, const Function<dim> &exact) const
+  {
+    const unsigned int n = parameters.n_classes();
+    Vector<float> cellwise(triangulation.n_active_cells());
+    const ComponentSelectFunction<dim> only_k(k, n);
+    VectorTools::integrate_difference(mapping, dof_handler, solution, PerClass<dim>(exact, n, k),
+                                      cellwise, QGauss<dim>(fe.degree + 3), VectorTools::L2_norm,
+                                      &only_k);
+    return VectorTools::compute_global_error(triangulation, cellwise, VectorTools::L2_norm);
+  }
+
+  template <int dim>
+  double SegregationProblem<dim>::sum_defect() const
+  {
+    const unsigned int n = parameters.n_classes(), n_nodes = fe.base_element(0).n_dofs_per_cell();
+    Vector<double> local(fe.n_dofs_per_cell());
+    double worst = 0;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned())
+          continue;
+        cell->get_dof_values(solution, local);
+        for (unsigned int node = 0; node < n_nodes; ++node)
+          {
+            double sum = 0;
+            for (unsigned int k = 0; k < n; ++k)
+              sum += local(fe.component_to_system_index(k, node));
+            worst = std::max(worst, std::abs(sum - 1));
+          }
+      }
+    return Utilities::MPI::max(worst, communicator);
+  }
+
+  template <int dim>
+  std::pair<double, double> SegregationProblem<dim>::concentration_range() const
+  {
+    PETScWrappers::MPI::Vector owned(locally_owned_dofs, communicator);
+    owned = solution;
+    return {owned.min(), owned.max()};
+  }
+
+  template class SegregationProblem<2>;
+  template class SegregationProblem<3>;
+} // namespace continuum
