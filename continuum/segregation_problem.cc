@@ -336,6 +336,7 @@ namespace continuum
       }
     const double A = parameters.diffusion_coefficient;
     const double gamma = flow.shear_rate;
+    state.mean_diameter = mean_diameter;
     state.diffusivity = A * gamma * mean_diameter * mean_diameter + parameters.minimum_diffusivity;
     state.diffusivity_gradient = A * (mean_diameter * mean_diameter * flow.shear_rate_gradient +
                                       2 * gamma * mean_diameter * mean_diameter_gradient);
@@ -371,11 +372,17 @@ namespace continuum
   /// (3 c^{n+1} - 4 c^n + c^{n-1}) / (2 dt). At n+1, D comes from the
   /// iterate c^m, and the bilinear F(c) = F(c, c) is linearised about it,
   /// F(c) ~ F(c, c^m) + F(c^m, c) - F(c^m, c^m), and div F likewise: the
-  /// Jacobian terms couple the classes. Summed over the classes, these terms
-  /// vanish (s_kj is antisymmetric), and the rest is the equation of sum c,
+  /// Jacobian terms couple the classes; so does D's, d D / d c_l = 2 A
+  /// gammadot dbar d_l. Summed over the classes, these terms vanish (s_kj is
+  /// antisymmetric; D's multiplies grad sum c = 0), and the rest is the
+  /// equation of sum c,
   /// with sum c = 1 a solution (u is divergence-free on the mesh, the SUPG
   /// weight is the same for all classes): the solved concentrations keep
-  /// sum c_k = 1 to the linear solver's tolerance.
+  /// sum c_k = 1 to the linear solver's tolerance. For degree 1 the residual's
+  /// second derivatives are left out, as usual (they vanish on affine
+  /// cells). Gauss quadrature of degree + 1 points integrates
+  /// (u, grad v) exactly in 2-D, where its integrand in reference
+  /// coordinates is a polynomial whatever the mapping.
   template <int dim>
   void SegregationProblem<dim>::assemble_system()
   {
@@ -387,10 +394,12 @@ namespace continuum
     const double a0 = bdf2 ? 1.5 / dt : 1 / dt;
     const double theta = crank_nicolson ? 0.5 : 1.0;
 
-    const QGauss<dim> quadrature(fe.degree + 2);
+    const QGauss<dim> quadrature(fe.degree + 1);
+    const bool second_derivatives = supg && fe.degree > 1;
     FEValues<dim> fe_values(mapping, fe, quadrature,
                             update_values | update_gradients | update_quadrature_points |
-                                update_JxW_values | (supg ? update_hessians : update_default));
+                                update_JxW_values |
+                                (second_derivatives ? update_hessians : update_default));
     KinematicValues kinematic_values(*this, quadrature);
 
     const unsigned int n_dofs = fe.n_dofs_per_cell(), n_q = quadrature.size();
@@ -409,7 +418,8 @@ namespace continuum
     std::vector<double> c(n_classes), c_old(n_classes);
     std::vector<Tensor<1, dim>> grad_c(n_classes), grad_c_old(n_classes);
     std::vector<double> source_new(n_classes, 0.0), source_old(n_classes, 0.0);
-    std::vector<double> phi(n_dofs), streamline(n_dofs), laplacian_phi(n_dofs);
+    std::vector<double> phi(n_dofs), streamline(n_dofs), laplacian_phi(n_dofs), e_grad_phi(n_dofs),
+        grad_D_grad_phi(n_dofs), e_grad_c(n_classes), e_grad_g(n_classes);
     std::vector<Tensor<1, dim>> grad_phi(n_dofs);
     PointState state, old_state;
 
@@ -426,12 +436,9 @@ namespace continuum
         fe_values.get_function_values(solution, old_values);
         if (bdf2)
           fe_values.get_function_values(old_solution, older_values);
-        if (crank_nicolson)
-          {
-            fe_values.get_function_gradients(solution, old_gradients);
-            if (supg)
-              fe_values.get_function_laplacians(solution, old_laplacians);
-          }
+        fe_values.get_function_gradients(solution, old_gradients);
+        if (crank_nicolson && second_derivatives)
+          fe_values.get_function_laplacians(solution, old_laplacians);
         const double h = cell->diameter() / std::sqrt(double(dim)) / fe.degree;
         const double nu = artificial_viscosity(cell->active_cell_index());
 
@@ -448,8 +455,7 @@ namespace continuum
                 grad_c_old[k] = old_gradients[q][k];
               }
             evaluate_state(c, grad_c, flow, state);
-            if (crank_nicolson)
-              evaluate_state(c_old, grad_c_old, flow, old_state);
+            evaluate_state(c_old, grad_c_old, flow, old_state);
             if (source)
               {
                 const Point<dim> &x = fe_values.quadrature_point(q);
@@ -464,46 +470,60 @@ namespace continuum
             const Tensor<1, dim> &u = flow.velocity, &e = flow.direction;
             const double gamma = flow.shear_rate;
             const double D = state.diffusivity;
-            const double tau = supg ? supg_parameter(u.norm(), D, h) : 0.0;
+            // tau and the SUPG residual's D from c^n, the same in every Newton
+            // iteration of the step (their change is of order dt tau).
+            const double tau = supg ? supg_parameter(u.norm(), old_state.diffusivity, h) : 0.0;
             const double JxW = fe_values.JxW(q);
+            const double e_grad_gamma = e * flow.shear_rate_gradient;
+            for (unsigned int k = 0; k < n_classes; ++k)
+              {
+                e_grad_c[k] = e * grad_c[k];
+                e_grad_g[k] = e * state.g_gradient[k];
+              }
             for (unsigned int i = 0; i < n_dofs; ++i)
               {
                 phi[i] = fe_values.shape_value(i, q);
                 grad_phi[i] = fe_values.shape_grad(i, q);
                 streamline[i] = u * grad_phi[i];
-                laplacian_phi[i] = supg ? trace(fe_values.shape_hessian(i, q)) : 0.0;
+                e_grad_phi[i] = e * grad_phi[i];
+                grad_D_grad_phi[i] = old_state.diffusivity_gradient * grad_phi[i];
+                laplacian_phi[i] = second_derivatives ? trace(fe_values.shape_hessian(i, q)) : 0.0;
               }
             for (unsigned int i = 0; i < n_dofs; ++i)
               {
                 const unsigned int k = class_of[i];
                 const double test = phi[i] + tau * streamline[i];
                 const double e_grad_phi_i = e * grad_phi[i];
+                const double c_k = c[k], g_k = state.g[k];
+                // D's Jacobian: d D / d c_l = 2 A gammadot dbar d_l.
+                const double diffusivity_jacobian = 2 * parameters.diffusion_coefficient * gamma *
+                                                    state.mean_diameter * (grad_c[k] * grad_phi[i]);
                 for (unsigned int j = 0; j < n_dofs; ++j)
                   {
                     const unsigned int l = class_of[j];
-                    // The Jacobian of F_k and of div F_k with respect to c_l.
-                    const double s = segregation_matrix[k][l];
-                    double flux = gamma * c[k] * s * phi[j];
+                    // The Jacobians of F_k . e, of div F_k and of D with
+                    // respect to c_l, applied to the shape function j.
+                    const double s_kl = segregation_matrix[k][l];
+                    double flux = gamma * c_k * s_kl * phi[j];
                     double divergence =
-                        s * (e * (c[k] * phi[j] * flow.shear_rate_gradient +
-                                  gamma * (phi[j] * grad_c[k] + c[k] * grad_phi[j])));
-                    double operator_terms = 0;
+                        s_kl * (c_k * phi[j] * e_grad_gamma +
+                                gamma * (phi[j] * e_grad_c[k] + c_k * e_grad_phi[j]));
+                    double operator_terms = diffusivity_jacobian * parameters.diameters[l] * phi[j];
                     if (k == l)
                       {
-                        flux += gamma * state.g[k] * phi[j];
-                        divergence +=
-                            e * (phi[j] * state.g[k] * flow.shear_rate_gradient +
-                                 gamma * (state.g[k] * grad_phi[j] + phi[j] * state.g_gradient[k]));
-                        operator_terms = a0 * phi[j] * test +
-                                         theta * (-phi[j] * streamline[i] +
-                                                  (D + nu) * (grad_phi[j] * grad_phi[i]) +
-                                                  tau * streamline[i] *
-                                                      (streamline[j] - D * laplacian_phi[j] -
-                                                       state.diffusivity_gradient * grad_phi[j]));
+                        flux += gamma * g_k * phi[j];
+                        divergence += phi[j] * g_k * e_grad_gamma +
+                                      gamma * (g_k * e_grad_phi[j] + phi[j] * e_grad_g[k]);
+                        operator_terms +=
+                            a0 * phi[j] * test / theta - phi[j] * streamline[i] +
+                            (D + nu) * (grad_phi[j] * grad_phi[i]) +
+                            tau * streamline[i] *
+                                (streamline[j] - old_state.diffusivity * laplacian_phi[j] -
+                                 grad_D_grad_phi[j]);
                       }
                     cell_matrix(i, j) +=
-                        (operator_terms +
-                         theta * (-flux * e_grad_phi_i + tau * streamline[i] * divergence)) *
+                        theta *
+                        (operator_terms - flux * e_grad_phi_i + tau * streamline[i] * divergence) *
                         JxW;
                   }
                 const double history = bdf2 ? (2 * old_values[q](k) - 0.5 * older_values[q](k)) / dt
@@ -511,7 +531,8 @@ namespace continuum
                 double rhs =
                     test * history +
                     theta * (-state.flux[k] * grad_phi[i] +
-                             tau * streamline[i] * state.flux_divergence[k] + test * source_new[k]);
+                             tau * streamline[i] * state.flux_divergence[k] +
+                             diffusivity_jacobian * state.mean_diameter + test * source_new[k]);
                 if (crank_nicolson)
                   rhs +=
                       0.5 *
@@ -551,10 +572,11 @@ namespace continuum
     if (!parameters.discontinuity_capturing)
       return;
     const unsigned int n_classes = parameters.n_classes();
-    const QGauss<dim> quadrature(fe.degree + 2);
+    const QGauss<dim> quadrature(fe.degree + 1);
+    const bool second_derivatives = fe.degree > 1;
     FEValues<dim> fe_values(mapping, fe, quadrature,
-                            update_values | update_gradients | update_hessians |
-                                update_quadrature_points);
+                            update_values | update_gradients | update_quadrature_points |
+                                (second_derivatives ? update_hessians : update_default));
     KinematicValues kinematic_values(*this, quadrature);
     const unsigned int n_q = quadrature.size();
     std::vector<Vector<double>> values(n_q, Vector<double>(n_classes)), old_values = values,
@@ -573,7 +595,8 @@ namespace continuum
         fe_values.get_function_values(solution, values);
         fe_values.get_function_values(old_solution, old_values);
         fe_values.get_function_gradients(solution, gradients);
-        fe_values.get_function_laplacians(solution, laplacians);
+        if (second_derivatives)
+          fe_values.get_function_laplacians(solution, laplacians);
         if (source)
           source->set_time(current_time);
         double speed = 0, residual = 0;
@@ -610,7 +633,6 @@ namespace continuum
   template <int dim>
   double SegregationProblem<dim>::solve_linear_system()
   {
-    PETScWrappers::PreconditionBlockJacobi preconditioner(system_matrix);
     PETScWrappers::MPI::Vector next(locally_owned_dofs, communicator), previous = next;
     previous = iterate;
     next = previous;
@@ -619,6 +641,7 @@ namespace continuum
                             system_matrix.linfty_norm() * previous.l2_norm();
     SolverControl control(2000,
                           std::max(parameters.linear_tolerance * system_rhs.l2_norm(), rounding));
+    PETScWrappers::PreconditionBlockJacobi preconditioner(system_matrix);
     PETScWrappers::SolverGMRES solver(control, communicator,
                                       PETScWrappers::SolverGMRES::AdditionalData(100));
     solver.solve(system_matrix, next, system_rhs, preconditioner);

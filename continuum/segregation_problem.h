@@ -65,7 +65,7 @@ namespace continuum
     TimeScheme time_scheme = TimeScheme::bdf2;
     double time_step = 1e-2; ///< [s]
     /// Newton iterations stop when no nodal value changes by more than this.
-    double nonlinear_tolerance = 1e-10;
+    double nonlinear_tolerance = 1e-8;
     unsigned int max_nonlinear_iterations = 50;
     /// GMRES stops at this residual relative to the right-hand side's norm.
     double linear_tolerance = 1e-12;
@@ -157,7 +157,7 @@ namespace continuum
     void run(double end_time, double output_interval, const std::filesystem::path &directory);
 
     double time() const { return current_time; }
-    unsigned int n_dofs_per_class() const { return dof_handler.n_dofs(); }
+    unsigned int n_dofs_per_class() const { return dof_handler.n_dofs() / parameters.n_classes(); }
     unsigned int n_cells() const { return triangulation.n_global_active_cells(); }
     /// The integrals of weight(x) c_k(x) over the bed, for each class.
     std::vector<double>
@@ -188,6 +188,7 @@ namespace continuum
     /// concentrations there.
     struct PointState
     {
+      double mean_diameter; ///< dbar
       double diffusivity;
       dealii::Tensor<1, dim> diffusivity_gradient;
       std::vector<double> g; ///< sum_j s_kj c_j [m]

@@ -236,6 +236,64 @@ namespace coupling
         "Degree of the continuous Lagrange elements of the L2 projection onto the bed mesh (the "
         "mapping of the curved drum wall has one degree more).");
     leave();
+
+    enter("Continuum");
+    add("Kinematics", continuum.kinematics, kinematics_source_names,
+        "dem fields: the averaged coarse-grained velocity, made divergence-free with no flux "
+        "through the bed's boundary by the stream-function projection, and shear rate; flowing "
+        "layer: the analytic layer of Layer thickness over the bed in solid-body rotation.");
+    add("Layer thickness", continuum.layer_thickness, "L_f", continuum.layer_thickness_range,
+        "delta_0 of the flowing layer in units of its half-length L_f.");
+    add("Slope angle", continuum.slope_angle, "deg", continuum.slope_angle_range,
+        "The free surface's angle from the horizontal when there are no DEM fields (the bed "
+        "then holds Sample/Filling degree of the drum's cross-section).");
+    add("Direction", continuum.direction, segregation_direction_names,
+        "e, the direction large particles move in: the free surface's normal, or down the "
+        "coarse-grained pressure gradient, (-grad p + g_0 n) / |-grad p + g_0 n|.");
+    add("Pressure gradient scale", continuum.pressure_gradient_scale, "rho_bulk g",
+        continuum.pressure_gradient_scale_range,
+        "g_0 of Direction = pressure gradient, in units of the bulk density (0.6 of the "
+        "particles') times g: where |grad p| is far below it, e is the surface's normal.");
+    add("Closure", continuum.closure, closure_names,
+        "polydisperse: w_k = S gammadot ln(d_k / dbar) (Schlick et al. 2016), corrected so "
+        "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes.");
+    add("Segregation coefficient", continuum.segregation_coefficient, "1",
+        continuum.segregation_coefficient_range,
+        "C in S = C d_min (0.26 from Fan et al. 2014 for S = C d_s ln R in the bidisperse "
+        "form).");
+    add("Diffusion coefficient", continuum.diffusion_coefficient, "1",
+        continuum.diffusion_coefficient_range, "A in D = A gammadot dbar^2 (0.042, Fan et al.).");
+    add("Minimum diffusivity", continuum.minimum_diffusivity, "A Omega dbar^2",
+        continuum.minimum_diffusivity_range,
+        "D_min added to D everywhere, in units of A Omega dbar^2 with dbar the sample's mean "
+        "diameter: it keeps D positive where the bed turns as a solid body.");
+    add("Dimension", continuum.dimension, continuum.dimension_range,
+        "2: the cross-section; 3: the bed over the drum's length, the kinematics of the "
+        "cross-section extruded along it.");
+    add("Mesh refinements", continuum.mesh_refinements, continuum.mesh_refinements_range,
+        "Global refinements of the bed's mesh (4^(n+1) cells in 2-D).");
+    add("Element degree", continuum.element_degree, continuum.element_degree_range,
+        "Degree of the continuous Lagrange elements of the concentrations.");
+    add("Stabilisation", continuum.stabilisation, stabilisation_names,
+        "supg: streamline-upwind Petrov-Galerkin along the mixture velocity; galerkin: none "
+        "(oscillates at cell Peclet numbers above 1).");
+    add("Discontinuity capturing", continuum.discontinuity_capturing,
+        "Add the residual viscosity min(0.25 h |b|, 8 h^2 |R|), the same for all classes, "
+        "where the concentrations have fronts the mesh cannot resolve.");
+
+    add("Time scheme", continuum.time_scheme, time_scheme_names,
+        "Implicit scheme of second order; BDF2 starts with a backward Euler step.");
+    add("Time step", continuum.time_step, "drum periods", continuum.time_step_range,
+        "Fixed time step.");
+    add("Rotations", continuum.rotations, "1", continuum.rotations_range,
+        "Drum rotations the continuum runs for; 0: Drum/Rotations.");
+    add("Output interval", continuum.output_interval, "drum periods",
+        continuum.output_interval_range,
+        "Between the VTU outputs and the rows of continuum/zone_shares.csv.");
+    add("Initial mixture", continuum.initial_mixture, initial_mixture_names,
+        "first snapshot: the coarse-grained concentrations of the DEM's first snapshot after "
+        "settling; uniform: the sample's mean composition.");
+    leave();
   }
 
   void CaseParameters::enter(const std::string &section)
@@ -371,6 +429,7 @@ namespace coupling
     output.validate();
     observables.validate();
     coarse_graining.validate();
+    continuum.validate();
   }
 
   void CaseParameters::print_prm(std::ostream &out) const

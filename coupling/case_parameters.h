@@ -1,6 +1,7 @@
 #pragma once
 
 #include <coupling/coarse_graining_stage.h>
+#include <coupling/continuum_stage.h>
 
 #include <dem/parameters.h>
 
@@ -51,6 +52,7 @@ namespace coupling
     OutputParameters output;
     dem::ObservableParameters observables;
     CoarseGrainingParameters coarse_graining;
+    ContinuumParameters continuum;
 
     /// Reads a parameter file. Throws dem::InputError naming the file, the
     /// line and the parameter for an unknown name, a malformed line or a

@@ -19,16 +19,21 @@ modes (--mode):
   full   every stage (default)
   dem    the particle simulation and its observables only
   fit    every stage after the DEM, from the stored DEM output given by --from
+  continuum
+         the continuum model alone: from the case with Continuum/Kinematics =
+         flowing layer, or from the fields of the run given by --from
 
 options:
-  --mode full|dem|fit       which stages to run (default full)
+  --mode full|dem|fit|continuum
+                            which stages to run (default full)
   --preset NAME             apply CASE_DIR/presets/NAME.prm after case.prm
                             (ci: the test suite's; quick: under 10 minutes;
                             paper: the seed's numbers)
   --set "Section/Name=value"
                             override one parameter; may be repeated; applied
                             after the preset, in the order given
-  --from DIR                stored DEM output to start from (with --mode fit)
+  --from DIR                stored DEM output to start from (with --mode fit
+                            or continuum)
   --output DIR              output folder (default: Output/Directory, or
                             output/<case folder name>)
   --resume                  continue from the checkpoint in the output folder
@@ -127,8 +132,8 @@ other failure (a file system or library error).
       throw dem::InputError("no case folder given (see run_case --help)");
     if (line.mode == Mode::fit && line.from_directory.empty())
       throw dem::InputError("--mode fit needs --from DIR, the stored DEM output to fit");
-    if (line.mode != Mode::fit && !line.from_directory.empty())
-      throw dem::InputError("--from is read only with --mode fit");
+    if (line.mode != Mode::fit && line.mode != Mode::continuum && !line.from_directory.empty())
+      throw dem::InputError("--from is read only with --mode fit or --mode continuum");
     return line;
   }
 } // namespace coupling

@@ -12,12 +12,15 @@ namespace coupling
   /// Which stages of the pipeline a run executes.
   enum class Mode
   {
-    full, ///< DEM, coarse-graining, fit, continuum, comparison
-    dem,  ///< the particle simulation and its observables only
-    fit   ///< everything after the DEM, from stored DEM output (--from)
+    full,     ///< DEM, coarse-graining, fit, continuum, comparison
+    dem,      ///< the particle simulation and its observables only
+    fit,      ///< everything after the DEM, from stored DEM output (--from)
+    continuum ///< the continuum model alone, from the case (or from --from's fields)
   };
-  inline constexpr dem::EnumNames<Mode, 3> mode_names{
-      {{Mode::full, "full"}, {Mode::dem, "dem"}, {Mode::fit, "fit"}}};
+  inline constexpr dem::EnumNames<Mode, 4> mode_names{{{Mode::full, "full"},
+                                                       {Mode::dem, "dem"},
+                                                       {Mode::fit, "fit"},
+                                                       {Mode::continuum, "continuum"}}};
 
   /// The options of run_case, as given on the command line.
   struct CommandLine

@@ -8,6 +8,7 @@
 
 #include <continuum/library_versions.h>
 #include <dem/atomic_file.h>
+#include <dem/drum_setup.h>
 #include <dem/input_error.h>
 #include <dem/stability.h>
 
@@ -120,6 +121,8 @@ namespace coupling
           return {"dem"};
         case Mode::fit:
           return {"coarse_graining", "fit", "continuum", "comparison"};
+        case Mode::continuum:
+          return {"continuum"};
         }
       return {};
     }
@@ -176,6 +179,50 @@ namespace coupling
       return run_coarse_graining_stage(parameters.coarse_graining,
                                        parameters.observables.averaging_start, dem_run["dem"],
                                        dem_run["parameters"], dem_directory, output);
+    }
+
+    /// The continuum stage with what the DEM side gives: this run's or
+    /// --from's DEM summary and coarse-grained fields when there are some,
+    /// the case's drum and sample otherwise.
+    nlohmann::json run_continuum(const CommandLine &line, const CaseParameters &parameters,
+                                 const nlohmann::json &summary, const fs::path &output)
+    {
+      ContinuumInputs inputs;
+      const dem::DrumGeometry geometry = dem::drum_geometry(parameters.sample, parameters.drum);
+      inputs.drum_radius = 0.5 * geometry.diameter;
+      inputs.half_length = 0.5 * geometry.length;
+      inputs.angular_velocity = geometry.angular_velocity;
+      const dem::SizeClasses classes = dem::discrete_size_classes(parameters.sample);
+      for (std::size_t k = 0; k < classes.diameter.size(); ++k)
+        inputs.diameters.push_back(classes.representative(k));
+      inputs.volume_shares.assign(inputs.diameters.size(), 1.0 / inputs.diameters.size());
+      inputs.filling_degree = parameters.sample.filling_degree;
+      inputs.bulk_density = 0.6 * parameters.simulation.density;
+      inputs.rotations = parameters.drum.rotations;
+
+      fs::path run = output;
+      nlohmann::json dem_run = summary;
+      if (!line.from_directory.empty())
+        {
+          run = line.from_directory;
+          std::ifstream in(run / "summary.json");
+          dem_run = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
+        }
+      if (dem_run.is_object() && dem_run.contains("dem") && dem_run["dem"].contains("drum"))
+        {
+          const nlohmann::json &drum = dem_run["dem"]["drum"];
+          inputs.drum_radius = 0.5 * drum.at("diameter_m").get<double>();
+          inputs.half_length = 0.5 * drum.at("length_m").get<double>();
+          inputs.angular_velocity = drum.at("angular_velocity_rad_per_s").get<double>();
+          inputs.diameters =
+              dem_run["dem"]["size_classes"]["diameter_m"].get<std::vector<double>>();
+          inputs.volume_shares.assign(inputs.diameters.size(), 1.0 / inputs.diameters.size());
+        }
+      // This run's fields (full and fit modes), else --from's (continuum mode).
+      for (const fs::path &folder : {output, run})
+        if (inputs.cross_section.empty() && fs::exists(folder / "fields" / "cross_section.h5"))
+          inputs.cross_section = folder / "fields" / "cross_section.h5";
+      return run_continuum_stage(parameters.continuum, inputs, output);
     }
 
     int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
@@ -249,6 +296,21 @@ namespace coupling
                 }
               summary["stages"][stage] = "done";
               summary["plots"] = draw_plots("plot_drum.py", output, line.quiet, err);
+              continue;
+            }
+          if (stage == "continuum")
+            {
+              summary["continuum"] = run_continuum(line, parameters, summary, output);
+              summary["stages"][stage] = summary["continuum"].contains("convergence_failure")
+                                             ? "convergence failure"
+                                             : "done";
+              if (summary["continuum"].contains("convergence_failure"))
+                {
+                  write_summary();
+                  err << "run_case: the continuum stage failed: "
+                      << summary["continuum"]["convergence_failure"].get<std::string>() << '\n';
+                  return blow_up;
+                }
               continue;
             }
           if (stage == "coarse_graining")

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -82,6 +83,12 @@ namespace
       if (line.find(needle) != std::string::npos)
         return number;
     return -1;
+  }
+
+  /// Lines of a text, the header included.
+  long count_lines(const std::string &text)
+  {
+    return std::count(text.begin(), text.end(), '\n');
   }
 
   void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
@@ -191,6 +198,39 @@ TEST(RunCaseFit, FoldersWithoutAFinishedDemRunAreRefused)
       {"Element degree", "7"});
   expect_refused(run_case("'" + case_alpha5.string() + "' --mode fit --output e", work),
                  {"--mode fit needs --from"});
+}
+
+TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
+{
+  const fs::path work = fresh_directory("continuum_alone");
+  const std::string c = "'" + case_alpha5.string() + "' --mode continuum --preset ci --quiet";
+  // The DEM's fields are needed unless the kinematics and the mixture are
+  // analytic.
+  expect_refused(run_case(c + " --output a", work), {"Continuum/Kinematics", "--from"});
+  const Result result = run_case(c + " --output b --set 'Continuum/Kinematics=flowing layer'"
+                                     " --set 'Continuum/Initial mixture=uniform'"
+                                     " --set 'Continuum/Mesh refinements=2'"
+                                     " --set 'Continuum/Rotations=0.5'"
+                                     " --set 'Continuum/Output interval=0.25'",
+                                 work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = nlohmann::json::parse(read_file(work / "b" / "summary.json"));
+  EXPECT_EQ(summary["stages"]["continuum"], "done");
+  EXPECT_FALSE(summary.contains("dem"));
+  const auto &continuum = summary["continuum"];
+  EXPECT_EQ(continuum["cells"], 64);
+  EXPECT_NEAR(continuum["bed"]["slope_angle_from_horizontal_deg"].get<double>(), 40, 1e-9);
+  EXPECT_LT(continuum["largest_sum_defect"].get<double>(), 1e-10);
+  EXPECT_GT(continuum["lowest_concentration"].get<double>(), -1e-3);
+  // Zone D holds half of the particles at the start, by construction (to
+  // the quadrature of its indicator: on 64 cells the share is a step
+  // function of the radius); the mixture then segregates radially, the
+  // large particles outwards.
+  EXPECT_NEAR(continuum["first"]["zone_D_share"].get<double>(), 0.5, 5e-3);
+  EXPECT_NEAR(continuum["first"]["radial_segregation_index"].get<double>(), 0, 1e-9);
+  EXPECT_GT(continuum["last"]["radial_segregation_index"].get<double>(), 0.05);
+  EXPECT_EQ(count_lines(read_file(work / "b" / "continuum" / "zone_shares.csv")), 4);
+  EXPECT_TRUE(fs::exists(work / "b" / "continuum" / "concentrations_0002.pvtu"));
 }
 
 TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
@@ -376,6 +416,22 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   ASSERT_EQ(fit.status, 0) << fit.output;
   const auto fitted = nlohmann::json::parse(read_file(work / "fit" / "summary.json"));
   EXPECT_EQ(fitted["stages"]["coarse_graining"], "done");
+
+  // The continuum stage ran on the fields: from the first snapshot's
+  // concentrations, in the projected DEM flow, for the preset's rotation,
+  // keeping sum c_k = 1 as solved.
+  EXPECT_EQ(fitted["stages"]["continuum"], "done");
+  const auto &continuum = fitted["continuum"];
+  EXPECT_EQ(continuum["kinematics"], "dem fields");
+  EXPECT_EQ(continuum["initial_mixture"], "fields/cross_section.h5, snapshot_0");
+  EXPECT_NEAR(continuum["rotations"].get<double>(), 1.0, 1e-9);
+  EXPECT_LT(continuum["largest_sum_defect"].get<double>(), 1e-10);
+  EXPECT_GT(continuum["lowest_concentration"].get<double>(), -1e-3);
+  for (const char *when : {"first", "last"})
+    for (const char *key : {"zone_D_share", "radial_segregation_index"})
+      EXPECT_TRUE(std::isfinite(continuum[when][key].get<double>())) << when << " " << key;
+  EXPECT_TRUE(fs::exists(work / "fit" / "continuum" / "concentrations.pvd"));
+  EXPECT_EQ(count_lines(read_file(work / "fit" / "continuum" / "zone_shares.csv")), 3);
   const auto &fields = fitted["coarse_graining"];
   // rotation_0_0.h5 to rotation_0_3.h5 and the final particles.h5; the
   // average over the second half of the rotation: N_r = 0.5, 0.75 and 1.

@@ -1,0 +1,476 @@
+#include <coupling/bed_mesh.h>
+#include <coupling/coarse_graining_io.h>
+#include <coupling/continuum_stage.h>
+
+#include <continuum/flowing_layer.h>
+
+#include <dem/atomic_file.h>
+#include <dem/input_error.h>
+
+#include <deal.II/numerics/fe_field_function.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+
+namespace coupling
+{
+  namespace fs = std::filesystem;
+  using dealii::Point;
+
+  void ContinuumParameters::validate() const
+  {
+    dem::require_in_range("Continuum/Layer thickness", layer_thickness, layer_thickness_range);
+    dem::require_in_range("Continuum/Slope angle", slope_angle, slope_angle_range);
+    dem::require_in_range("Continuum/Pressure gradient scale", pressure_gradient_scale,
+                          pressure_gradient_scale_range);
+    dem::require_in_range("Continuum/Segregation coefficient", segregation_coefficient,
+                          segregation_coefficient_range);
+    dem::require_in_range("Continuum/Diffusion coefficient", diffusion_coefficient,
+                          diffusion_coefficient_range);
+    dem::require_in_range("Continuum/Minimum diffusivity", minimum_diffusivity,
+                          minimum_diffusivity_range);
+    dem::require_in_range("Continuum/Dimension", dimension, dimension_range);
+    dem::require_in_range("Continuum/Mesh refinements", mesh_refinements, mesh_refinements_range);
+    dem::require_in_range("Continuum/Element degree", element_degree, element_degree_range);
+    dem::require_in_range("Continuum/Time step", time_step, time_step_range);
+    dem::require_in_range("Continuum/Rotations", rotations, rotations_range);
+    dem::require_in_range("Continuum/Output interval", output_interval, output_interval_range);
+  }
+
+  namespace
+  {
+    /// The bed without DEM fields: the segment of the drum whose area is
+    /// the filling degree's share of the disk, its surface at the slope
+    /// angle, rising towards the side where the wall goes up (-x for a
+    /// positive Omega about +y: the normal leans towards +x).
+    BedRegion bed_of_the_filling(const ContinuumParameters &parameters,
+                                 const ContinuumInputs &inputs)
+    {
+      BedRegion bed;
+      bed.radius = inputs.drum_radius;
+      const double beta = parameters.slope_angle * M_PI / 180;
+      const double side = inputs.angular_velocity >= 0 ? 1 : -1;
+      bed.normal = Point<2>(side * std::sin(beta), std::cos(beta));
+      const double R = bed.radius, target = inputs.filling_degree * M_PI * R * R;
+      double low = -R, high = R; // the segment's area grows with the offset
+      for (int i = 0; i < 100; ++i)
+        {
+          bed.offset = 0.5 * (low + high);
+          (bed.area() < target ? low : high) = bed.offset;
+        }
+      return bed;
+    }
+
+    /// A 2-D function of the cross-section (x, z) as a function of the 3-D
+    /// bed (x, y, z) that does not depend on y, or as itself in 2-D.
+    template <int dim>
+    class OfTheCrossSection : public dealii::Function<dim>
+    {
+    public:
+      explicit OfTheCrossSection(const dealii::Function<2> &section)
+          : dealii::Function<dim>(section.n_components)
+          , section(section)
+      {
+      }
+      double value(const Point<dim> &p, unsigned int component = 0) const override
+      {
+        return section.value(Point<2>(p[0], p[dim - 1]), component);
+      }
+
+    private:
+      const dealii::Function<2> &section;
+    };
+
+    /// c_k = nu_k / nu of a cross-section's fields at each node where the
+    /// bed is (nu above a tenth of its 95th percentile), elsewhere the mean
+    /// composition of those nodes: a mixture everywhere, sum c_k = 1.
+    std::vector<double> concentrations_of(const CoarseGrainedFields &fields)
+    {
+      const std::size_t n_nodes = fields.volume_fraction.size();
+      const int n = fields.n_classes;
+      std::vector<double> sorted = fields.volume_fraction;
+      std::sort(sorted.begin(), sorted.end());
+      const double threshold = 0.1 * sorted[std::size_t(0.95 * (n_nodes - 1))];
+      std::vector<double> c(n_nodes * n, 0.0), mean(n, 0.0);
+      double total = 0;
+      for (std::size_t node = 0; node < n_nodes; ++node)
+        if (fields.volume_fraction[node] > threshold)
+          for (int k = 0; k < n; ++k)
+            {
+              c[node * n + k] = fields.concentration(node, k);
+              mean[k] += fields.class_volume_fraction[node * n + k];
+              total += fields.class_volume_fraction[node * n + k];
+            }
+      for (std::size_t node = 0; node < n_nodes; ++node)
+        if (!(fields.volume_fraction[node] > threshold))
+          for (int k = 0; k < n; ++k)
+            c[node * n + k] = mean[k] / total;
+      return c;
+    }
+
+    /// Shares and indices of the continuum's fields, computed as the DEM's
+    /// observables are but by number from the volume concentrations:
+    /// the number density of class k is c_k / v_k, v_k = pi d_k^3 / 6
+    /// (the bulk solid fraction, taken uniform, cancels from every share).
+    template <int dim>
+    class ZoneShares
+    {
+    public:
+      ZoneShares(const continuum::SegregationProblem<dim> &problem,
+                 const std::vector<double> &diameters, double half_length)
+          : problem(problem)
+          , half_length(half_length)
+      {
+        const std::size_t n = diameters.size();
+        for (std::size_t k = 0; k < n; ++k)
+          {
+            inverse_volume.push_back(6 / (M_PI * std::pow(diameters[k], 3)));
+            // The DEM's split: below the middle class small, above it large.
+            kind.push_back(2 * k + 1 < n ? -1 : 2 * k + 1 > n ? 1 : 0);
+          }
+        find_centroid();
+        radius_d = zone_d_radius();
+      }
+
+      double zone_d_radius() const
+      {
+        double low = 0, high = 4 * centroid_distance_scale();
+        for (int i = 0; i < 50; ++i)
+          {
+            const double r = 0.5 * (low + high);
+            (zone_d_share(r) < 0.5 ? low : high) = r;
+          }
+        return 0.5 * (low + high);
+      }
+
+      nlohmann::json row()
+      {
+        find_centroid();
+        nlohmann::json result = {{"zone_D_share", zone_d_share(radius_d)},
+                                 {"radial_segregation_index", radial_segregation_index()}};
+        if (dim == 3)
+          {
+            const auto slabs = axial_slabs();
+            result["zone_A_share"] = slabs[2];
+            result["zone_B_share"] = 0.5 * (slabs[1] + slabs[3]);
+            result["zone_C_share"] = 0.5 * (slabs[0] + slabs[4]);
+          }
+        return result;
+      }
+
+      double radius() const { return radius_d; }
+
+    private:
+      /// sum_k weight_k int f c_k / v_k.
+      double number(const std::function<double(const Point<dim> &)> &f,
+                    const std::vector<double> &class_weight) const
+      {
+        const auto integrals = problem.integrate(f);
+        double total = 0;
+        for (std::size_t k = 0; k < integrals.size(); ++k)
+          total += class_weight[k] * inverse_volume[k] * integrals[k];
+        return total;
+      }
+      double number(const std::function<double(const Point<dim> &)> &f) const
+      {
+        return number(f, std::vector<double>(inverse_volume.size(), 1.0));
+      }
+
+      double distance(const Point<dim> &p) const
+      {
+        return std::hypot(p[0] - centroid[0], p[dim - 1] - centroid[1]);
+      }
+
+      double centroid_distance_scale() const
+      {
+        return number([this](const Point<dim> &p) { return distance(p); }) / total;
+      }
+
+      void find_centroid()
+      {
+        centroid = {0, 0};
+        total = number([](const Point<dim> &) { return 1.0; });
+        centroid[0] = number([](const Point<dim> &p) { return p[0]; }) / total;
+        centroid[1] = number([](const Point<dim> &p) { return p[dim - 1]; }) / total;
+      }
+
+      double zone_d_share(double r) const
+      {
+        return number([this, r](const Point<dim> &p) { return distance(p) < r ? 1.0 : 0.0; }) /
+               total;
+      }
+
+      /// (<rho>_large - <rho>_small) / <rho>, rho the distance to the centroid.
+      double radial_segregation_index() const
+      {
+        auto of_kind = [this](int wanted) {
+          std::vector<double> weight;
+          for (const int k : kind)
+            weight.push_back(k == wanted ? 1.0 : 0.0);
+          const auto rho = [this](const Point<dim> &p) { return distance(p); };
+          const auto one = [](const Point<dim> &) { return 1.0; };
+          return number(rho, weight) / number(one, weight);
+        };
+        return (of_kind(1) - of_kind(-1)) / centroid_distance_scale();
+      }
+
+      /// The number share in each of five slabs of the length, C|B|A|B|C.
+      std::array<double, 5> axial_slabs() const
+      {
+        std::array<double, 5> share{};
+        for (int s = 0; s < 5; ++s)
+          share[s] = number([this, s](const Point<dim> &p) {
+                       const int slab = std::clamp(
+                           int(std::floor((p[1] + half_length) / (0.4 * half_length))), 0, 4);
+                       return slab == s ? 1.0 : 0.0;
+                     }) /
+                     total;
+        return share;
+      }
+
+      const continuum::SegregationProblem<dim> &problem;
+      double half_length;
+      std::vector<double> inverse_volume;
+      std::vector<int> kind;
+      std::array<double, 2> centroid{};
+      double total = 0, radius_d = 0;
+    };
+
+    /// The flow and the initial mixture from the DEM's fields or from the
+    /// analytic layer, as functions of the cross-section.
+    struct SectionFields
+    {
+      BedRegion bed;
+      std::unique_ptr<continuum::FlowingLayer> layer;
+      std::unique_ptr<continuum::FlowingLayerField<2>> layer_stream, layer_shear;
+      std::unique_ptr<dealii::Triangulation<2>> mesh;
+      std::unique_ptr<SolenoidalProjection> projection;
+      dealii::Vector<double> psi;
+      std::unique_ptr<dealii::Functions::FEFieldFunction<2>> dem_stream;
+      std::unique_ptr<GridFunction<2>> dem_shear, dem_pressure, initial;
+      std::string initial_source = "uniform";
+
+      const dealii::Function<2> &stream() const
+      {
+        return dem_stream ? static_cast<const dealii::Function<2> &>(*dem_stream) : *layer_stream;
+      }
+      const dealii::Function<2> &shear() const
+      {
+        return dem_shear ? static_cast<const dealii::Function<2> &>(*dem_shear) : *layer_shear;
+      }
+    };
+
+    SectionFields section_fields(const ContinuumParameters &parameters,
+                                 const ContinuumInputs &inputs)
+    {
+      const bool from_dem = parameters.kinematics == KinematicsSource::dem_fields ||
+                            parameters.direction == SegregationDirection::pressure_gradient ||
+                            parameters.initial_mixture == InitialMixture::first_snapshot;
+      if (from_dem && inputs.cross_section.empty())
+        throw dem::InputError(
+            "Continuum/Kinematics = dem fields, Continuum/Direction = pressure gradient and "
+            "Continuum/Initial mixture = first snapshot need the coarse-grained DEM fields: run "
+            "the DEM first, or give --from a folder with fields/cross_section.h5, or choose "
+            "flowing layer, surface normal and uniform");
+      SectionFields fields;
+      CoarseGrainedFields mean;
+      if (from_dem)
+        {
+          mean = read_coarse_grained_fields(inputs.cross_section, "average");
+          fields.bed = find_bed_region(mean, inputs.drum_radius);
+        }
+      else
+        fields.bed = bed_of_the_filling(parameters, inputs);
+
+      if (parameters.kinematics == KinematicsSource::flowing_layer)
+        {
+          const double L =
+              std::sqrt(std::pow(fields.bed.radius, 2) - std::pow(fields.bed.offset, 2));
+          fields.layer = std::make_unique<continuum::FlowingLayer>(
+              fields.bed.radius, dealii::Tensor<1, 2>(fields.bed.normal), fields.bed.offset,
+              inputs.angular_velocity, parameters.layer_thickness * L);
+          using Field = continuum::FlowingLayerField<2>;
+          fields.layer_stream = std::make_unique<Field>(*fields.layer, Field::stream_function);
+          fields.layer_shear = std::make_unique<Field>(*fields.layer, Field::shear_rate);
+        }
+      else
+        {
+          // u with nu taken constant, made divergence-free with no flux
+          // through the boundary by the stream-function projection.
+          fields.mesh = std::make_unique<dealii::Triangulation<2>>();
+          make_bed_mesh(fields.bed, parameters.mesh_refinements, *fields.mesh);
+          fields.projection = std::make_unique<SolenoidalProjection>(
+              *fields.mesh, static_cast<unsigned int>(parameters.element_degree));
+          auto component = [&mean](int a) {
+            std::vector<double> values(mean.volume_fraction.size());
+            for (std::size_t node = 0; node < values.size(); ++node)
+              values[node] = mean.velocity[3 * node + a];
+            return GridFunction<2>(mean.grid, values);
+          };
+          fields.psi = fields.projection->project(component(0), component(2));
+          fields.dem_stream = std::make_unique<dealii::Functions::FEFieldFunction<2>>(
+              fields.projection->dofs(), fields.psi, fields.projection->mapping_of_the_bed());
+          fields.dem_shear = std::make_unique<GridFunction<2>>(mean.grid, mean.shear_rate);
+        }
+      if (parameters.direction == SegregationDirection::pressure_gradient)
+        fields.dem_pressure = std::make_unique<GridFunction<2>>(mean.grid, mean.pressure);
+      if (parameters.initial_mixture == InitialMixture::first_snapshot)
+        {
+          const CoarseGrainedFields first =
+              read_coarse_grained_fields(inputs.cross_section, "snapshot_0");
+          fields.initial = std::make_unique<GridFunction<2>>(first.grid, concentrations_of(first),
+                                                             first.n_classes);
+          fields.initial_source = "fields/cross_section.h5, snapshot_0";
+        }
+      return fields;
+    }
+
+    template <int dim>
+    nlohmann::json run_in(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
+                          const fs::path &output)
+    {
+      const auto started = std::chrono::steady_clock::now();
+      SectionFields fields = section_fields(parameters, inputs);
+      const double period = 2 * M_PI / std::abs(inputs.angular_velocity);
+      const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
+      double mean_diameter = 0;
+      for (std::size_t k = 0; k < inputs.diameters.size(); ++k)
+        mean_diameter += inputs.volume_shares[k] * inputs.diameters[k];
+
+      continuum::SegregationParameters model;
+      model.diameters = inputs.diameters;
+      model.closure = parameters.closure;
+      model.segregation_length = parameters.segregation_coefficient * d_min;
+      model.diffusion_coefficient = parameters.diffusion_coefficient;
+      model.minimum_diffusivity = parameters.minimum_diffusivity *
+                                  parameters.diffusion_coefficient *
+                                  std::abs(inputs.angular_velocity) * mean_diameter * mean_diameter;
+      model.degree = parameters.element_degree;
+      model.stabilisation = parameters.stabilisation;
+      model.discontinuity_capturing = parameters.discontinuity_capturing;
+      model.time_scheme = parameters.time_scheme;
+
+      model.time_step = parameters.time_step * period;
+
+      const auto refinements = static_cast<unsigned int>(parameters.mesh_refinements);
+      const BedRegion bed = fields.bed;
+      const double half_length = inputs.half_length;
+      continuum::SegregationProblem<dim> problem(
+          model, [&bed, refinements, half_length](dealii::Triangulation<dim> &mesh) {
+            if constexpr (dim == 2)
+              make_bed_mesh(bed, refinements, mesh);
+            else
+              make_bed_mesh(bed, refinements, half_length, mesh);
+          });
+
+      const OfTheCrossSection<dim> stream(fields.stream()), shear(fields.shear());
+      std::unique_ptr<OfTheCrossSection<dim>> pressure;
+      continuum::Kinematics<dim> kinematics;
+      kinematics.stream_function = &stream;
+      kinematics.shear_rate = &shear;
+      kinematics.surface_normal[0] = bed.normal[0];
+      kinematics.surface_normal[dim - 1] = bed.normal[1];
+      if (fields.dem_pressure)
+        {
+          pressure = std::make_unique<OfTheCrossSection<dim>>(*fields.dem_pressure);
+          kinematics.pressure = pressure.get();
+          kinematics.pressure_gradient_scale =
+              parameters.pressure_gradient_scale * inputs.bulk_density * inputs.gravity;
+        }
+      problem.set_kinematics(kinematics);
+      const dealii::Functions::ConstantFunction<2> uniform(inputs.volume_shares);
+      problem.set_initial_concentrations(OfTheCrossSection<dim>(
+          fields.initial ? static_cast<const dealii::Function<2> &>(*fields.initial) : uniform));
+
+      const fs::path folder = output / "continuum";
+      fs::create_directories(folder);
+      ZoneShares<dim> zones(problem, inputs.diameters, inputs.half_length);
+      const double rotations = parameters.rotations > 0 ? parameters.rotations : inputs.rotations;
+      std::ostringstream table;
+      table << "rotations,time_s,zone_D_share,radial_segregation_index"
+            << (dim == 3 ? ",zone_A_share,zone_B_share,zone_C_share" : "")
+            << ",lowest_concentration,highest_concentration,sum_defect\n";
+      double worst_sum = 0, lowest = 1, highest = 0;
+      nlohmann::json first, last;
+      std::string failure;
+      auto record = [&] {
+        problem.output_results(folder);
+        nlohmann::json row = zones.row();
+        const auto range = problem.concentration_range();
+        const double sum = problem.sum_defect();
+        worst_sum = std::max(worst_sum, sum);
+        lowest = std::min(lowest, range.first);
+        highest = std::max(highest, range.second);
+        table << std::setprecision(10) << problem.time() / period << ',' << problem.time() << ','
+              << row["zone_D_share"].get<double>() << ','
+              << row["radial_segregation_index"].get<double>();
+        if (dim == 3)
+          for (const char *zone : {"zone_A_share", "zone_B_share", "zone_C_share"})
+            table << ',' << row[zone].get<double>();
+        table << ',' << range.first << ',' << range.second << ',' << sum << '\n';
+        row["rotations"] = problem.time() / period;
+        (first.is_null() ? first : last) = row;
+      };
+      record();
+      try
+        {
+          for (double next = parameters.output_interval; next <= rotations + 1e-9;
+               next += parameters.output_interval)
+            {
+              problem.run(next * period, INFINITY, {});
+              record();
+            }
+        }
+      catch (const continuum::ConvergenceFailure &error)
+        {
+          failure = error.what();
+        }
+      dem::write_text_file_atomically(folder / "zone_shares.csv",
+                                      [&](std::ostream &out) { out << table.str(); });
+
+      nlohmann::json result = {
+          {"dimension", dim},
+          {"cells", problem.n_cells()},
+          {"dofs_per_class", problem.n_dofs_per_class()},
+          {"diameters_m", inputs.diameters},
+          {"kinematics", dem::to_string(kinematics_source_names, parameters.kinematics)},
+          {"initial_mixture", fields.initial_source},
+          {"bed",
+           {{"slope_angle_from_horizontal_deg", bed.slope_angle()},
+            {"surface_offset_m", bed.offset},
+            {"area_m2", bed.area()}}},
+          {"segregation_length_m", model.segregation_length},
+          {"minimum_diffusivity_m2_per_s", model.minimum_diffusivity},
+          {"time_step_s", model.time_step},
+          {"rotations", problem.time() / period},
+          {"zone_D_radius_m", zones.radius()},
+          {"first", first},
+          {"last", last},
+          {"largest_sum_defect", worst_sum},
+          {"lowest_concentration", lowest},
+          {"highest_concentration", highest},
+          {"newton_iterations", problem.n_nonlinear_iterations()},
+          {"gmres_iterations", problem.n_linear_iterations()},
+          {"files",
+           {{"concentrations", "continuum/concentrations.pvd"},
+            {"zone_shares", "continuum/zone_shares.csv"}}},
+          {"wall_seconds",
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};
+      if (!failure.empty())
+        result["convergence_failure"] = failure;
+      return result;
+    }
+  } // namespace
+
+  nlohmann::json run_continuum_stage(const ContinuumParameters &parameters,
+                                     const ContinuumInputs &inputs, const fs::path &output)
+  {
+    return parameters.dimension == 3 ? run_in<3>(parameters, inputs, output)
+                                     : run_in<2>(parameters, inputs, output);
+  }
+} // namespace coupling

@@ -1,0 +1,118 @@
+#pragma once
+
+#include <continuum/segregation_problem.h>
+
+#include <dem/enum_names.h>
+#include <dem/parameters.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <vector>
+
+namespace coupling
+{
+  /// Where the continuum's flow comes from.
+  enum class KinematicsSource
+  {
+    dem_fields,   ///< the coarse-grained DEM velocity (Leray-projected) and shear rate
+    flowing_layer ///< the analytic flowing layer (continuum::FlowingLayer)
+  };
+  inline constexpr dem::EnumNames<KinematicsSource, 2> kinematics_source_names{
+      {{KinematicsSource::dem_fields, "dem fields"},
+       {KinematicsSource::flowing_layer, "flowing layer"}}};
+
+  /// The direction e of segregation.
+  enum class SegregationDirection
+  {
+    surface_normal,   ///< the free surface's normal
+    pressure_gradient ///< -grad p / |grad p| of the coarse-grained DEM pressure
+  };
+  inline constexpr dem::EnumNames<SegregationDirection, 2> segregation_direction_names{
+      {{SegregationDirection::surface_normal, "surface normal"},
+       {SegregationDirection::pressure_gradient, "pressure gradient"}}};
+
+  enum class InitialMixture
+  {
+    first_snapshot, ///< c_k of the DEM's first snapshot after settling
+    uniform         ///< the sample's mean composition everywhere
+  };
+  inline constexpr dem::EnumNames<InitialMixture, 2> initial_mixture_names{
+      {{InitialMixture::first_snapshot, "first snapshot"}, {InitialMixture::uniform, "uniform"}}};
+
+  inline constexpr dem::EnumNames<continuum::Stabilisation, 2> stabilisation_names{
+      {{continuum::Stabilisation::galerkin, "galerkin"}, {continuum::Stabilisation::supg, "supg"}}};
+  inline constexpr dem::EnumNames<continuum::TimeScheme, 2> time_scheme_names{
+      {{continuum::TimeScheme::crank_nicolson, "crank-nicolson"},
+       {continuum::TimeScheme::bdf2, "bdf2"}}};
+  inline constexpr dem::EnumNames<continuum::SegregationClosure, 2> closure_names{
+      {{continuum::SegregationClosure::polydisperse, "polydisperse"},
+       {continuum::SegregationClosure::bidisperse, "bidisperse"}}};
+
+  /// The `Continuum` section of a case (docs/continuum.md).
+  struct ContinuumParameters
+  {
+    static constexpr dem::Range layer_thickness_range{0, 1, true};
+    static constexpr dem::Range slope_angle_range{0, 90, true, true};
+    static constexpr dem::Range pressure_gradient_scale_range{0, 1e3};
+    static constexpr dem::Range segregation_coefficient_range{0, 1e3};
+    static constexpr dem::Range diffusion_coefficient_range{0, 1e3};
+    static constexpr dem::Range minimum_diffusivity_range{0, 1e3, true};
+    static constexpr dem::Range dimension_range{2, 3};
+    static constexpr dem::Range mesh_refinements_range{0, 8};
+    static constexpr dem::Range element_degree_range{1, 4};
+    static constexpr dem::Range time_step_range{0, 1, true};
+    static constexpr dem::Range rotations_range{0, 1e4};
+    static constexpr dem::Range output_interval_range{0, 1e4, true};
+
+    KinematicsSource kinematics = KinematicsSource::dem_fields;
+    double layer_thickness = 0.15; ///< delta_0 / L_f of the flowing layer
+    double slope_angle = 40; ///< of the free surface from the horizontal without DEM fields [deg]
+    SegregationDirection direction = SegregationDirection::surface_normal;
+    double pressure_gradient_scale = 0.1; ///< g_0 in units of rho_bulk |g|
+    continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
+    double segregation_coefficient = 0.26; ///< C in S = C d_min
+    double diffusion_coefficient = 0.042;  ///< A
+    double minimum_diffusivity = 0.01;     ///< D_min in units of A Omega dbar^2
+    std::int64_t dimension = 2;
+    std::int64_t mesh_refinements = 4;
+    std::int64_t element_degree = 1;
+    continuum::Stabilisation stabilisation = continuum::Stabilisation::supg;
+    bool discontinuity_capturing = true;
+
+    continuum::TimeScheme time_scheme = continuum::TimeScheme::bdf2;
+    double time_step = 0.01;    ///< [drum periods]
+    double rotations = 0;       ///< to simulate; 0: Drum/Rotations
+    double output_interval = 1; ///< between VTU outputs [drum periods]
+    InitialMixture initial_mixture = InitialMixture::first_snapshot;
+
+    void validate() const;
+  };
+
+  /// What the continuum stage takes from the DEM side: the drum, the
+  /// classes and, unless the kinematics are analytic and the mixture
+  /// uniform, the coarse-grained cross-section.
+  struct ContinuumInputs
+  {
+    double drum_radius = 0;              ///< [m]
+    double half_length = 0;              ///< L [m]
+    double angular_velocity = 0;         ///< Omega about +y [rad/s]
+    double filling_degree = 0;           ///< for the bed without DEM fields
+    double bulk_density = 0;             ///< rho_bulk = 0.6 rho_particle [kg/m^3]
+    double gravity = 9.81;               ///< |g| [m/s^2]
+    std::vector<double> diameters;       ///< d_k [m]
+    std::vector<double> volume_shares;   ///< the sample's volume fraction per class
+    double rotations = 0;                ///< the DEM's, used when Continuum/Rotations = 0
+    std::filesystem::path cross_section; ///< fields/cross_section.h5; empty: none
+  };
+
+  /// The continuum stage of run_case: the advection-segregation-diffusion
+  /// model on the bed, from the chosen kinematics and initial mixture, for
+  /// the given number of rotations; writes continuum/concentrations.pvd (and
+  /// its VTU files) and continuum/zone_shares.csv under @p output, and
+  /// returns the "continuum" section of summary.json. Throws dem::InputError
+  /// when the kinematics or the mixture need fields that @p inputs lacks.
+  nlohmann::json run_continuum_stage(const ContinuumParameters &parameters,
+                                     const ContinuumInputs &inputs,
+                                     const std::filesystem::path &output);
+} // namespace coupling
