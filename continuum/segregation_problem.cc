@@ -193,7 +193,7 @@ namespace continuum
     setup_constraints();
 
     DynamicSparsityPattern pattern(locally_relevant_dofs);
-    DoFTools::make_sparsity_pattern(dof_handler, pattern);
+    DoFTools::make_sparsity_pattern(dof_handler, pattern, constraints, false);
     SparsityTools::distribute_sparsity_pattern(pattern, locally_owned_dofs, communicator,
                                                locally_relevant_dofs);
     system_matrix.reinit(locally_owned_dofs, locally_owned_dofs, pattern, communicator);
@@ -210,12 +210,14 @@ namespace continuum
   }
 
   /// No flux needs no constraint (it is the natural condition of the
-  /// conservative weak form below); fixed concentrations are constraints.
+  /// conservative weak form below); hanging nodes of a locally refined mesh
+  /// and fixed concentrations are constraints.
   template <int dim>
   void SegregationProblem<dim>::setup_constraints()
   {
     constraints.clear();
     constraints.reinit(locally_relevant_dofs);
+    DoFTools::make_hanging_node_constraints(dof_handler, constraints);
     for (const auto &[boundary, values] : fixed_concentrations)
       VectorTools::interpolate_boundary_values(
           mapping, dof_handler, boundary, Functions::ConstantFunction<dim>(values), constraints);
@@ -227,12 +229,24 @@ namespace continuum
   {
     AssertThrow(kinematics.stream_function && kinematics.shear_rate,
                 ExcMessage("the kinematics need a stream function and a shear rate"));
+    // Interpolated, then made continuous across refined faces: psi_h must be
+    // conforming for (u, grad v) = 0.
+    AffineConstraints<double> stream_hanging_nodes, field_hanging_nodes;
+    DoFTools::make_hanging_node_constraints(stream_dofs, stream_hanging_nodes);
+    DoFTools::make_hanging_node_constraints(field_dofs, field_hanging_nodes);
+    stream_hanging_nodes.close();
+    field_hanging_nodes.close();
     VectorTools::interpolate(mapping, stream_dofs, *kinematics.stream_function, stream_function);
+    stream_hanging_nodes.distribute(stream_function);
     VectorTools::interpolate(mapping, field_dofs, *kinematics.shear_rate, shear_rate);
+    field_hanging_nodes.distribute(shear_rate);
     surface_normal = kinematics.surface_normal / kinematics.surface_normal.norm();
     pressure.reinit(kinematics.pressure ? field_dofs.n_dofs() : 0);
     if (kinematics.pressure)
-      VectorTools::interpolate(mapping, field_dofs, *kinematics.pressure, pressure);
+      {
+        VectorTools::interpolate(mapping, field_dofs, *kinematics.pressure, pressure);
+        field_hanging_nodes.distribute(pressure);
+      }
     pressure_gradient_scale = kinematics.pressure_gradient_scale;
   }
 

@@ -124,9 +124,11 @@ namespace continuum
   /// (parallel::shared::Triangulation), PETSc matrices and vectors, GMRES
   /// with block-Jacobi ILU(0). In time, Crank-Nicolson or BDF2, implicit in
   /// every term. F is bilinear in c and is linearised by Newton's method,
-  /// coupling the classes; D is taken from the last iterate. Since the
-  /// linearised fluxes also sum to zero over k, every iterate keeps
-  /// sum_k c_k = 1.
+  /// coupling the classes, as is D through dbar. Since the linearised fluxes
+  /// also sum to zero over k, every iterate keeps sum_k c_k = 1. A residual
+  /// viscosity, the same for all classes, captures the fronts the mesh does
+  /// not resolve (docs/continuum.md has the weak form and the measured
+  /// convergence).
   template <int dim>
   class SegregationProblem
   {

@@ -509,6 +509,9 @@ namespace coupling
   {
     dof_handler.distribute_dofs(fe);
     constraints.clear();
+    // psi continuous across refined faces, so that curl psi keeps its
+    // normal component continuous there.
+    dealii::DoFTools::make_hanging_node_constraints(dof_handler, constraints);
     for (const dealii::types::boundary_id boundary : {drum_wall, free_surface})
       dealii::VectorTools::interpolate_boundary_values(
           mapping, dof_handler, boundary, dealii::Functions::ZeroFunction<2>(), constraints);

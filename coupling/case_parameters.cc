@@ -272,6 +272,9 @@ namespace coupling
         "cross-section extruded along it.");
     add("Mesh refinements", continuum.mesh_refinements, continuum.mesh_refinements_range,
         "Global refinements of the bed's mesh (4^(n+1) cells in 2-D).");
+    add("Layer refinements", continuum.layer_refinements, continuum.layer_refinements_range,
+        "Further refinements of the cells in the flowing layer (where the shear rate exceeds a "
+        "tenth of its largest value): the layer is thin, the bed below turns as a solid body.");
     add("Element degree", continuum.element_degree, continuum.element_degree_range,
         "Degree of the continuous Lagrange elements of the concentrations.");
     add("Stabilisation", continuum.stabilisation, stabilisation_names,

@@ -36,6 +36,8 @@ namespace coupling
                           minimum_diffusivity_range);
     dem::require_in_range("Continuum/Dimension", dimension, dimension_range);
     dem::require_in_range("Continuum/Mesh refinements", mesh_refinements, mesh_refinements_range);
+    dem::require_in_range("Continuum/Layer refinements", layer_refinements,
+                          layer_refinements_range);
     dem::require_in_range("Continuum/Element degree", element_degree, element_degree_range);
     dem::require_in_range("Continuum/Time step", time_step, time_step_range);
     dem::require_in_range("Continuum/Rotations", rotations, rotations_range);
@@ -241,6 +243,33 @@ namespace coupling
       double total = 0, radius_d = 0;
     };
 
+    /// Refines the cells of the flowing layer @p levels more times: those
+    /// where gammadot at the centre or a vertex exceeds a tenth of its
+    /// largest such value (the layer is thin; the bed below turns as a
+    /// solid body and needs no resolution).
+    template <int dim>
+    void refine_the_layer(dealii::Triangulation<dim> &mesh, const dealii::Function<2> &shear,
+                          unsigned int levels)
+    {
+      auto largest_on = [&shear](const auto &cell) {
+        auto at = [&shear](const Point<dim> &p) { return shear.value(Point<2>(p[0], p[dim - 1])); };
+        double largest = at(cell->center());
+        for (const unsigned int v : cell->vertex_indices())
+          largest = std::max(largest, at(cell->vertex(v)));
+        return largest;
+      };
+      for (unsigned int level = 0; level < levels; ++level)
+        {
+          double overall = 0;
+          for (const auto &cell : mesh.active_cell_iterators())
+            overall = std::max(overall, largest_on(cell));
+          for (const auto &cell : mesh.active_cell_iterators())
+            if (largest_on(cell) > 0.1 * overall)
+              cell->set_refine_flag();
+          mesh.execute_coarsening_and_refinement();
+        }
+    }
+
     /// The flow and the initial mixture from the DEM's fields or from the
     /// analytic layer, as functions of the cross-section.
     struct SectionFields
@@ -302,8 +331,10 @@ namespace coupling
         {
           // u with nu taken constant, made divergence-free with no flux
           // through the boundary by the stream-function projection.
+          fields.dem_shear = std::make_unique<GridFunction<2>>(mean.grid, mean.shear_rate);
           fields.mesh = std::make_unique<dealii::Triangulation<2>>();
           make_bed_mesh(fields.bed, parameters.mesh_refinements, *fields.mesh);
+          refine_the_layer(*fields.mesh, *fields.dem_shear, parameters.layer_refinements);
           fields.projection = std::make_unique<SolenoidalProjection>(
               *fields.mesh, static_cast<unsigned int>(parameters.element_degree));
           auto component = [&mean](int a) {
@@ -315,7 +346,6 @@ namespace coupling
           fields.psi = fields.projection->project(component(0), component(2));
           fields.dem_stream = std::make_unique<dealii::Functions::FEFieldFunction<2>>(
               fields.projection->dofs(), fields.psi, fields.projection->mapping_of_the_bed());
-          fields.dem_shear = std::make_unique<GridFunction<2>>(mean.grid, mean.shear_rate);
         }
       if (parameters.direction == SegregationDirection::pressure_gradient)
         fields.dem_pressure = std::make_unique<GridFunction<2>>(mean.grid, mean.pressure);
@@ -358,15 +388,17 @@ namespace coupling
       model.time_step = parameters.time_step * period;
 
       const auto refinements = static_cast<unsigned int>(parameters.mesh_refinements);
+      const auto layer_levels = static_cast<unsigned int>(parameters.layer_refinements);
       const BedRegion bed = fields.bed;
       const double half_length = inputs.half_length;
-      continuum::SegregationProblem<dim> problem(
-          model, [&bed, refinements, half_length](dealii::Triangulation<dim> &mesh) {
-            if constexpr (dim == 2)
-              make_bed_mesh(bed, refinements, mesh);
-            else
-              make_bed_mesh(bed, refinements, half_length, mesh);
-          });
+      const dealii::Function<2> &section_shear = fields.shear();
+      continuum::SegregationProblem<dim> problem(model, [&](dealii::Triangulation<dim> &mesh) {
+        if constexpr (dim == 2)
+          make_bed_mesh(bed, refinements, mesh);
+        else
+          make_bed_mesh(bed, refinements, half_length, mesh);
+        refine_the_layer(mesh, section_shear, layer_levels);
+      });
 
       const OfTheCrossSection<dim> stream(fields.stream()), shear(fields.shear());
       std::unique_ptr<OfTheCrossSection<dim>> pressure;
@@ -419,10 +451,11 @@ namespace coupling
       record();
       try
         {
-          for (double next = parameters.output_interval; next <= rotations + 1e-9;
-               next += parameters.output_interval)
+          // Outputs every interval and at the end, which need not fall on one.
+          for (double done = 0; done < rotations - 1e-9;)
             {
-              problem.run(next * period, INFINITY, {});
+              done = std::min(done + parameters.output_interval, rotations);
+              problem.run(done * period, INFINITY, {});
               record();
             }
         }

@@ -60,6 +60,7 @@ namespace coupling
     static constexpr dem::Range minimum_diffusivity_range{0, 1e3, true};
     static constexpr dem::Range dimension_range{2, 3};
     static constexpr dem::Range mesh_refinements_range{0, 8};
+    static constexpr dem::Range layer_refinements_range{0, 4};
     static constexpr dem::Range element_degree_range{1, 4};
     static constexpr dem::Range time_step_range{0, 1, true};
     static constexpr dem::Range rotations_range{0, 1e4};
@@ -76,6 +77,7 @@ namespace coupling
     double minimum_diffusivity = 0.01;     ///< D_min in units of A Omega dbar^2
     std::int64_t dimension = 2;
     std::int64_t mesh_refinements = 4;
+    std::int64_t layer_refinements = 0; ///< more, in the flowing layer
     std::int64_t element_degree = 1;
     continuum::Stabilisation stabilisation = continuum::Stabilisation::supg;
     bool discontinuity_capturing = true;

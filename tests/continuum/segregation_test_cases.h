@@ -106,10 +106,21 @@ namespace segregation_test
       return k;
     }
 
-    std::function<void(Triangulation<2> &)> mesh(unsigned int refinements) const
+    /// The bed's mesh, and @p layer_levels more refinements of the cells
+    /// with a vertex in the flowing layer (a mesh with hanging nodes).
+    std::function<void(Triangulation<2> &)> mesh(unsigned int refinements,
+                                                 unsigned int layer_levels = 0) const
     {
-      return [this, refinements](Triangulation<2> &t) {
+      return [this, refinements, layer_levels](Triangulation<2> &t) {
         coupling::make_bed_mesh(bed, refinements, t);
+        for (unsigned int level = 0; level < layer_levels; ++level)
+          {
+            for (const auto &cell : t.active_cell_iterators())
+              for (const unsigned int v : cell->vertex_indices())
+                if (layer.shear_rate(cell->vertex(v)) > 0)
+                  cell->set_refine_flag();
+            t.execute_coarsening_and_refinement();
+          }
       };
     }
 

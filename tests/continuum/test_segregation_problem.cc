@@ -107,12 +107,13 @@ namespace
   /// rotation: each class's amount and sum c_k = 1 must hold as solved (no
   /// clipping, no renormalisation), and the bed must segregate radially,
   /// the small particles into a core below the middle of the surface, the
-  /// large ones to the periphery.
-  TEST(SegregationProblem, ConservesEveryClassAndTheirSumInTheDrum)
+  /// large ones to the periphery. On the bed's mesh, and on one with the
+  /// flowing layer refined once more (hanging nodes).
+  void expect_conservation_in_the_drum(unsigned int layer_levels)
   {
     const DrumBed drum;
     SegregationParameters p = DrumBed::five_classes();
-    SegregationProblem<2> problem(p, drum.mesh(3));
+    SegregationProblem<2> problem(p, drum.mesh(3, layer_levels));
     problem.set_kinematics(drum.kinematics());
     problem.set_initial_concentrations(UniformMixture<2>(5));
     const auto one = [](const Point<2> &) { return 1.0; };
@@ -144,6 +145,12 @@ namespace
     EXPECT_LT(worst_sum, 1e-10);
     EXPECT_GT(lowest, -1e-3);
     EXPECT_GT(outwards, 1e-3);
+  }
+
+  TEST(SegregationProblem, ConservesEveryClassAndTheirSumInTheDrum)
+  {
+    expect_conservation_in_the_drum(0);
+    expect_conservation_in_the_drum(1);
   }
 
   /// Two classes, no flow, gammadot = 1, D constant: the steady balance
