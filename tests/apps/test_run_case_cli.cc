@@ -231,6 +231,22 @@ TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
   EXPECT_GT(continuum["last"]["radial_segregation_index"].get<double>(), 0.05);
   EXPECT_EQ(count_lines(read_file(work / "b" / "continuum" / "zone_shares.csv")), 4);
   EXPECT_TRUE(fs::exists(work / "b" / "continuum" / "concentrations_0002.pvtu"));
+
+  // In 3-D over the drum's length, with the axial zones.
+  const Result volume = run_case(c + " --output c --set 'Continuum/Kinematics=flowing layer'"
+                                     " --set 'Continuum/Initial mixture=uniform'"
+                                     " --set 'Continuum/Dimension=3'"
+                                     " --set 'Continuum/Mesh refinements=1'"
+                                     " --set 'Continuum/Rotations=0.1'",
+                                 work);
+  ASSERT_EQ(volume.status, 0) << volume.output;
+  const auto in_3d = nlohmann::json::parse(read_file(work / "c" / "summary.json"))["continuum"];
+  EXPECT_EQ(in_3d["dimension"], 3);
+  EXPECT_LT(in_3d["largest_sum_defect"].get<double>(), 1e-10);
+  double slabs = 0;
+  for (const char *zone : {"zone_A_share", "zone_B_share", "zone_C_share"})
+    slabs += in_3d["last"][zone].get<double>() * (zone[5] == 'A' ? 1 : 2);
+  EXPECT_NEAR(slabs, 1.0, 1e-9) << "the five slabs hold every particle";
 }
 
 TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)

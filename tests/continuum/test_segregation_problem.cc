@@ -156,7 +156,10 @@ namespace
   /// Two classes, no flow, gammadot = 1, D constant: the steady balance
   /// S c (1 - c) = D dc/dz of the bidisperse closure is the logistic profile
   /// c_l = 1 / (1 + exp(-(z - 1/2) S / D)) in 0 <= z <= 1.
-  TEST(SegregationProblem, SteadyBidisperseProfileIsLogistic)
+  /// The relative L2 distance of the large class's steady profile to the
+  /// logistic, e along +z given by the surface's normal or, with the normal
+  /// along x, by a pressure falling with z (e = -grad p / |grad p|, g_0 = 0).
+  double logistic_error(bool from_pressure)
   {
     SegregationParameters p;
     p.diameters = {1e-3, 2e-3};
@@ -170,10 +173,14 @@ namespace
     });
     const Functions::ZeroFunction<2> no_flow;
     const Functions::ConstantFunction<2> unit_shear(1.0);
+    const ScalarFunctionFromFunctionObject<2> pressure(
+        [](const Point<2> &x) { return 1e3 * (1 - x[1]); });
     continuum::Kinematics<2> kinematics;
     kinematics.stream_function = &no_flow;
     kinematics.shear_rate = &unit_shear;
-    kinematics.surface_normal = Tensor<1, 2>({0.0, 1.0});
+    kinematics.surface_normal =
+        Tensor<1, 2>({from_pressure ? 1.0 : 0.0, from_pressure ? 0.0 : 1.0});
+    kinematics.pressure = from_pressure ? &pressure : nullptr;
     problem.set_kinematics(kinematics);
     problem.set_initial_concentrations(UniformMixture<2>(2));
     problem.run(100, 100, {});
@@ -181,13 +188,23 @@ namespace
     const double length = p.minimum_diffusivity / p.segregation_length;
     const ScalarFunctionFromFunctionObject<2> logistic(
         [length](const Point<2> &x) { return 1 / (1 + std::exp(-(x[1] - 0.5) / length)); });
-    const double error = problem.l2_error(1, logistic);
     double norm_squared = 0; // of the logistic over the strip, by the midpoint rule
     for (int i = 0; i < 100000; ++i)
       norm_squared += std::pow(logistic.value(Point<2>(0, (i + 0.5) / 100000)), 2) * 0.005e-5;
-    std::cout << "logistic profile, S/D = 20, 200 cells: relative L2 error "
-              << error / std::sqrt(norm_squared) << "\n";
-    EXPECT_LT(error / std::sqrt(norm_squared), 0.01);
+    return problem.l2_error(1, logistic) / std::sqrt(norm_squared);
+  }
+
+  /// Two classes, no flow, gammadot = 1, D constant: the steady balance
+  /// S c (1 - c) = D dc/dz of the bidisperse closure is the logistic profile
+  /// c_l = 1 / (1 + exp(-(z - 1/2) S / D)) in 0 <= z <= 1.
+  TEST(SegregationProblem, SteadyBidisperseProfileIsLogistic)
+  {
+    const double along_the_normal = logistic_error(false);
+    const double down_the_pressure = logistic_error(true);
+    std::cout << "logistic profile, S/D = 20, 200 cells: relative L2 error " << along_the_normal
+              << " (e the normal), " << down_the_pressure << " (e down the pressure gradient)\n";
+    EXPECT_LT(along_the_normal, 0.01);
+    EXPECT_LT(down_the_pressure, 0.01);
   }
 
   /// Steady advection-diffusion along x at u = 1 with c = 0 at x = 0 and
