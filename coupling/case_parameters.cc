@@ -287,7 +287,8 @@ namespace coupling
     add("Time scheme", continuum.time_scheme, time_scheme_names,
         "Implicit scheme of second order; BDF2 starts with a backward Euler step.");
     add("Time step", continuum.time_step, "drum periods", continuum.time_step_range,
-        "Fixed time step.");
+        "Fixed time step; 0.02 keeps zone D's share within 0.1 percentage points of 0.0025 "
+        "in the quick case (docs/performance.md).");
     add("Rotations", continuum.rotations, "1", continuum.rotations_range,
         "Drum rotations the continuum runs for; 0: Drum/Rotations.");
     add("Output interval", continuum.output_interval, "drum periods",

@@ -83,7 +83,7 @@ namespace coupling
     bool discontinuity_capturing = true;
 
     continuum::TimeScheme time_scheme = continuum::TimeScheme::bdf2;
-    double time_step = 0.01;    ///< [drum periods]
+    double time_step = 0.02;    ///< [drum periods]
     double rotations = 0;       ///< to simulate; 0: Drum/Rotations
     double output_interval = 1; ///< between VTU outputs [drum periods]
     InitialMixture initial_mixture = InitialMixture::first_snapshot;

@@ -7,6 +7,8 @@
 #include <coupling/exit_status.h>
 
 #include <continuum/library_versions.h>
+
+#include <deal.II/base/mpi.h>
 #include <dem/atomic_file.h>
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
@@ -187,6 +189,13 @@ namespace coupling
     nlohmann::json run_continuum(const CommandLine &line, const CaseParameters &parameters,
                                  const nlohmann::json &summary, const fs::path &output)
     {
+      // MPI and PETSc, started only for the stage that needs them (one
+      // process, one thread for deal.II's own tasks), finalised at exit.
+      static int argc = 1;
+      static char name[] = "run_case";
+      static char *arguments[] = {name, nullptr};
+      static char **argv = arguments;
+      static const dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
       ContinuumInputs inputs;
       const dem::DrumGeometry geometry = dem::drum_geometry(parameters.sample, parameters.drum);
       inputs.drum_radius = 0.5 * geometry.diameter;
