@@ -384,7 +384,6 @@ namespace coupling
       model.stabilisation = parameters.stabilisation;
       model.discontinuity_capturing = parameters.discontinuity_capturing;
       model.time_scheme = parameters.time_scheme;
-
       model.time_step = parameters.time_step * period;
 
       const auto refinements = static_cast<unsigned int>(parameters.mesh_refinements);
