@@ -10,6 +10,7 @@
 #include <deal.II/grid/manifold_lib.h>
 #include <deal.II/lac/dynamic_sparsity_pattern.h>
 #include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/matrix_tools.h>
 #include <deal.II/numerics/vector_tools.h>
 
 #include <algorithm>
@@ -29,37 +30,6 @@ namespace coupling
     const double d = std::clamp(offset, -radius, radius);
     return radius * radius * std::acos(-d / radius) + d * std::sqrt(radius * radius - d * d);
   }
-
-  namespace
-  {
-    /// A_ij = (grad phi_i, grad phi_j) over the bed, with @p constraints
-    /// eliminated, into @p matrix (its sparsity pattern already set).
-    template <int dim>
-    void assemble_laplace_matrix(const dealii::Mapping<dim> &mapping,
-                                 const dealii::DoFHandler<dim> &dofs, unsigned int points,
-                                 const dealii::AffineConstraints<double> &constraints,
-                                 dealii::SparseMatrix<double> &matrix)
-    {
-      const dealii::FiniteElement<dim> &fe = dofs.get_fe();
-      dealii::FEValues<dim> fe_values(mapping, fe, dealii::QGauss<dim>(points),
-                                      dealii::update_gradients | dealii::update_JxW_values);
-      const unsigned int n = fe.n_dofs_per_cell();
-      dealii::FullMatrix<double> cell_matrix(n, n);
-      std::vector<dealii::types::global_dof_index> indices(n);
-      for (const auto &cell : dofs.active_cell_iterators())
-        {
-          fe_values.reinit(cell);
-          cell_matrix = 0;
-          for (const unsigned int q : fe_values.quadrature_point_indices())
-            for (const unsigned int i : fe_values.dof_indices())
-              for (const unsigned int j : fe_values.dof_indices())
-                cell_matrix(i, j) +=
-                    fe_values.shape_grad(i, q) * fe_values.shape_grad(j, q) * fe_values.JxW(q);
-          cell->get_dof_indices(indices);
-          constraints.distribute_local_to_global(cell_matrix, indices, matrix);
-        }
-    }
-  } // namespace
 
   BedRegion find_bed_region(const CoarseGrainedFields &cross_section, double drum_radius,
                             double surface_share)
@@ -251,26 +221,8 @@ namespace coupling
   template <int dim>
   void BedProjection<dim>::assemble_system()
   {
-    const dealii::QGauss<dim> quadrature(degree + 2);
-    dealii::FEValues<dim> fe_values(mapping, fe, quadrature,
-                                    dealii::update_values | dealii::update_JxW_values);
-    const unsigned int dofs_per_cell = fe.n_dofs_per_cell();
-    dealii::FullMatrix<double> cell_matrix(dofs_per_cell, dofs_per_cell);
-    std::vector<dealii::types::global_dof_index> indices(dofs_per_cell);
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        fe_values.reinit(cell);
-        cell_matrix = 0;
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          for (const unsigned int i : fe_values.dof_indices())
-            for (const unsigned int j : fe_values.dof_indices())
-              cell_matrix(i, j) +=
-                  fe_values.shape_value(i, q) * fe_values.shape_value(j, q) * fe_values.JxW(q);
-        cell->get_dof_indices(indices);
-        for (unsigned int i = 0; i < dofs_per_cell; ++i)
-          for (unsigned int j = 0; j < dofs_per_cell; ++j)
-            mass_matrix.add(indices[i], indices[j], cell_matrix(i, j));
-      }
+    dealii::MatrixCreator::create_mass_matrix(mapping, dof_handler, dealii::QGauss<dim>(degree + 2),
+                                              mass_matrix);
     mass_solver.initialize(mass_matrix);
   }
 
@@ -427,7 +379,9 @@ namespace coupling
     sparsity_pattern.copy_from(pattern);
     stiffness_matrix.reinit(sparsity_pattern);
 
-    assemble_laplace_matrix(mapping, dof_handler, degree + 2, constraints, stiffness_matrix);
+    dealii::MatrixCreator::create_laplace_matrix(
+        mapping, dof_handler, dealii::QGauss<dim>(degree + 2), stiffness_matrix,
+        static_cast<const dealii::Function<dim> *>(nullptr), constraints);
     solver.initialize(stiffness_matrix);
   }
 
@@ -526,7 +480,9 @@ namespace coupling
   // boundary rows eliminated, factorised once.
   void SolenoidalProjection::assemble_system()
   {
-    assemble_laplace_matrix(mapping, dof_handler, degree + 2, constraints, stiffness_matrix);
+    dealii::MatrixCreator::create_laplace_matrix(
+        mapping, dof_handler, dealii::QGauss<2>(degree + 2), stiffness_matrix,
+        static_cast<const dealii::Function<2> *>(nullptr), constraints);
     solver.initialize(stiffness_matrix);
   }
 

@@ -150,17 +150,14 @@ namespace coupling
       return "failed: scripts/" + script + " needs /usr/bin/python3 with numpy, matplotlib, h5py";
     }
 
-    /// The coarse-graining stage, of this run's DEM stage or of the run in
-    /// --from (its summary.json says how it was made).
-    nlohmann::json coarse_grain_dem_run(const CommandLine &line, const CaseParameters &parameters,
-                                        const nlohmann::json &summary, const fs::path &output)
+    /// The summary of the run whose DEM output the later stages work from:
+    /// this run's, or that of the run in --from, which must have one.
+    nlohmann::json dem_run_of(const CommandLine &line, const nlohmann::json &summary)
     {
-      fs::path dem_directory = output;
       nlohmann::json dem_run = summary;
       if (!line.from_directory.empty())
         {
-          dem_directory = line.from_directory;
-          const fs::path file = dem_directory / "summary.json";
+          const fs::path file = fs::path(line.from_directory) / "summary.json";
           std::ifstream in(file);
           if (!in)
             throw dem::InputError("--from " + line.from_directory +
@@ -175,6 +172,17 @@ namespace coupling
               throw dem::InputError(file.string() + ": not JSON (" + error.what() + ")");
             }
         }
+      return dem_run;
+    }
+
+    /// The coarse-graining stage, of this run's DEM stage or of the run in
+    /// --from (its summary.json says how it was made).
+    nlohmann::json coarse_grain_dem_run(const CommandLine &line, const CaseParameters &parameters,
+                                        const nlohmann::json &summary, const fs::path &output)
+    {
+      const fs::path dem_directory =
+          line.from_directory.empty() ? output : fs::path(line.from_directory);
+      const nlohmann::json dem_run = dem_run_of(line, summary);
       if (!dem_run.contains("dem") || !dem_run["dem"].contains("drum"))
         throw dem::InputError((dem_directory / "summary.json").string() +
                               " has no finished DEM stage (no dem.drum)");
@@ -209,15 +217,9 @@ namespace coupling
       inputs.bulk_density = 0.6 * parameters.simulation.density;
       inputs.rotations = parameters.drum.rotations;
 
-      fs::path run = output;
-      nlohmann::json dem_run = summary;
-      if (!line.from_directory.empty())
-        {
-          run = line.from_directory;
-          std::ifstream in(run / "summary.json");
-          dem_run = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
-        }
-      if (dem_run.is_object() && dem_run.contains("dem") && dem_run["dem"].contains("drum"))
+      const fs::path run = line.from_directory.empty() ? output : fs::path(line.from_directory);
+      const nlohmann::json dem_run = dem_run_of(line, summary);
+      if (dem_run.contains("dem") && dem_run["dem"].contains("drum"))
         {
           const nlohmann::json &drum = dem_run["dem"]["drum"];
           inputs.drum_radius = 0.5 * drum.at("diameter_m").get<double>();
