@@ -155,6 +155,8 @@ namespace continuum
             max_nonlinear_iterations, "[1, inf)");
     require(linear_tolerance > 0 && linear_tolerance < 1, "Continuum/Linear tolerance",
             linear_tolerance, "(0, 1)");
+    require(newton_forcing_term > 0 && newton_forcing_term < 1, "Continuum/Newton forcing term",
+            newton_forcing_term, "(0, 1)");
   }
 
   template <int dim>
@@ -248,6 +250,7 @@ namespace continuum
         field_hanging_nodes.distribute(pressure);
       }
     pressure_gradient_scale = kinematics.pressure_gradient_scale;
+    tabulate_flow();
   }
 
   template <int dim>
@@ -280,53 +283,118 @@ namespace continuum
   }
 
   template <int dim>
-  struct SegregationProblem<dim>::KinematicValues
+  QGauss<dim> SegregationProblem<dim>::cell_quadrature() const
   {
-    KinematicValues(const SegregationProblem<dim> &problem, const Quadrature<dim> &quadrature)
-        : problem(problem)
-        , stream_values(problem.mapping, problem.stream_fe, quadrature, update_gradients)
-        , field_values(problem.mapping, problem.field_fe, quadrature,
-                       update_values | update_gradients)
-        , flow(quadrature.size())
-        , psi_gradients(quadrature.size())
-        , gamma_gradients(quadrature.size())
-        , p_gradients(quadrature.size())
-        , gamma_values(quadrature.size())
+    return QGauss<dim>(fe.degree + 1);
+  }
+
+  /// u = e_y x grad psi_h, gammadot_h clipped at zero, and e, evaluated on
+  /// the serial copy of the mesh that holds the kinematic fields.
+  template <int dim>
+  void SegregationProblem<dim>::tabulate_flow()
+  {
+    const QGauss<dim> quadrature = cell_quadrature();
+    const unsigned int n_q = quadrature.size();
+    FEValues<dim> stream_values(mapping, stream_fe, quadrature, update_gradients);
+    FEValues<dim> field_values(mapping, field_fe, quadrature, update_values | update_gradients);
+    std::vector<Tensor<1, dim>> psi_gradients(n_q), gamma_gradients(n_q), p_gradients(n_q);
+    std::vector<double> gamma_values(n_q);
+    const bool with_pressure = pressure.size() > 0;
+    const Tensor<1, dim> &n = surface_normal;
+    flow_at_points.assign(triangulation.n_active_cells() * n_q, FlowAtPoint());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned())
+          continue;
+        stream_values.reinit(typename DoFHandler<dim>::active_cell_iterator(
+            &kinematics_triangulation, cell->level(), cell->index(), &stream_dofs));
+        field_values.reinit(typename DoFHandler<dim>::active_cell_iterator(
+            &kinematics_triangulation, cell->level(), cell->index(), &field_dofs));
+        stream_values.get_function_gradients(stream_function, psi_gradients);
+        field_values.get_function_values(shear_rate, gamma_values);
+        field_values.get_function_gradients(shear_rate, gamma_gradients);
+        if (with_pressure)
+          field_values.get_function_gradients(pressure, p_gradients);
+        FlowAtPoint *flow = &flow_at_points[cell->active_cell_index() * n_q];
+        for (unsigned int q = 0; q < n_q; ++q)
+          {
+            flow[q].velocity = velocity_of_stream_function(psi_gradients[q]);
+            flow[q].shear_rate = std::max(gamma_values[q], 0.0);
+            flow[q].shear_rate_gradient =
+                gamma_values[q] > 0 ? gamma_gradients[q] : Tensor<1, dim>();
+            flow[q].direction = n;
+            const Tensor<1, dim> down = -p_gradients[q] + pressure_gradient_scale * n;
+            if (with_pressure && down.norm() > 0)
+              flow[q].direction = down / down.norm();
+          }
+      }
+  }
+
+  template <int dim>
+  const typename SegregationProblem<dim>::FlowAtPoint *
+  SegregationProblem<dim>::flow_in(const typename DoFHandler<dim>::active_cell_iterator &cell) const
+  {
+    AssertThrow(!flow_at_points.empty(), ExcMessage("set_kinematics must come before a step"));
+    return &flow_at_points[cell->active_cell_index() * cell_quadrature().size()];
+  }
+
+  /// The classes share one scalar element, so their values at the
+  /// quadrature points come from the scalar shape functions and the cell's
+  /// nodal values: cheaper than the FESystem's FEValues, which tabulates
+  /// every shape function once per class.
+  template <int dim>
+  struct SegregationProblem<dim>::CellConcentrations
+  {
+    CellConcentrations(const FESystem<dim> &fe, unsigned int n_q)
+        : n_classes(fe.n_components())
+        , n_nodes(fe.base_element(0).n_dofs_per_cell())
+        , nodal(fe.n_dofs_per_cell())
+        , dof_of(n_nodes, std::vector<unsigned int>(n_classes))
+        , values(n_q, std::vector<double>(n_classes))
+        , gradients(n_q, std::vector<Tensor<1, dim>>(n_classes))
+        , laplacians(n_q, std::vector<double>(n_classes))
     {
+      for (unsigned int a = 0; a < n_nodes; ++a)
+        for (unsigned int k = 0; k < n_classes; ++k)
+          dof_of[a][k] = fe.component_to_system_index(k, a);
     }
 
-    /// u = e_y x grad psi_h, gammadot_h clipped at zero, and e.
-    void reinit(const typename DoFHandler<dim>::active_cell_iterator &cell)
+    /// @p scalar_values reinitialised on @p cell; laplacians only if it
+    /// holds hessians.
+    template <typename VectorType>
+    void evaluate(const FEValues<dim> &scalar_values,
+                  const typename DoFHandler<dim>::active_cell_iterator &cell,
+                  const VectorType &vector, bool with_laplacians)
     {
-      const auto &mesh = problem.kinematics_triangulation;
-      stream_values.reinit(typename DoFHandler<dim>::active_cell_iterator(
-          &mesh, cell->level(), cell->index(), &problem.stream_dofs));
-      field_values.reinit(typename DoFHandler<dim>::active_cell_iterator(
-          &mesh, cell->level(), cell->index(), &problem.field_dofs));
-      stream_values.get_function_gradients(problem.stream_function, psi_gradients);
-      field_values.get_function_values(problem.shear_rate, gamma_values);
-      field_values.get_function_gradients(problem.shear_rate, gamma_gradients);
-      const bool with_pressure = problem.pressure.size() > 0;
-      if (with_pressure)
-        field_values.get_function_gradients(problem.pressure, p_gradients);
-      const Tensor<1, dim> &n = problem.surface_normal;
-      for (unsigned int q = 0; q < flow.size(); ++q)
+      cell->get_dof_values(vector, nodal);
+      for (unsigned int q = 0; q < values.size(); ++q)
         {
-          flow[q].velocity = velocity_of_stream_function(psi_gradients[q]);
-          flow[q].shear_rate = std::max(gamma_values[q], 0.0);
-          flow[q].shear_rate_gradient = gamma_values[q] > 0 ? gamma_gradients[q] : Tensor<1, dim>();
-          flow[q].direction = n;
-          const Tensor<1, dim> down = -p_gradients[q] + problem.pressure_gradient_scale * n;
-          if (with_pressure && down.norm() > 0)
-            flow[q].direction = down / down.norm();
+          std::fill(values[q].begin(), values[q].end(), 0.0);
+          std::fill(gradients[q].begin(), gradients[q].end(), Tensor<1, dim>());
+          std::fill(laplacians[q].begin(), laplacians[q].end(), 0.0);
+          for (unsigned int a = 0; a < n_nodes; ++a)
+            {
+              const double phi = scalar_values.shape_value(a, q);
+              const Tensor<1, dim> &grad_phi = scalar_values.shape_grad(a, q);
+              const double laplacian_phi =
+                  with_laplacians ? trace(scalar_values.shape_hessian(a, q)) : 0.0;
+              for (unsigned int k = 0; k < n_classes; ++k)
+                {
+                  const double c = nodal(dof_of[a][k]);
+                  values[q][k] += phi * c;
+                  gradients[q][k] += c * grad_phi;
+                  laplacians[q][k] += laplacian_phi * c;
+                }
+            }
         }
     }
 
-    const SegregationProblem<dim> &problem;
-    FEValues<dim> stream_values, field_values;
-    std::vector<FlowAtPoint> flow;
-    std::vector<Tensor<1, dim>> psi_gradients, gamma_gradients, p_gradients;
-    std::vector<double> gamma_values;
+    const unsigned int n_classes, n_nodes;
+    Vector<double> nodal;
+    std::vector<std::vector<unsigned int>> dof_of; // [node][class] -> cell dof
+    std::vector<std::vector<double>> values;       // [q][class]
+    std::vector<std::vector<Tensor<1, dim>>> gradients;
+    std::vector<std::vector<double>> laplacians;
   };
 
   /// The closure at a point: with dbar = sum_j d_j c_j,
@@ -407,34 +475,31 @@ namespace continuum
     const double dt = parameters.time_step;
     const double a0 = bdf2 ? 1.5 / dt : 1 / dt;
     const double theta = crank_nicolson ? 0.5 : 1.0;
+    const double A = parameters.diffusion_coefficient;
+    const std::vector<double> &d = parameters.diameters;
 
-    const QGauss<dim> quadrature(fe.degree + 1);
+    const QGauss<dim> quadrature = cell_quadrature();
     const bool second_derivatives = supg && fe.degree > 1;
-    FEValues<dim> fe_values(mapping, fe, quadrature,
+    FEValues<dim> fe_values(mapping, fe.base_element(0), quadrature,
                             update_values | update_gradients | update_quadrature_points |
                                 update_JxW_values |
                                 (second_derivatives ? update_hessians : update_default));
-    KinematicValues kinematic_values(*this, quadrature);
-
     const unsigned int n_dofs = fe.n_dofs_per_cell(), n_q = quadrature.size();
+    CellConcentrations next(fe, n_q), now(fe, n_q), before(fe, n_q);
+    const unsigned int n_nodes = next.n_nodes;
+    const auto &dof_of = next.dof_of;
     FullMatrix<double> cell_matrix(n_dofs, n_dofs);
     Vector<double> cell_rhs(n_dofs);
     std::vector<types::global_dof_index> dof_indices(n_dofs);
-    std::vector<unsigned int> class_of(n_dofs);
-    for (unsigned int i = 0; i < n_dofs; ++i)
-      class_of[i] = fe.system_to_component_index(i).first;
 
-    std::vector<Vector<double>> new_values(n_q, Vector<double>(n_classes)),
-        old_values = new_values, older_values = new_values, old_laplacians = new_values;
-    std::vector<std::vector<Tensor<1, dim>>> new_gradients(n_q,
-                                                           std::vector<Tensor<1, dim>>(n_classes)),
-        old_gradients = new_gradients;
-    std::vector<double> c(n_classes), c_old(n_classes);
-    std::vector<Tensor<1, dim>> grad_c(n_classes), grad_c_old(n_classes);
     std::vector<double> source_new(n_classes, 0.0), source_old(n_classes, 0.0);
-    std::vector<double> phi(n_dofs), streamline(n_dofs), laplacian_phi(n_dofs), e_grad_phi(n_dofs),
-        grad_D_grad_phi(n_dofs), e_grad_c(n_classes), e_grad_g(n_classes);
-    std::vector<Tensor<1, dim>> grad_phi(n_dofs);
+    std::vector<double> phi(n_nodes), streamline(n_nodes), laplacian_phi(n_nodes),
+        e_grad_phi(n_nodes), grad_D_grad_phi(n_nodes), e_grad_c(n_classes), e_grad_g(n_classes);
+    std::vector<Tensor<1, dim>> grad_phi(n_nodes);
+    // The Jacobian's parts that multiply phi_b and e . grad phi_b (b a node,
+    // l a class) in row (a, k); see below.
+    std::vector<double> with_phi(n_classes), with_e_grad_phi(n_classes), with_d(n_classes),
+        diagonal_phi(n_classes), diagonal_e_grad_phi(n_classes);
     PointState state, old_state;
 
     system_matrix = 0;
@@ -444,15 +509,11 @@ namespace continuum
         if (!cell->is_locally_owned())
           continue;
         fe_values.reinit(cell);
-        kinematic_values.reinit(cell);
-        fe_values.get_function_values(iterate, new_values);
-        fe_values.get_function_gradients(iterate, new_gradients);
-        fe_values.get_function_values(solution, old_values);
+        const FlowAtPoint *flow_at = flow_in(cell);
+        next.evaluate(fe_values, cell, iterate, false);
+        now.evaluate(fe_values, cell, solution, crank_nicolson && second_derivatives);
         if (bdf2)
-          fe_values.get_function_values(old_solution, older_values);
-        fe_values.get_function_gradients(solution, old_gradients);
-        if (crank_nicolson && second_derivatives)
-          fe_values.get_function_laplacians(solution, old_laplacians);
+          before.evaluate(fe_values, cell, old_solution, false);
         const double h = cell->diameter() / std::sqrt(double(dim)) / fe.degree;
         const double nu = artificial_viscosity(cell->active_cell_index());
 
@@ -460,16 +521,10 @@ namespace continuum
         cell_rhs = 0;
         for (unsigned int q = 0; q < n_q; ++q)
           {
-            const FlowAtPoint &flow = kinematic_values.flow[q];
-            for (unsigned int k = 0; k < n_classes; ++k)
-              {
-                c[k] = new_values[q](k);
-                grad_c[k] = new_gradients[q][k];
-                c_old[k] = old_values[q](k);
-                grad_c_old[k] = old_gradients[q][k];
-              }
-            evaluate_state(c, grad_c, flow, state);
-            evaluate_state(c_old, grad_c_old, flow, old_state);
+            const FlowAtPoint &flow = flow_at[q];
+            const std::vector<double> &c = next.values[q], &c_old = now.values[q];
+            evaluate_state(c, next.gradients[q], flow, state);
+            evaluate_state(c_old, now.gradients[q], flow, old_state);
             if (source)
               {
                 const Point<dim> &x = fe_values.quadrature_point(q);
@@ -491,73 +546,89 @@ namespace continuum
             const double e_grad_gamma = e * flow.shear_rate_gradient;
             for (unsigned int k = 0; k < n_classes; ++k)
               {
-                e_grad_c[k] = e * grad_c[k];
+                e_grad_c[k] = e * next.gradients[q][k];
                 e_grad_g[k] = e * state.g_gradient[k];
               }
-            for (unsigned int i = 0; i < n_dofs; ++i)
+            for (unsigned int a = 0; a < n_nodes; ++a)
               {
-                phi[i] = fe_values.shape_value(i, q);
-                grad_phi[i] = fe_values.shape_grad(i, q);
-                streamline[i] = u * grad_phi[i];
-                e_grad_phi[i] = e * grad_phi[i];
-                grad_D_grad_phi[i] = old_state.diffusivity_gradient * grad_phi[i];
-                laplacian_phi[i] = second_derivatives ? trace(fe_values.shape_hessian(i, q)) : 0.0;
+                phi[a] = fe_values.shape_value(a, q);
+                grad_phi[a] = fe_values.shape_grad(a, q);
+                streamline[a] = u * grad_phi[a];
+                e_grad_phi[a] = e * grad_phi[a];
+                grad_D_grad_phi[a] = old_state.diffusivity_gradient * grad_phi[a];
+                laplacian_phi[a] = second_derivatives ? trace(fe_values.shape_hessian(a, q)) : 0.0;
               }
-            for (unsigned int i = 0; i < n_dofs; ++i)
+            for (unsigned int a = 0; a < n_nodes; ++a)
               {
-                const unsigned int k = class_of[i];
-                const double test = phi[i] + tau * streamline[i];
-                const double e_grad_phi_i = e * grad_phi[i];
-                const double c_k = c[k], g_k = state.g[k];
-                // D's Jacobian: d D / d c_l = 2 A gammadot dbar d_l.
-                const double diffusivity_jacobian = 2 * parameters.diffusion_coefficient * gamma *
-                                                    state.mean_diameter * (grad_c[k] * grad_phi[i]);
-                for (unsigned int j = 0; j < n_dofs; ++j)
+                const double test = phi[a] + tau * streamline[a];
+                // The Jacobians of -F_k . grad v + tau u . grad v div F_k and
+                // of D with respect to c_l, applied to the shape function of
+                // node b, are phi_b (s_kl with_phi_k + d_l with_d_k)
+                // + e . grad phi_b s_kl with_e_grad_phi_k, and on the
+                // diagonal k = l also phi_b diagonal_phi_k
+                // + e . grad phi_b diagonal_e_grad_phi_k.
+                for (unsigned int k = 0; k < n_classes; ++k)
                   {
-                    const unsigned int l = class_of[j];
-                    // The Jacobians of F_k . e, of div F_k and of D with
-                    // respect to c_l, applied to the shape function j.
-                    const double s_kl = segregation_matrix[k][l];
-                    double flux = gamma * c_k * s_kl * phi[j];
-                    double divergence =
-                        s_kl * (c_k * phi[j] * e_grad_gamma +
-                                gamma * (phi[j] * e_grad_c[k] + c_k * e_grad_phi[j]));
-                    double operator_terms = diffusivity_jacobian * parameters.diameters[l] * phi[j];
-                    if (k == l)
-                      {
-                        flux += gamma * g_k * phi[j];
-                        divergence += phi[j] * g_k * e_grad_gamma +
-                                      gamma * (g_k * e_grad_phi[j] + phi[j] * e_grad_g[k]);
-                        operator_terms +=
-                            a0 * phi[j] * test / theta - phi[j] * streamline[i] +
-                            (D + nu) * (grad_phi[j] * grad_phi[i]) +
-                            tau * streamline[i] *
-                                (streamline[j] - old_state.diffusivity * laplacian_phi[j] -
-                                 grad_D_grad_phi[j]);
-                      }
-                    cell_matrix(i, j) +=
-                        theta *
-                        (operator_terms - flux * e_grad_phi_i + tau * streamline[i] * divergence) *
-                        JxW;
+                    const double c_k = c[k], g_k = state.g[k];
+                    with_phi[k] = -gamma * c_k * e_grad_phi[a] +
+                                  tau * streamline[a] * (c_k * e_grad_gamma + gamma * e_grad_c[k]);
+                    with_e_grad_phi[k] = tau * streamline[a] * gamma * c_k;
+                    // d D / d c_l = 2 A gammadot dbar d_l.
+                    with_d[k] =
+                        2 * A * gamma * state.mean_diameter * (next.gradients[q][k] * grad_phi[a]);
+                    diagonal_phi[k] =
+                        -gamma * g_k * e_grad_phi[a] +
+                        tau * streamline[a] * (g_k * e_grad_gamma + gamma * e_grad_g[k]);
+                    diagonal_e_grad_phi[k] = tau * streamline[a] * gamma * g_k;
                   }
-                const double history = bdf2 ? (2 * old_values[q](k) - 0.5 * older_values[q](k)) / dt
-                                            : old_values[q](k) / dt;
-                double rhs =
-                    test * history +
-                    theta * (-state.flux[k] * grad_phi[i] +
-                             tau * streamline[i] * state.flux_divergence[k] +
-                             diffusivity_jacobian * state.mean_diameter + test * source_new[k]);
-                if (crank_nicolson)
-                  rhs +=
-                      0.5 *
-                      (old_values[q](k) * streamline[i] -
-                       (old_state.diffusivity + nu) * (grad_c_old[k] * grad_phi[i]) -
-                       tau * streamline[i] *
-                           (u * grad_c_old[k] - old_state.diffusivity * old_laplacians[q](k) -
-                            old_state.diffusivity_gradient * grad_c_old[k]) +
-                       old_state.flux[k] * grad_phi[i] -
-                       tau * streamline[i] * old_state.flux_divergence[k] + test * source_old[k]);
-                cell_rhs(i) += rhs * JxW;
+                for (unsigned int b = 0; b < n_nodes; ++b)
+                  {
+                    // The part common to all classes: time derivative,
+                    // advection, diffusion and SUPG of both.
+                    const double common =
+                        a0 * phi[b] * test / theta - phi[b] * streamline[a] +
+                        (D + nu) * (grad_phi[b] * grad_phi[a]) +
+                        tau * streamline[a] *
+                            (streamline[b] - old_state.diffusivity * laplacian_phi[b] -
+                             grad_D_grad_phi[b]);
+                    for (unsigned int k = 0; k < n_classes; ++k)
+                      {
+                        const unsigned int i = dof_of[a][k];
+                        for (unsigned int l = 0; l < n_classes; ++l)
+                          {
+                            const double s_kl = segregation_matrix[k][l];
+                            double entry = phi[b] * (s_kl * with_phi[k] + d[l] * with_d[k]) +
+                                           e_grad_phi[b] * s_kl * with_e_grad_phi[k];
+                            if (k == l)
+                              entry += common + phi[b] * diagonal_phi[k] +
+                                       e_grad_phi[b] * diagonal_e_grad_phi[k];
+                            cell_matrix(i, dof_of[b][l]) += theta * entry * JxW;
+                          }
+                      }
+                  }
+                for (unsigned int k = 0; k < n_classes; ++k)
+                  {
+                    const double history =
+                        bdf2 ? (2 * c_old[k] - 0.5 * before.values[q][k]) / dt : c_old[k] / dt;
+                    double rhs = test * history +
+                                 theta * (-state.flux[k] * grad_phi[a] +
+                                          tau * streamline[a] * state.flux_divergence[k] +
+                                          with_d[k] * state.mean_diameter + test * source_new[k]);
+                    if (crank_nicolson)
+                      {
+                        const Tensor<1, dim> &grad_c_old = now.gradients[q][k];
+                        rhs += 0.5 *
+                               (c_old[k] * streamline[a] -
+                                (old_state.diffusivity + nu) * (grad_c_old * grad_phi[a]) -
+                                tau * streamline[a] *
+                                    (u * grad_c_old - old_state.diffusivity * now.laplacians[q][k] -
+                                     old_state.diffusivity_gradient * grad_c_old) +
+                                old_state.flux[k] * grad_phi[a] -
+                                tau * streamline[a] * old_state.flux_divergence[k] +
+                                test * source_old[k]);
+                      }
+                    cell_rhs(dof_of[a][k]) += rhs * JxW;
+                  }
               }
           }
         cell->get_dof_indices(dof_indices);
@@ -586,18 +657,13 @@ namespace continuum
     if (!parameters.discontinuity_capturing)
       return;
     const unsigned int n_classes = parameters.n_classes();
-    const QGauss<dim> quadrature(fe.degree + 1);
+    const QGauss<dim> quadrature = cell_quadrature();
     const bool second_derivatives = fe.degree > 1;
-    FEValues<dim> fe_values(mapping, fe, quadrature,
+    FEValues<dim> fe_values(mapping, fe.base_element(0), quadrature,
                             update_values | update_gradients | update_quadrature_points |
                                 (second_derivatives ? update_hessians : update_default));
-    KinematicValues kinematic_values(*this, quadrature);
     const unsigned int n_q = quadrature.size();
-    std::vector<Vector<double>> values(n_q, Vector<double>(n_classes)), old_values = values,
-                                                                        laplacians = values;
-    std::vector<std::vector<Tensor<1, dim>>> gradients(n_q, std::vector<Tensor<1, dim>>(n_classes));
-    std::vector<double> c(n_classes);
-    std::vector<Tensor<1, dim>> grad_c(n_classes);
+    CellConcentrations now(fe, n_q), before(fe, n_q);
     PointState state;
     const double dt = parameters.time_step;
     for (const auto &cell : dof_handler.active_cell_iterators())
@@ -605,31 +671,25 @@ namespace continuum
         if (!cell->is_locally_owned())
           continue;
         fe_values.reinit(cell);
-        kinematic_values.reinit(cell);
-        fe_values.get_function_values(solution, values);
-        fe_values.get_function_values(old_solution, old_values);
-        fe_values.get_function_gradients(solution, gradients);
-        if (second_derivatives)
-          fe_values.get_function_laplacians(solution, laplacians);
+        const FlowAtPoint *flow_at = flow_in(cell);
+        now.evaluate(fe_values, cell, solution, second_derivatives);
+        before.evaluate(fe_values, cell, old_solution, false);
         if (source)
           source->set_time(current_time);
         double speed = 0, residual = 0;
         for (unsigned int q = 0; q < n_q; ++q)
           {
-            const FlowAtPoint &flow = kinematic_values.flow[q];
-            for (unsigned int k = 0; k < n_classes; ++k)
-              {
-                c[k] = values[q](k);
-                grad_c[k] = gradients[q][k];
-              }
+            const FlowAtPoint &flow = flow_at[q];
+            const std::vector<double> &c = now.values[q];
+            const std::vector<Tensor<1, dim>> &grad_c = now.gradients[q];
             evaluate_state(c, grad_c, flow, state);
             for (unsigned int k = 0; k < n_classes; ++k)
               {
                 speed = std::max(
                     speed, (flow.velocity + flow.shear_rate * state.g[k] * flow.direction).norm());
-                const double r = (values[q](k) - old_values[q](k)) / dt +
-                                 flow.velocity * grad_c[k] + state.flux_divergence[k] -
-                                 state.diffusivity * laplacians[q](k) -
+                const double r = (c[k] - before.values[q][k]) / dt + flow.velocity * grad_c[k] +
+                                 state.flux_divergence[k] -
+                                 state.diffusivity * now.laplacians[q][k] -
                                  state.diffusivity_gradient * grad_c[k] -
                                  (source ? source->value(fe_values.quadrature_point(q), k) : 0.0);
                 residual = std::max(residual, std::abs(r));
@@ -643,18 +703,24 @@ namespace continuum
   }
 
   /// GMRES with block-Jacobi ILU(0) (one block per rank), started from the
-  /// Newton iterate.
+  /// Newton iterate, whose residual is the nonlinear one. (ILU(1) and (2)
+  /// take fewer iterations but more time; a Cuthill-McKee numbering does
+  /// not help: docs/performance.md.)
   template <int dim>
-  double SegregationProblem<dim>::solve_linear_system()
+  double SegregationProblem<dim>::solve_linear_system(bool linear)
   {
-    PETScWrappers::MPI::Vector next(locally_owned_dofs, communicator), previous = next;
+    PETScWrappers::MPI::Vector next(locally_owned_dofs, communicator), previous = next,
+                                                                       residual = next;
     previous = iterate;
     next = previous;
     // The residual cannot fall much below rounding, eps ||A|| ||x||.
     const double rounding = 1e3 * std::numeric_limits<double>::epsilon() *
                             system_matrix.linfty_norm() * previous.l2_norm();
-    SolverControl control(2000,
-                          std::max(parameters.linear_tolerance * system_rhs.l2_norm(), rounding));
+    const double forcing = linear ? 0.0
+                                  : parameters.newton_forcing_term *
+                                        system_matrix.residual(residual, next, system_rhs);
+    SolverControl control(
+        2000, std::max({parameters.linear_tolerance * system_rhs.l2_norm(), rounding, forcing}));
     PETScWrappers::PreconditionBlockJacobi preconditioner(system_matrix);
     PETScWrappers::SolverGMRES solver(control, communicator,
                                       PETScWrappers::SolverGMRES::AdditionalData(100));
@@ -687,7 +753,7 @@ namespace continuum
     do
       {
         assemble_system();
-        change = solve_linear_system();
+        change = solve_linear_system(linear);
         ++iterations;
       }
     while (!linear && change > parameters.nonlinear_tolerance &&

@@ -67,8 +67,15 @@ namespace continuum
     /// Newton iterations stop when no nodal value changes by more than this.
     double nonlinear_tolerance = 1e-8;
     unsigned int max_nonlinear_iterations = 50;
-    /// GMRES stops at this residual relative to the right-hand side's norm.
+    /// GMRES stops at this residual relative to the right-hand side's norm,
+    /// or at the Newton forcing term below, whichever is larger.
     double linear_tolerance = 1e-12;
+    /// A Newton iteration's GMRES stops once its residual is this fraction
+    /// of the one it starts from, the nonlinear residual of the iterate
+    /// (inexact Newton: the final iterations converge linearly at this
+    /// rate, not quadratically, for fewer GMRES iterations). A model that
+    /// is linear in c is solved to the linear tolerance in one step.
+    double newton_forcing_term = 1e-6;
 
     unsigned int n_classes() const { return diameters.size(); }
     /// Throws std::invalid_argument naming the bad parameter.
@@ -183,9 +190,8 @@ namespace continuum
       dealii::Tensor<1, dim> velocity, shear_rate_gradient, direction;
       double shear_rate;
     };
-    /// The flow at the quadrature points of a cell, from the kinematic
-    /// fields on the serial copy of the mesh.
-    struct KinematicValues;
+    /// c_k, grad c_k and Laplacian c_k at the quadrature points of a cell.
+    struct CellConcentrations;
     /// The model's coefficients at a quadrature point, from the
     /// concentrations there.
     struct PointState
@@ -201,14 +207,22 @@ namespace continuum
 
     void setup_system();
     void setup_constraints();
+    /// The flow at the quadrature points of every locally owned cell, from
+    /// the kinematic fields: tabulated once, as they do not change in time.
+    void tabulate_flow();
+    /// The flow at the first quadrature point of @p cell (the others follow).
+    const FlowAtPoint *
+    flow_in(const typename dealii::DoFHandler<dim>::active_cell_iterator &cell) const;
+    /// The quadrature of the assembly, QGauss(degree + 1).
+    dealii::QGauss<dim> cell_quadrature() const;
     /// nu in each cell from c^n and c^{n-1}: lagged, so that it is the same
     /// in every Newton iteration of a step.
     void compute_artificial_viscosity();
     /// The linearised system about the Newton iterate.
     void assemble_system();
-    /// Solves it for the next iterate; returns the largest change of a
-    /// nodal value.
-    double solve_linear_system();
+    /// Solves it for the next iterate (to the Newton forcing term unless the
+    /// model is @p linear); returns the largest change of a nodal value.
+    double solve_linear_system(bool linear);
     /// D, grad D, g_k, F_k and div F_k from the concentrations @p c and
     /// their gradients at a point.
     void evaluate_state(const std::vector<double> &c,
@@ -234,6 +248,7 @@ namespace continuum
     dealii::Vector<double> stream_function, shear_rate, pressure;
     dealii::Tensor<1, dim> surface_normal;
     double pressure_gradient_scale = 0;
+    std::vector<FlowAtPoint> flow_at_points; // per active cell and quadrature point
     dealii::Function<dim> *source = nullptr;
     dealii::Vector<double> artificial_viscosity; // per active cell [m^2/s]
 

@@ -660,4 +660,31 @@ namespace coupling
         },
         [&](const dealii::FEFaceValues<2> &values, const auto &) { return both(values); });
   }
+  FieldFunction::FieldFunction(const dealii::DoFHandler<2> &dofs,
+                               const dealii::Vector<double> &values,
+                               const dealii::Mapping<2> &mapping)
+      : dofs(dofs)
+      , values(values)
+      , cache(dofs.get_triangulation(), mapping)
+      , hint(dofs.get_triangulation().begin_active())
+      , dof_indices(dofs.get_fe().n_dofs_per_cell())
+  {
+  }
+
+  double FieldFunction::value(const dealii::Point<2> &p, unsigned int) const
+  {
+    const auto [cell, unit] = dealii::GridTools::find_active_cell_around_point(cache, p, hint);
+    if (cell.state() != dealii::IteratorState::valid)
+      throw std::runtime_error("FieldFunction: the point (" + std::to_string(p[0]) + ", " +
+                               std::to_string(p[1]) + ") is outside the bed");
+    hint = cell;
+    dealii::DoFHandler<2>::active_cell_iterator(&dofs.get_triangulation(), cell->level(),
+                                                cell->index(), &dofs)
+        ->get_dof_indices(dof_indices);
+    double result = 0;
+    for (unsigned int i = 0; i < dof_indices.size(); ++i)
+      result += values(dof_indices[i]) * dofs.get_fe().shape_value(i, unit);
+    return result;
+  }
+
 } // namespace coupling

@@ -7,6 +7,7 @@
 #include <deal.II/dofs/dof_handler.h>
 #include <deal.II/fe/fe_q.h>
 #include <deal.II/fe/mapping_q.h>
+#include <deal.II/grid/grid_tools_cache.h>
 #include <deal.II/grid/tria.h>
 #include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/sparse_direct.h>
@@ -202,6 +203,28 @@ namespace coupling
     dealii::SparsityPattern sparsity_pattern;
     dealii::SparseMatrix<double> stiffness_matrix;
     dealii::SparseDirectUMFPACK solver;
+  };
+
+  /// A finite element field on the bed as a Function of the point, for
+  /// interpolation onto another mesh. The cell around a point is found with
+  /// the vertex search tree of a GridTools::Cache, starting from the last
+  /// cell found; deal.II 9.4's FEFieldFunction searches every vertex when a
+  /// point leaves its last cell and builds an FEValues for every point, which
+  /// made it most of the continuum stage's set-up.
+  class FieldFunction : public dealii::Function<2>
+  {
+  public:
+    FieldFunction(const dealii::DoFHandler<2> &dofs, const dealii::Vector<double> &values,
+                  const dealii::Mapping<2> &mapping);
+    /// Throws std::runtime_error for a point outside the bed.
+    double value(const dealii::Point<2> &p, unsigned int component = 0) const override;
+
+  private:
+    const dealii::DoFHandler<2> &dofs;
+    const dealii::Vector<double> &values;
+    dealii::GridTools::Cache<2> cache;
+    mutable dealii::Triangulation<2>::active_cell_iterator hint;
+    mutable std::vector<dealii::types::global_dof_index> dof_indices;
   };
 
   /// The Helmholtz-Leray projection in its weak form, for 2-D and 3-D beds:

@@ -289,6 +289,12 @@ namespace coupling
     add("Time step", continuum.time_step, "drum periods", continuum.time_step_range,
         "Fixed time step; 0.02 keeps zone D's share within 0.1 percentage points of 0.0025 "
         "in the quick case (docs/performance.md).");
+    add("Nonlinear tolerance", continuum.nonlinear_tolerance, "1", continuum.tolerance_range,
+        "Newton iterations of a step stop when no nodal concentration changes by more than "
+        "this; the step fails (exit status 3) if 50 do not reach it.");
+    add("Newton forcing term", continuum.newton_forcing_term, "1", continuum.tolerance_range,
+        "GMRES in a Newton iteration stops when its residual is this fraction of the nonlinear "
+        "residual it starts from (inexact Newton).");
     add("Rotations", continuum.rotations, "1", continuum.rotations_range,
         "Drum rotations the continuum runs for; 0: Drum/Rotations.");
     add("Output interval", continuum.output_interval, "drum periods",

@@ -7,8 +7,6 @@
 #include <dem/atomic_file.h>
 #include <dem/input_error.h>
 
-#include <deal.II/numerics/fe_field_function.h>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -42,6 +40,8 @@ namespace coupling
     dem::require_in_range("Continuum/Time step", time_step, time_step_range);
     dem::require_in_range("Continuum/Rotations", rotations, rotations_range);
     dem::require_in_range("Continuum/Output interval", output_interval, output_interval_range);
+    dem::require_in_range("Continuum/Nonlinear tolerance", nonlinear_tolerance, tolerance_range);
+    dem::require_in_range("Continuum/Newton forcing term", newton_forcing_term, tolerance_range);
   }
 
   namespace
@@ -280,7 +280,7 @@ namespace coupling
       std::unique_ptr<dealii::Triangulation<2>> mesh;
       std::unique_ptr<SolenoidalProjection> projection;
       dealii::Vector<double> psi;
-      std::unique_ptr<dealii::Functions::FEFieldFunction<2>> dem_stream;
+      std::unique_ptr<FieldFunction> dem_stream;
       std::unique_ptr<GridFunction<2>> dem_shear, dem_pressure, initial;
       std::string initial_source = "uniform";
 
@@ -344,7 +344,7 @@ namespace coupling
             return GridFunction<2>(mean.grid, values);
           };
           fields.psi = fields.projection->project(component(0), component(2));
-          fields.dem_stream = std::make_unique<dealii::Functions::FEFieldFunction<2>>(
+          fields.dem_stream = std::make_unique<FieldFunction>(
               fields.projection->dofs(), fields.psi, fields.projection->mapping_of_the_bed());
         }
       if (parameters.direction == SegregationDirection::pressure_gradient)
@@ -385,6 +385,8 @@ namespace coupling
       model.discontinuity_capturing = parameters.discontinuity_capturing;
       model.time_scheme = parameters.time_scheme;
       model.time_step = parameters.time_step * period;
+      model.nonlinear_tolerance = parameters.nonlinear_tolerance;
+      model.newton_forcing_term = parameters.newton_forcing_term;
 
       const auto refinements = static_cast<unsigned int>(parameters.mesh_refinements);
       const auto layer_levels = static_cast<unsigned int>(parameters.layer_refinements);

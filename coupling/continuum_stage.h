@@ -65,6 +65,7 @@ namespace coupling
     static constexpr dem::Range time_step_range{0, 1, true};
     static constexpr dem::Range rotations_range{0, 1e4};
     static constexpr dem::Range output_interval_range{0, 1e4, true};
+    static constexpr dem::Range tolerance_range{0, 1, true, true};
 
     KinematicsSource kinematics = KinematicsSource::dem_fields;
     double layer_thickness = 0.15; ///< delta_0 / L_f of the flowing layer
@@ -83,9 +84,11 @@ namespace coupling
     bool discontinuity_capturing = true;
 
     continuum::TimeScheme time_scheme = continuum::TimeScheme::bdf2;
-    double time_step = 0.02;    ///< [drum periods]
-    double rotations = 0;       ///< to simulate; 0: Drum/Rotations
-    double output_interval = 1; ///< between VTU outputs [drum periods]
+    double time_step = 0.02;           ///< [drum periods]
+    double nonlinear_tolerance = 1e-6; ///< largest nodal change of the last Newton iteration
+    double newton_forcing_term = 1e-6; ///< GMRES's residual reduction in a Newton iteration
+    double rotations = 0;              ///< to simulate; 0: Drum/Rotations
+    double output_interval = 1;        ///< between VTU outputs [drum periods]
     InitialMixture initial_mixture = InitialMixture::first_snapshot;
 
     void validate() const;
