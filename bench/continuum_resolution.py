@@ -74,17 +74,20 @@ def main():
         return 100 * max(abs(x - y) for x, y in zip(a["zone_D"], b["zone_D"]))
 
     print("| refinements | cells | dt [periods] | wall [s] | s per rotation | Newton per step "
-          "| zone D at the end [%] | vs finest mesh [pp] | vs smallest dt [pp] |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| zone D at the end [%] | vs once-refined mesh [pp] | vs finest mesh [pp] "
+          "| vs smallest dt [pp] |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in results:
-        finest = max((s for s in results if s["time_step_periods"] == r["time_step_periods"]),
-                     key=lambda s: s["refinements"])
+        same_dt = [s for s in results if s["time_step_periods"] == r["time_step_periods"]]
+        finest = max(same_dt, key=lambda s: s["refinements"])
+        finer = [s for s in same_dt if s["refinements"] == r["refinements"] + 1]
         smallest = min((s for s in results if s["refinements"] == r["refinements"]),
                        key=lambda s: s["time_step_periods"])
         steps = arguments.rotations / r["time_step_periods"]
         print(f"| {r['refinements']} | {r['cells']} | {r['time_step_periods']} | "
               f"{r['wall_seconds']:.1f} | {r['wall_seconds'] / arguments.rotations:.2f} | "
               f"{r['newton_iterations'] / steps:.1f} | {100 * r['zone_D'][-1]:.2f} | "
+              f"{distance(r, finer[0]) if finer else float('nan'):.2f} | "
               f"{distance(r, finest):.2f} | {distance(r, smallest):.2f} |")
 
 

@@ -464,11 +464,13 @@ namespace coupling
         {
           failure = error.what();
         }
-      dem::write_text_file_atomically(folder / "zone_shares.csv",
-                                      [&](std::ostream &out) { out << table.str(); });
+      if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+        dem::write_text_file_atomically(folder / "zone_shares.csv",
+                                        [&](std::ostream &out) { out << table.str(); });
 
       nlohmann::json result = {
           {"dimension", dim},
+          {"processes", dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)},
           {"cells", problem.n_cells()},
           {"dofs_per_class", problem.n_dofs_per_class()},
           {"diameters_m", inputs.diameters},

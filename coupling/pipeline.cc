@@ -85,9 +85,32 @@ namespace coupling
       return fs::weakly_canonical(fs::path(line.case_directory)).filename().string();
     }
 
+    /// The processes that mpirun started and this one's rank, from Open MPI's
+    /// or MPICH's environment: known before MPI starts, which it does only
+    /// for the continuum stage.
+    struct Launch
+    {
+      long processes = 1, rank = 0;
+    };
+
+    Launch launch_by_mpirun()
+    {
+      auto variable = [](std::initializer_list<const char *> names) -> long {
+        for (const char *name : names)
+          if (const char *value = std::getenv(name))
+            return std::atol(value);
+        return -1;
+      };
+      Launch launch;
+      launch.processes = std::max(variable({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}), 1L);
+      launch.rank = std::max(variable({"OMPI_COMM_WORLD_RANK", "PMI_RANK"}), 0L);
+      return launch;
+    }
+
     /// Creates the output folder and checks that files can be written in it,
     /// before anything else is written.
-    fs::path prepare_output_directory(const CommandLine &line, const CaseParameters &parameters)
+    fs::path prepare_output_directory(const CommandLine &line, const CaseParameters &parameters,
+                                      bool writes)
     {
       const fs::path directory = !line.output_directory.empty() ? fs::path(line.output_directory)
                                  : !parameters.output.directory.empty()
@@ -98,6 +121,8 @@ namespace coupling
       if (error || !fs::is_directory(directory))
         throw dem::InputError("cannot create output folder " + directory.string() + ": " +
                               (error ? error.message() : "a file of that name exists"));
+      if (!writes)
+        return directory;
       dem::AtomicFile probe(directory / ".write_test");
       if (!std::ofstream(probe.temporary_path()))
         throw dem::InputError("output folder " + directory.string() + " is not writable");
@@ -239,7 +264,15 @@ namespace coupling
     int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
     {
       const auto started = std::chrono::steady_clock::now();
-      const fs::path output = prepare_output_directory(line, parameters);
+      // Under mpirun every process runs the stages; only the first writes.
+      const Launch launch = launch_by_mpirun();
+      if (launch.processes > 1 && line.mode != Mode::continuum)
+        throw dem::InputError(
+            "run_case under mpirun (" + std::to_string(launch.processes) +
+            " processes) runs --mode continuum only: the DEM and the coarse-graining run in one "
+            "process, with --threads for their OpenMP threads");
+      const bool writes = launch.rank == 0;
+      const fs::path output = prepare_output_directory(line, parameters, writes);
 
       if (line.resume && !fs::exists(output / "checkpoint.h5"))
         throw dem::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
@@ -249,8 +282,9 @@ namespace coupling
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
-      dem::write_text_file_atomically(output / "parameters.prm",
-                                      [&](std::ostream &out) { parameters.print_prm(out); });
+      if (writes)
+        dem::write_text_file_atomically(output / "parameters.prm",
+                                        [&](std::ostream &out) { parameters.print_prm(out); });
 
       nlohmann::json summary;
       summary["case"] = case_name(line);
@@ -259,6 +293,7 @@ namespace coupling
       summary["preset"] = line.preset.empty() ? nlohmann::json() : nlohmann::json(line.preset);
       summary["overrides"] = line.overrides;
       summary["threads"] = omp_get_max_threads();
+      summary["processes"] = launch.processes;
       summary["started_utc"] = utc_now();
       summary["version"] = {{"project", DRUM_PROJECT_VERSION}, {"revision", DRUM_GIT_REVISION}};
       for (const auto &[library, version] : continuum::library_versions())
@@ -268,8 +303,9 @@ namespace coupling
       auto write_summary = [&] {
         summary["wall_seconds"] =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-        dem::write_text_file_atomically(output / "summary.json",
-                                        [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
+        if (writes)
+          dem::write_text_file_atomically(
+              output / "summary.json", [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
       };
       const auto progress = dem::ProgressReporter::style_for_stderr(line.quiet);
       for (const auto &stage : stages_of(line.mode))
@@ -318,8 +354,9 @@ namespace coupling
               if (summary["continuum"].contains("convergence_failure"))
                 {
                   write_summary();
-                  err << "run_case: the continuum stage failed: "
-                      << summary["continuum"]["convergence_failure"].get<std::string>() << '\n';
+                  if (writes)
+                    err << "run_case: the continuum stage failed: "
+                        << summary["continuum"]["convergence_failure"].get<std::string>() << '\n';
                   return blow_up;
                 }
               continue;
@@ -338,7 +375,7 @@ namespace coupling
         }
 
       write_summary();
-      if (!line.quiet)
+      if (!line.quiet && writes)
         err << "run_case: wrote " << (output / "parameters.prm").string() << " and "
             << (output / "summary.json").string() << '\n';
       return success;

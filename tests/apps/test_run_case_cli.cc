@@ -31,11 +31,13 @@ namespace
     std::string output; ///< stdout and stderr together
   };
 
-  /// Runs run_case with @p arguments (shell words) in @p directory.
-  Result run_case(const std::string &arguments, const fs::path &directory)
+  /// Runs run_case with @p arguments (shell words) in @p directory, under
+  /// @p launcher (for example mpirun) if one is given.
+  Result run_case(const std::string &arguments, const fs::path &directory,
+                  const std::string &launcher = "")
   {
-    const std::string command =
-        "cd '" + directory.string() + "' && '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
+    const std::string command = "cd '" + directory.string() + "' && " + launcher +
+                                " '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
     FILE *pipe = ::popen(command.c_str(), "r");
     std::string output;
     char buffer[4096];
@@ -247,6 +249,43 @@ TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
   for (const char *zone : {"zone_A_share", "zone_B_share", "zone_C_share"})
     slabs += in_3d["last"][zone].get<double>() * (zone[5] == 'A' ? 1 : 2);
   EXPECT_NEAR(slabs, 1.0, 1e-9) << "the five slabs hold every particle";
+}
+
+TEST(RunCaseContinuum, TwoProcessesGiveTheAnswerOfOne)
+{
+  const fs::path work = fresh_directory("continuum_mpi");
+  // Open MPI refuses root (CI's containers) without these; MPICH ignores them.
+  const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                             "mpirun -np 2 --oversubscribe";
+  const std::string c = "'" + case_alpha5.string() + "' --preset ci --quiet";
+  expect_refused(run_case(c + " --mode dem --output a", work, mpirun),
+                 {"mpirun (2 processes)", "--mode continuum only"});
+
+  const std::string flowing_layer = c + " --mode continuum"
+                                        " --set 'Continuum/Kinematics=flowing layer'"
+                                        " --set 'Continuum/Initial mixture=uniform'"
+                                        " --set 'Continuum/Mesh refinements=2'"
+                                        " --set 'Continuum/Rotations=0.5'"
+                                        " --set 'Continuum/Output interval=0.25'";
+  const Result one = run_case(flowing_layer + " --output one", work);
+  const Result two = run_case(flowing_layer + " --output two", work, mpirun);
+  ASSERT_EQ(one.status, 0) << one.output;
+  ASSERT_EQ(two.status, 0) << two.output;
+  const auto serial = nlohmann::json::parse(read_file(work / "one" / "summary.json"));
+  const auto parallel = nlohmann::json::parse(read_file(work / "two" / "summary.json"));
+  EXPECT_EQ(parallel["processes"], 2);
+  EXPECT_EQ(parallel["continuum"]["processes"], 2);
+  // The same answer to the solvers' tolerances (Newton 1e-6 on nodal values;
+  // block-Jacobi changes GMRES's path).
+  for (const char *value : {"zone_D_share", "radial_segregation_index"})
+    EXPECT_NEAR(parallel["continuum"]["last"][value].get<double>(),
+                serial["continuum"]["last"][value].get<double>(), 1e-6)
+        << value;
+  // One writer: the table has its header and three rows, as in one process.
+  EXPECT_EQ(read_file(work / "two" / "continuum" / "zone_shares.csv").size(),
+            read_file(work / "one" / "continuum" / "zone_shares.csv").size());
+  EXPECT_EQ(count_lines(read_file(work / "two" / "continuum" / "zone_shares.csv")), 4);
+  EXPECT_TRUE(fs::exists(work / "two" / "continuum" / "concentrations_0002.pvtu"));
 }
 
 TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
