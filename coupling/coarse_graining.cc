@@ -100,6 +100,20 @@ namespace coupling
     return total > 0 ? class_volume_fraction[node * n_classes + k] / total : 0;
   }
 
+  double CoarseGrainedFields::class_velocity(std::size_t node, int k, int a) const
+  {
+    const double nu_k = class_volume_fraction[node * n_classes + k];
+    return nu_k > 0 ? class_volume_flux[3 * (node * n_classes + k) + a] / nu_k : 0;
+  }
+
+  double CoarseGrainedFields::volume_averaged_velocity(std::size_t node, int a) const
+  {
+    double flux = 0;
+    for (int k = 0; k < n_classes; ++k)
+      flux += class_volume_flux[3 * (node * n_classes + k) + a];
+    return volume_fraction[node] > 0 ? flux / volume_fraction[node] : 0;
+  }
+
   namespace
   {
     /// The per-node sums of the particle fields, in this order.
@@ -113,7 +127,8 @@ namespace coupling
       int first_moment() const { return flux() + 6; }            // sum m phi dx
       int second_moment() const { return first_moment() + dim; } // sum m phi dx dx
       int velocity_moment() const { return second_moment() + dim * dim; } // sum m phi v_a dx_b
-      int stride() const { return velocity_moment() + 3 * dim; }
+      int class_flux() const { return velocity_moment() + 3 * dim; } // sum V_i v_i phi, per class
+      int stride() const { return class_flux() + 3 * n_classes; }
     };
 
     /// Maps lab positions to the grid's coordinates, and each grid direction
@@ -323,6 +338,8 @@ namespace coupling
                 double *sum = &sums[node * stride];
                 const double w = m * phi;
                 sum[layout.classes() + snapshot.size_class[i]] += volume * phi;
+                for (int a = 0; a < 3; ++a)
+                  sum[layout.class_flux() + 3 * snapshot.size_class[i] + a] += volume * phi * v[a];
                 sum[layout.mass()] += w;
                 for (int a = 0, ab = 0; a < 3; ++a)
                   {
@@ -349,6 +366,7 @@ namespace coupling
       const std::size_t n = grid.n_nodes();
       fields.volume_fraction.assign(n, 0);
       fields.class_volume_fraction.assign(n * snapshot.n_classes, 0);
+      fields.class_volume_flux.assign(3 * n * snapshot.n_classes, 0);
       fields.density.assign(n, 0);
       fields.momentum.assign(3 * n, 0);
       fields.velocity.assign(3 * n, 0);
@@ -368,6 +386,9 @@ namespace coupling
               const double nu_k = sum[layout.classes() + k] * (profile ? 1 : per);
               fields.class_volume_fraction[node * snapshot.n_classes + k] = nu_k;
               fields.volume_fraction[node] += nu_k;
+              for (int a = 0; a < 3; ++a)
+                fields.class_volume_flux[3 * (node * snapshot.n_classes + k) + a] =
+                    sum[layout.class_flux() + 3 * k + a] * (profile ? 1 : per);
             }
           const double rho = sum[layout.mass()] * per;
           fields.density[node] = rho;
@@ -563,6 +584,7 @@ namespace coupling
         };
         accumulate(&CoarseGrainedFields::volume_fraction);
         accumulate(&CoarseGrainedFields::class_volume_fraction);
+        accumulate(&CoarseGrainedFields::class_volume_flux);
         accumulate(&CoarseGrainedFields::density);
         accumulate(&CoarseGrainedFields::momentum);
         accumulate(&CoarseGrainedFields::contact_stress);
@@ -586,9 +608,10 @@ namespace coupling
       throw std::logic_error("TimeAverage: no fields added");
     CoarseGrainedFields mean = sum;
     const double share = 1.0 / count;
-    for (auto member : {&CoarseGrainedFields::volume_fraction,
-                        &CoarseGrainedFields::class_volume_fraction, &CoarseGrainedFields::density,
-                        &CoarseGrainedFields::momentum, &CoarseGrainedFields::contact_stress})
+    for (auto member :
+         {&CoarseGrainedFields::volume_fraction, &CoarseGrainedFields::class_volume_fraction,
+          &CoarseGrainedFields::class_volume_flux, &CoarseGrainedFields::density,
+          &CoarseGrainedFields::momentum, &CoarseGrainedFields::contact_stress})
       for (double &value : mean.*member)
         value *= share;
     const std::size_t n = mean.grid.n_nodes();

@@ -104,11 +104,14 @@ namespace coupling
     /// volume per unit length of the coordinate [m^3/m], the profiles' weight.
     std::vector<double> volume_fraction;
     std::vector<double> class_volume_fraction; ///< per node, n_classes values, as above
-    std::vector<double> density;               ///< rho [kg/m^3]
-    std::vector<double> momentum;              ///< rho u [kg/(m^2 s)]
-    std::vector<double> velocity;              ///< u = rho u / rho [m/s]
-    std::vector<double> kinetic_stress;        ///< sum m v' (x) v' phi, v' = v - u [Pa]
-    std::vector<double> contact_stress;        ///< sum l (x) f psi [Pa]
+    /// nu_k u_k = sum_{i in k} V_i v_i phi: per node, n_classes vectors of 3
+    /// (class k's velocity u_k is this over nu_k) [m/s, times nu's unit]
+    std::vector<double> class_volume_flux;
+    std::vector<double> density;        ///< rho [kg/m^3]
+    std::vector<double> momentum;       ///< rho u [kg/(m^2 s)]
+    std::vector<double> velocity;       ///< u = rho u / rho [m/s]
+    std::vector<double> kinetic_stress; ///< sum m v' (x) v' phi, v' = v - u [Pa]
+    std::vector<double> contact_stress; ///< sum l (x) f psi [Pa]
     /// L_ab = du_a/dx_b from a kernel-weighted least-squares fit of an
     /// affine velocity to the particles (exact for affine motion); zero along
     /// the directions the grid averages over. [1/s]
@@ -119,6 +122,12 @@ namespace coupling
 
     /// c_k = nu_k / nu at @p node, 0 where there are no particles.
     double concentration(std::size_t node, int k) const;
+    /// Component @p a of class k's velocity u_k at @p node, 0 where it has
+    /// no particles.
+    double class_velocity(std::size_t node, int k, int a) const;
+    /// Component @p a of the volume-averaged velocity sum_k nu_k u_k / nu,
+    /// against which the classes segregate.
+    double volume_averaged_velocity(std::size_t node, int a) const;
   };
 
   /// The particle fields (everything but the contact stress) and the

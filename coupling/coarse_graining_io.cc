@@ -81,6 +81,7 @@ namespace coupling
         {
           fields.push_back({"volume_fraction_class_" + std::to_string(k), 1, "1"});
           fields.push_back({"concentration_class_" + std::to_string(k), 1, "1"});
+          fields.push_back({"velocity_class_" + std::to_string(k), 3, "m/s"});
         }
       return fields;
     }
@@ -119,6 +120,9 @@ namespace coupling
         copy(fields.pressure, 1);
       else if (name == "granular_temperature")
         copy(fields.granular_temperature, 1);
+      else if (name.rfind("velocity_class_", 0) == 0)
+        for (int a = 0; a < 3; ++a)
+          out[a] = fields.class_velocity(node, std::stoi(name.substr(15)), a);
       else
         {
           const int k = std::stoi(name.substr(name.rfind('_') + 1));
@@ -254,6 +258,21 @@ namespace coupling
         const auto values = read("volume_fraction_class_" + std::to_string(k), 1);
         for (std::size_t node = 0; node < n; ++node)
           fields.class_volume_fraction[node * fields.n_classes + k] = values[node];
+      }
+    // Files from before the class velocities were written have none: the
+    // kinematic fit then says so.
+    if (file.exists(group + "/velocity_class_0"))
+      {
+        fields.class_volume_flux.resize(3 * n * fields.n_classes);
+        for (int k = 0; k < fields.n_classes; ++k)
+          {
+            const auto values = read("velocity_class_" + std::to_string(k), 3);
+            for (std::size_t node = 0; node < n; ++node)
+              for (int a = 0; a < 3; ++a)
+                fields.class_volume_flux[3 * (node * fields.n_classes + k) + a] =
+                    fields.class_volume_fraction[node * fields.n_classes + k] *
+                    values[3 * node + a];
+          }
       }
     fields.momentum.resize(3 * n);
     for (std::size_t a = 0; a < 3 * n; ++a)

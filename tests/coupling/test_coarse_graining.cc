@@ -499,6 +499,52 @@ namespace
         EXPECT_EQ(read.velocity_gradient, fields.velocity_gradient);
         EXPECT_EQ(read.pressure, fields.pressure);
         EXPECT_EQ(read.shear_rate, fields.shear_rate);
+        // Stored as u_k = nu_k u_k / nu_k, read back times nu_k.
+        ASSERT_EQ(read.class_volume_flux.size(), fields.class_volume_flux.size());
+        for (std::size_t a = 0; a < fields.class_volume_flux.size(); ++a)
+          EXPECT_NEAR(read.class_volume_flux[a], fields.class_volume_flux[a],
+                      1e-15 * std::abs(fields.class_volume_flux[a]));
       }
+  }
+
+  // Each class's velocity u_k = sum_{i in k} V_i v_i phi / nu_k is exactly
+  // its particles' velocity when the class moves as one, and the
+  // volume-averaged velocity is sum_k nu_k u_k / nu: the segregation
+  // velocity u_k - u of the kinematic fit comes from these.
+  TEST(CoarseGraining, ClassVelocitiesOfClassesMovingApart)
+  {
+    const Vector3d side(6 * d, 6 * d, 6 * d);
+    auto packing = random_packing(200, side, 11);
+    const Vector3d small_velocity(0.1, -0.2, 0.3), large_velocity(-0.4, 0.5, 0.05);
+    for (std::size_t i = 0; i < packing.position.size(); ++i)
+      packing.velocity[i] = packing.size_class[i] == 0 ? small_velocity : large_velocity;
+    const auto settings = settings_for(KernelType::lucy, d, side);
+    const Grid grid = grid_over(Coordinates::cross_section, Vector3d::Zero(), side, d / 2, d);
+    const auto fields = coupling::coarse_grain(packing, grid, settings, false);
+    double worst = 0, worst_mean = 0;
+    std::size_t checked = 0;
+    for (std::size_t node = 0; node < grid.n_nodes(); ++node)
+      {
+        const double nu_small = fields.class_volume_fraction[2 * node];
+        const double nu_large = fields.class_volume_fraction[2 * node + 1];
+        if (!(nu_small > 0 && nu_large > 0))
+          continue;
+        ++checked;
+        for (int a = 0; a < 3; ++a)
+          {
+            worst =
+                std::max({worst, std::abs(fields.class_velocity(node, 0, a) - small_velocity[a]),
+                          std::abs(fields.class_velocity(node, 1, a) - large_velocity[a])});
+            const double mean = (nu_small * small_velocity[a] + nu_large * large_velocity[a]) /
+                                (nu_small + nu_large);
+            worst_mean =
+                std::max(worst_mean, std::abs(fields.volume_averaged_velocity(node, a) - mean));
+          }
+      }
+    std::cout << checked << " nodes with both classes: largest error of u_k " << worst
+              << " m/s, of the volume-averaged velocity " << worst_mean << " m/s\n";
+    EXPECT_GT(checked, 50u);
+    EXPECT_LT(worst, 1e-14);
+    EXPECT_LT(worst_mean, 1e-14);
   }
 } // namespace
