@@ -8,6 +8,8 @@ add_library(coupling
   command_line.cc
   continuum_stage.cc
   dem_stage.cc
+  fit_stage.cc
+  kinematic_fit.cc
   pipeline.cc
 )
 # Plain signature: deal_ii_setup_target links with it.

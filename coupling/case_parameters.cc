@@ -257,6 +257,9 @@ namespace coupling
     add("Closure", continuum.closure, closure_names,
         "polydisperse: w_k = S gammadot ln(d_k / dbar) (Schlick et al. 2016), corrected so "
         "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes.");
+    add("Model coefficients", continuum.coefficients, coefficient_source_names,
+        "kinematic fit: S from the fit stage where it ran (full and fit modes), the segregation "
+        "coefficient below otherwise; case: always the values below.");
     add("Segregation coefficient", continuum.segregation_coefficient, "1",
         continuum.segregation_coefficient_range,
         "C in S = C d_min (0.26 from Fan et al. 2014 for S = C d_s ln R in the bidisperse "

@@ -375,7 +375,10 @@ namespace coupling
       continuum::SegregationParameters model;
       model.diameters = inputs.diameters;
       model.closure = parameters.closure;
-      model.segregation_length = parameters.segregation_coefficient * d_min;
+      const bool fitted = parameters.coefficients == CoefficientSource::kinematic_fit &&
+                          std::isfinite(inputs.fitted_segregation_length);
+      model.segregation_length =
+          fitted ? inputs.fitted_segregation_length : parameters.segregation_coefficient * d_min;
       model.diffusion_coefficient = parameters.diffusion_coefficient;
       model.minimum_diffusivity = parameters.minimum_diffusivity *
                                   parameters.diffusion_coefficient *
@@ -481,6 +484,9 @@ namespace coupling
             {"surface_offset_m", bed.offset},
             {"area_m2", bed.area()}}},
           {"segregation_length_m", model.segregation_length},
+          {"segregation_length_source",
+           fitted ? "kinematic fit" : "Continuum/Segregation coefficient"},
+          {"diffusion_coefficient", model.diffusion_coefficient},
           {"minimum_diffusivity_m2_per_s", model.minimum_diffusivity},
           {"time_step_s", model.time_step},
           {"rotations", problem.time() / period},

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 namespace coupling
@@ -37,6 +38,16 @@ namespace coupling
     first_snapshot, ///< c_k of the DEM's first snapshot after settling
     uniform         ///< the sample's mean composition everywhere
   };
+  /// Where S comes from.
+  enum class CoefficientSource
+  {
+    kinematic_fit, ///< the fit stage's, where it ran; the case's otherwise
+    case_values    ///< Continuum/Segregation coefficient
+  };
+  inline constexpr dem::EnumNames<CoefficientSource, 2> coefficient_source_names{
+      {{CoefficientSource::kinematic_fit, "kinematic fit"},
+       {CoefficientSource::case_values, "case"}}};
+
   inline constexpr dem::EnumNames<InitialMixture, 2> initial_mixture_names{
       {{InitialMixture::first_snapshot, "first snapshot"}, {InitialMixture::uniform, "uniform"}}};
 
@@ -73,6 +84,7 @@ namespace coupling
     SegregationDirection direction = SegregationDirection::surface_normal;
     double pressure_gradient_scale = 0.1; ///< g_0 in units of rho_bulk |g|
     continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
+    CoefficientSource coefficients = CoefficientSource::kinematic_fit;
     double segregation_coefficient = 0.26; ///< C in S = C d_min
     double diffusion_coefficient = 0.042;  ///< A
     double minimum_diffusivity = 0.01;     ///< D_min in units of A Omega dbar^2
@@ -109,6 +121,8 @@ namespace coupling
     std::vector<double> volume_shares;   ///< the sample's volume fraction per class
     double rotations = 0;                ///< the DEM's, used when Continuum/Rotations = 0
     std::filesystem::path cross_section; ///< fields/cross_section.h5; empty: none
+    /// S from the fit stage [m]; NaN: none ran.
+    double fitted_segregation_length = std::numeric_limits<double>::quiet_NaN();
   };
 
   /// The continuum stage of run_case: the advection-segregation-diffusion

@@ -5,6 +5,7 @@
 #include <coupling/command_line.h>
 #include <coupling/dem_stage.h>
 #include <coupling/exit_status.h>
+#include <coupling/fit_stage.h>
 
 #include <continuum/library_versions.h>
 
@@ -216,19 +217,12 @@ namespace coupling
                                        dem_run["parameters"], dem_directory, output);
     }
 
-    /// The continuum stage with what the DEM side gives: this run's or
+    /// What the DEM side gives the fit and the continuum: this run's or
     /// --from's DEM summary and coarse-grained fields when there are some,
     /// the case's drum and sample otherwise.
-    nlohmann::json run_continuum(const CommandLine &line, const CaseParameters &parameters,
-                                 const nlohmann::json &summary, const fs::path &output)
+    ContinuumInputs continuum_inputs(const CommandLine &line, const CaseParameters &parameters,
+                                     const nlohmann::json &summary, const fs::path &output)
     {
-      // MPI and PETSc, started only for the stage that needs them (one
-      // process, one thread for deal.II's own tasks), finalised at exit.
-      static int argc = 1;
-      static char name[] = "run_case";
-      static char *arguments[] = {name, nullptr};
-      static char **argv = arguments;
-      static const dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
       ContinuumInputs inputs;
       const dem::DrumGeometry geometry = dem::drum_geometry(parameters.sample, parameters.drum);
       inputs.drum_radius = 0.5 * geometry.diameter;
@@ -258,6 +252,36 @@ namespace coupling
       for (const fs::path &folder : {output, run})
         if (inputs.cross_section.empty() && fs::exists(folder / "fields" / "cross_section.h5"))
           inputs.cross_section = folder / "fields" / "cross_section.h5";
+      return inputs;
+    }
+
+    nlohmann::json run_fit(const CommandLine &line, const CaseParameters &parameters,
+                           const nlohmann::json &summary, const fs::path &output)
+    {
+      const ContinuumInputs known = continuum_inputs(line, parameters, summary, output);
+      FitInputs inputs;
+      inputs.cross_section = known.cross_section;
+      inputs.drum_radius = known.drum_radius;
+      inputs.diameters = known.diameters;
+      inputs.closure = parameters.continuum.closure;
+      return run_fit_stage(inputs, output);
+    }
+
+    /// The continuum stage, with the fitted S where the fit ran.
+    nlohmann::json run_continuum(const CommandLine &line, const CaseParameters &parameters,
+                                 const nlohmann::json &summary, const fs::path &output)
+    {
+      // MPI and PETSc, started only for the stage that needs them (one
+      // process, one thread for deal.II's own tasks), finalised at exit.
+      static int argc = 1;
+      static char name[] = "run_case";
+      static char *arguments[] = {name, nullptr};
+      static char **argv = arguments;
+      static const dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
+      ContinuumInputs inputs = continuum_inputs(line, parameters, summary, output);
+      if (summary.contains("fit"))
+        inputs.fitted_segregation_length =
+            summary["fit"]["kinematic"]["segregation_length_m"].get<double>();
       return run_continuum_stage(parameters.continuum, inputs, output);
     }
 
@@ -359,6 +383,13 @@ namespace coupling
                         << summary["continuum"]["convergence_failure"].get<std::string>() << '\n';
                   return blow_up;
                 }
+              continue;
+            }
+          if (stage == "fit")
+            {
+              summary["fit"] = run_fit(line, parameters, summary, output);
+              summary["stages"][stage] = "done";
+              summary["fit"]["plots"] = draw_plots("plot_fit.py", output, line.quiet, err);
               continue;
             }
           if (stage == "coarse_graining")

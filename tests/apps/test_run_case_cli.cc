@@ -472,6 +472,22 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   const auto fitted = nlohmann::json::parse(read_file(work / "fit" / "summary.json"));
   EXPECT_EQ(fitted["stages"]["coarse_graining"], "done");
 
+  // The kinematic fit of S ran on the fields' segregation velocities, with
+  // an interval from the snapshots, and the continuum took its S.
+  EXPECT_EQ(fitted["stages"]["fit"], "done");
+  const auto &kinematic = fitted["fit"]["kinematic"];
+  const double s = kinematic["segregation_length_m"].get<double>();
+  EXPECT_TRUE(std::isfinite(s));
+  EXPECT_LT(kinematic["segregation_length_interval_m"][0].get<double>(), s);
+  EXPECT_GT(kinematic["segregation_length_interval_m"][1].get<double>(), s);
+  EXPECT_EQ(kinematic["snapshots"], 5);
+  EXPECT_GT(kinematic["points"].get<int>(), 100);
+  EXPECT_GT(count_lines(read_file(work / "fit" / "fit" / "segregation_velocity.csv")), 100);
+  EXPECT_EQ(fitted["fit"]["plots"], "done");
+  EXPECT_GT(fs::file_size(work / "fit" / "plots" / "fit_segregation.png"), 100u);
+  EXPECT_EQ(fitted["continuum"]["segregation_length_source"], "kinematic fit");
+  EXPECT_EQ(fitted["continuum"]["segregation_length_m"].get<double>(), s);
+
   // The continuum stage ran on the fields: from the first snapshot's
   // concentrations, in the projected DEM flow, for the preset's rotation,
   // keeping sum c_k = 1 as solved.

@@ -1,0 +1,28 @@
+#pragma once
+
+#include <continuum/segregation_problem.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <vector>
+
+namespace coupling
+{
+  /// What the fit takes from the DEM side.
+  struct FitInputs
+  {
+    std::filesystem::path cross_section; ///< fields/cross_section.h5
+    double drum_radius = 0;              ///< [m]
+    std::vector<double> diameters;       ///< d_k [m]
+    continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
+  };
+
+  /// The fit stage of run_case: the kinematic estimate of S from the
+  /// segregation velocities of the coarse-grained cross-section (its
+  /// average, and each snapshot for the 95 % interval) in the flowing layer,
+  /// along the bed's surface normal. Writes fit/segregation_velocity.csv (the
+  /// data behind it) and fit/kinematic_fit.json under @p output and returns
+  /// the "fit" section of summary.json.
+  nlohmann::json run_fit_stage(const FitInputs &inputs, const std::filesystem::path &output);
+} // namespace coupling

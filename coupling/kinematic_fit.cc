@@ -1,0 +1,141 @@
+#include <coupling/kinematic_fit.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace coupling
+{
+  namespace
+  {
+    double percentile(std::vector<double> values, double fraction)
+    {
+      if (values.empty())
+        return 0;
+      std::sort(values.begin(), values.end());
+      return values[static_cast<std::size_t>(fraction * double(values.size() - 1))];
+    }
+  } // namespace
+
+  std::vector<bool> FlowingLayerMask::nodes(const CoarseGrainedFields &average) const
+  {
+    const std::size_t n = average.grid.n_nodes();
+    const double dense = volume_fraction_fraction * percentile(average.volume_fraction, 0.95);
+    std::vector<double> bed_shear;
+    for (std::size_t node = 0; node < n; ++node)
+      if (average.volume_fraction[node] > dense)
+        bed_shear.push_back(average.shear_rate[node]);
+    const double fast = shear_fraction * percentile(bed_shear, 0.99);
+    std::vector<bool> in_layer(n, false);
+    for (std::size_t node = 0; node < n; ++node)
+      in_layer[node] = average.volume_fraction[node] > dense && average.shear_rate[node] > fast;
+    return in_layer;
+  }
+
+  std::vector<SegregationSample> segregation_samples(const CoarseGrainedFields &fields,
+                                                     const std::vector<bool> &in_layer,
+                                                     const std::vector<double> &diameters,
+                                                     continuum::SegregationClosure closure,
+                                                     const std::array<double, 2> &direction)
+  {
+    const int n_classes = fields.n_classes;
+    if (fields.class_volume_flux.empty())
+      throw std::runtime_error("the coarse-grained fields have no class velocities "
+                               "(velocity_class_k): coarse-grain the snapshots again");
+    if (static_cast<int>(diameters.size()) != n_classes)
+      throw std::invalid_argument("one diameter per size class");
+    if (closure == continuum::SegregationClosure::bidisperse && n_classes != 2)
+      throw std::invalid_argument("the bidisperse closure needs two classes");
+    std::vector<SegregationSample> samples;
+    std::vector<double> c(n_classes);
+    for (std::size_t node = 0; node < fields.grid.n_nodes(); ++node)
+      {
+        if (!in_layer[node])
+          continue;
+        double mean_log_diameter = 0;
+        for (int k = 0; k < n_classes; ++k)
+          {
+            c[k] = fields.concentration(node, k);
+            mean_log_diameter += c[k] * std::log(diameters[k]);
+          }
+        const double gamma = fields.shear_rate[node];
+        // The cross-section's velocity components are the lab's x and z.
+        auto along_e = [&](auto velocity) {
+          return direction[0] * velocity(0) + direction[1] * velocity(2);
+        };
+        const double mixture =
+            along_e([&](int a) { return fields.volume_averaged_velocity(node, a); });
+        for (int k = 0; k < n_classes; ++k)
+          {
+            const double nu_k = fields.class_volume_fraction[node * n_classes + k];
+            if (!(nu_k > 0))
+              continue;
+            const double closure_term = closure == continuum::SegregationClosure::bidisperse
+                                            ? (k == 1 ? 1.0 : -1.0) * (1 - c[k])
+                                            : std::log(diameters[k]) - mean_log_diameter;
+            const double w =
+                along_e([&](int a) { return fields.class_velocity(node, k, a); }) - mixture;
+            samples.push_back({k, gamma * closure_term, w, nu_k});
+          }
+      }
+    return samples;
+  }
+
+  double slope_through_origin(const std::vector<SegregationSample> &samples)
+  {
+    double xy = 0, xx = 0;
+    for (const SegregationSample &s : samples)
+      {
+        xy += s.weight * s.shear_term * s.segregation_velocity;
+        xx += s.weight * s.shear_term * s.shear_term;
+      }
+    if (!(xx > 0))
+      throw std::runtime_error("no segregation samples in the flowing layer to fit S to");
+    return xy / xx;
+  }
+
+  SlopeFit fit_segregation_length(const CoarseGrainedFields &average,
+                                  const std::vector<CoarseGrainedFields> &snapshots,
+                                  const std::vector<double> &diameters,
+                                  continuum::SegregationClosure closure,
+                                  const std::array<double, 2> &direction,
+                                  const FlowingLayerMask &mask)
+  {
+    const std::vector<bool> in_layer = mask.nodes(average);
+    const auto samples = segregation_samples(average, in_layer, diameters, closure, direction);
+    SlopeFit fit;
+    fit.slope = slope_through_origin(samples);
+    fit.points = samples.size();
+    for (const CoarseGrainedFields &snapshot : snapshots)
+      fit.replicas.push_back(slope_through_origin(
+          segregation_samples(snapshot, in_layer, diameters, closure, direction)));
+    fit.low = fit.high = fit.slope;
+    const std::size_t n = fit.replicas.size();
+    if (n >= 2)
+      {
+        const double mean = std::accumulate(fit.replicas.begin(), fit.replicas.end(), 0.0) / n;
+        double variance = 0;
+        for (const double s : fit.replicas)
+          variance += (s - mean) * (s - mean) / (n - 1);
+        const double half_width = student_t_95(n - 1) * std::sqrt(variance / n);
+        fit.low = fit.slope - half_width;
+        fit.high = fit.slope + half_width;
+      }
+    return fit;
+  }
+
+  double student_t_95(std::size_t degrees)
+  {
+    static constexpr std::array<double, 10> table{12.7062, 4.30265, 3.18245, 2.77645, 2.57058,
+                                                  2.44691, 2.36462, 2.30600, 2.26216, 2.22814};
+    if (degrees == 0)
+      throw std::invalid_argument("Student's t needs at least one degree of freedom");
+    if (degrees <= table.size())
+      return table[degrees - 1];
+    const double z = 1.959963984540054, v = double(degrees);
+    const double z3 = z * z * z, z5 = z3 * z * z, z7 = z5 * z * z;
+    return z + (z3 + z) / (4 * v) + (5 * z5 + 16 * z3 + 3 * z) / (96 * v * v) +
+           (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * v * v * v);
+  }
+} // namespace coupling

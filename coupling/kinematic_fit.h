@@ -1,0 +1,75 @@
+#pragma once
+
+#include <coupling/coarse_graining.h>
+
+#include <continuum/segregation_problem.h>
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace coupling
+{
+  /// One point of the segregation-velocity regression: at a node of the
+  /// flowing layer, class k's velocity relative to the volume-averaged one
+  /// along e, w_k = (u_k - u) . e, against the closure's shear term
+  ///   x_k = gammadot sum_j (s_kj / S) c_j,
+  /// ln(d_k) - sum_j c_j ln(d_j) = ln(d_k / dbar) corrected (polydisperse),
+  /// +-(1 - c_k) (bidisperse, + for the large class), so that w_k = S x_k.
+  struct SegregationSample
+  {
+    int size_class;
+    double shear_term;           ///< x_k [1/s]
+    double segregation_velocity; ///< w_k [m/s]
+    double weight;               ///< nu_k: classes present in small numbers count less
+  };
+
+  /// A slope through the origin, y = slope x, weighted least squares, with
+  /// its 95 % confidence interval from the spread of the same fit to
+  /// independent samples (snapshots): the nodes of one field are correlated
+  /// over the kernel's width, so their own residuals would understate it.
+  struct SlopeFit
+  {
+    double slope = 0;
+    double low = 0, high = 0;     ///< the 95 % interval
+    std::size_t points = 0;       ///< behind the slope
+    std::vector<double> replicas; ///< the slope of each independent sample
+  };
+
+  /// Where the kinematic fit looks: the flowing layer, nodes of the dense
+  /// bed whose mean shear rate exceeds a fraction of its largest value.
+  struct FlowingLayerMask
+  {
+    /// Of the 99th percentile of gammadot over the bed.
+    double shear_fraction = 0.2;
+    /// Of the 95th percentile of nu: below it, the dilute edge of the bed.
+    double volume_fraction_fraction = 0.5;
+
+    std::vector<bool> nodes(const CoarseGrainedFields &average) const;
+  };
+
+  /// The samples of @p fields at the nodes @p in_layer, e = @p direction in
+  /// the cross-section's (x, z).
+  std::vector<SegregationSample> segregation_samples(const CoarseGrainedFields &fields,
+                                                     const std::vector<bool> &in_layer,
+                                                     const std::vector<double> &diameters,
+                                                     continuum::SegregationClosure closure,
+                                                     const std::array<double, 2> &direction);
+
+  /// The weighted least-squares slope of w on x through the origin.
+  double slope_through_origin(const std::vector<SegregationSample> &samples);
+
+  /// The kinematic estimate of S [m] from the time-averaged cross-section
+  /// and its snapshots (which give the interval), in the layer of the average.
+  SlopeFit fit_segregation_length(const CoarseGrainedFields &average,
+                                  const std::vector<CoarseGrainedFields> &snapshots,
+                                  const std::vector<double> &diameters,
+                                  continuum::SegregationClosure closure,
+                                  const std::array<double, 2> &direction,
+                                  const FlowingLayerMask &mask = {});
+
+  /// The two-sided 95 % quantile of Student's t with @p degrees degrees of
+  /// freedom: tabulated to 10, the Cornish-Fisher expansion about the
+  /// normal beyond (within 2e-4 relative there).
+  double student_t_95(std::size_t degrees);
+} // namespace coupling
