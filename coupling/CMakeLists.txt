@@ -6,6 +6,7 @@ add_library(coupling
   coarse_graining_io.cc
   coarse_graining_stage.cc
   command_line.cc
+  comparison_stage.cc
   continuum_stage.cc
   dem_stage.cc
   fit_stage.cc

@@ -3,6 +3,7 @@
 #include <coupling/case_parameters.h>
 #include <coupling/coarse_graining_stage.h>
 #include <coupling/command_line.h>
+#include <coupling/comparison_stage.h>
 #include <coupling/dem_stage.h>
 #include <coupling/exit_status.h>
 #include <coupling/fit_stage.h>
@@ -285,6 +286,48 @@ namespace coupling
       return run_continuum_stage(parameters.continuum, inputs, output);
     }
 
+    /// The continuum's zone shares against the DEM's, beside the same
+    /// continuum run with S = 0 (in without_segregation/).
+    nlohmann::json run_comparison(const CommandLine &line, const CaseParameters &parameters,
+                                  const nlohmann::json &summary, const fs::path &output)
+    {
+      const fs::path run = line.from_directory.empty() ? output : fs::path(line.from_directory);
+      ShareSeries dem;
+      try
+        {
+          dem = read_share_series(run / "observables.csv");
+        }
+      catch (const std::runtime_error &error)
+        {
+          // A run too short to have a series (a test's hundredth of a rotation).
+          return {{"skipped", std::string("no DEM series to compare with: ") + error.what()}};
+        }
+      ContinuumParameters without = parameters.continuum;
+      without.coefficients = CoefficientSource::case_values;
+      without.segregation_coefficient = 0;
+      const nlohmann::json reference =
+          run_continuum_stage(without, continuum_inputs(line, parameters, summary, output),
+                              output / "without_segregation");
+      // The DEM's series beside the continuum's, in their columns, for the plot.
+      fs::create_directories(output / "comparison");
+      dem::write_text_file_atomically(
+          output / "comparison" / "dem_zone_shares.csv", [&](std::ostream &out) {
+            out << "rotations,zone_D_share,radial_segregation_index\n" << std::setprecision(10);
+            for (std::size_t i = 0; i < dem.rotations.size(); ++i)
+              out << dem.rotations[i] << ',' << dem.zone_d[i] << ',' << dem.radial_index[i] << '\n';
+          });
+      return {{"continuum", compare_share_series(
+                                dem, read_share_series(output / "continuum" / "zone_shares.csv"))},
+              {"without_segregation",
+               compare_share_series(dem, read_share_series(output / "without_segregation" /
+                                                           "continuum" / "zone_shares.csv"))},
+              {"without_segregation_run", reference},
+              {"files",
+               {{"dem", "comparison/dem_zone_shares.csv"},
+                {"continuum", "continuum/zone_shares.csv"},
+                {"without_segregation", "without_segregation/continuum/zone_shares.csv"}}}};
+    }
+
     int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
     {
       const auto started = std::chrono::steady_clock::now();
@@ -383,6 +426,22 @@ namespace coupling
                         << summary["continuum"]["convergence_failure"].get<std::string>() << '\n';
                   return blow_up;
                 }
+              continue;
+            }
+          if (stage == "comparison")
+            {
+              summary["comparison"] = run_comparison(line, parameters, summary, output);
+              if (summary["comparison"].contains("skipped"))
+                {
+                  summary["stages"][stage] = "skipped";
+                  if (!line.quiet)
+                    err << "run_case: comparison skipped: "
+                        << summary["comparison"]["skipped"].get<std::string>() << '\n';
+                  continue;
+                }
+              summary["stages"][stage] = "done";
+              summary["comparison"]["plots"] =
+                  draw_plots("plot_comparison.py", output, line.quiet, err);
               continue;
             }
           if (stage == "fit")

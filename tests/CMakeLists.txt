@@ -42,7 +42,8 @@ drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOU
   coupling/test_coarse_graining_kernel.cc)
 
 drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOURCES
-  coupling/test_coarse_graining.cc coupling/test_bed_mesh.cc coupling/test_kinematic_fit.cc)
+  coupling/test_coarse_graining.cc coupling/test_bed_mesh.cc coupling/test_kinematic_fit.cc
+  coupling/test_comparison.cc)
 
 drum_add_test(test_continuum LABEL physics LIBRARIES continuum coupling DEAL_II MPI_MAIN SOURCES
   continuum/test_flowing_layer.cc continuum/test_segregation_problem.cc)

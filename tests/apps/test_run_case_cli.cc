@@ -488,6 +488,20 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_EQ(fitted["continuum"]["segregation_length_source"], "kinematic fit");
   EXPECT_EQ(fitted["continuum"]["segregation_length_m"].get<double>(), s);
 
+  // The comparison stage set the continuum's zone shares against the DEM's,
+  // beside the continuum with S = 0; its numbers exist and are finite.
+  EXPECT_EQ(fitted["stages"]["comparison"], "done");
+  for (const char *run : {"continuum", "without_segregation"})
+    for (const char *key :
+         {"zone_D_gain_dem", "zone_D_gain_continuum", "zone_D_gain_relative_difference",
+          "radial_index_final_dem", "radial_index_final_continuum",
+          "radial_index_relative_l2_difference", "radial_index_time_to_90_percent_dem",
+          "radial_index_time_to_90_percent_continuum"})
+      EXPECT_TRUE(std::isfinite(fitted["comparison"][run][key].get<double>())) << run << " " << key;
+  EXPECT_EQ(fitted["comparison"]["without_segregation_run"]["segregation_length_m"], 0.0);
+  EXPECT_EQ(fitted["comparison"]["plots"], "done");
+  EXPECT_GT(fs::file_size(work / "fit" / "plots" / "comparison_shares.png"), 100u);
+
   // The continuum stage ran on the fields: from the first snapshot's
   // concentrations, in the projected DEM flow, for the preset's rotation,
   // keeping sum c_k = 1 as solved.
