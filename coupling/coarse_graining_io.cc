@@ -279,4 +279,22 @@ namespace coupling
       fields.momentum[a] = fields.density[a / 3] * fields.velocity[a];
     return fields;
   }
+  std::vector<CoarseGrainedFields> read_snapshot_fields(const std::filesystem::path &file,
+                                                        std::vector<double> *rotations)
+  {
+    std::vector<std::string> groups;
+    {
+      const dem::Hdf5Reader reader(file);
+      while (reader.exists("snapshot_" + std::to_string(groups.size())))
+        {
+          groups.push_back("snapshot_" + std::to_string(groups.size()));
+          if (rotations)
+            rotations->push_back(reader.read_attribute<double>(groups.back(), "rotations"));
+        }
+    }
+    std::vector<CoarseGrainedFields> snapshots;
+    for (const std::string &group : groups)
+      snapshots.push_back(read_coarse_grained_fields(file, group));
+    return snapshots;
+  }
 } // namespace coupling

@@ -27,6 +27,11 @@ namespace coupling
   CoarseGrainedFields read_coarse_grained_fields(const std::filesystem::path &file,
                                                  const std::string &group);
 
+  /// Every snapshot_K group of @p file, in order, and (if asked) the N_r of
+  /// each.
+  std::vector<CoarseGrainedFields> read_snapshot_fields(const std::filesystem::path &file,
+                                                        std::vector<double> *rotations = nullptr);
+
   /// An XDMF file beside @p h5 that shows @p groups (each at its rotation)
   /// to ParaView as a time series on the co-rectilinear grid.
   void write_xdmf(const std::filesystem::path &path, const std::filesystem::path &h5,

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <coupling/coarse_graining.h>
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -18,6 +20,19 @@ namespace coupling
     static double at(const std::vector<double> &rotations, const std::vector<double> &values,
                      double at);
   };
+
+  /// Zone D's share and the radial segregation index of coarse-grained
+  /// cross-sections, computed as the continuum's are from its
+  /// concentrations: by number, n_k = nu_k / (pi d_k^3 / 6) at each node;
+  /// zone D the disk around the number centroid whose radius holds half of
+  /// the particles in the first snapshot; the index (<rho>_large -
+  /// <rho>_small) / <rho>, rho the distance to the centroid, the classes below
+  /// the middle one small and those above large. The particles' own indices
+  /// are not smoothed by the kernel; these are, as the continuum's initial
+  /// condition is, so the two compare like with like.
+  ShareSeries field_share_series(const std::vector<CoarseGrainedFields> &snapshots,
+                                 const std::vector<double> &rotations,
+                                 const std::vector<double> &diameters);
 
   /// Reads the columns "rotations", "zone D" and "radial segregation index" of
   /// the DEM's observables.csv ("# name [unit], ..." header) or rotations,

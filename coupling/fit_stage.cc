@@ -17,24 +17,6 @@ namespace coupling
 {
   namespace fs = std::filesystem;
 
-  namespace
-  {
-    /// Every snapshot_K group of the cross-section's file, in order.
-    std::vector<CoarseGrainedFields> snapshots_in(const fs::path &file)
-    {
-      std::size_t count = 0;
-      {
-        const dem::Hdf5Reader reader(file);
-        while (reader.exists("snapshot_" + std::to_string(count)))
-          ++count;
-      }
-      std::vector<CoarseGrainedFields> snapshots;
-      for (std::size_t k = 0; k < count; ++k)
-        snapshots.push_back(read_coarse_grained_fields(file, "snapshot_" + std::to_string(k)));
-      return snapshots;
-    }
-  } // namespace
-
   nlohmann::json run_fit_stage(const FitInputs &inputs, const fs::path &output)
   {
     const auto started = std::chrono::steady_clock::now();
@@ -42,9 +24,9 @@ namespace coupling
       throw dem::InputError("the fit needs the coarse-grained cross-section "
                             "(fields/cross_section.h5): run the coarse-graining first");
     const CoarseGrainedFields average = read_coarse_grained_fields(inputs.cross_section, "average");
-    const std::vector<CoarseGrainedFields> snapshots = snapshots_in(inputs.cross_section);
+    const std::vector<CoarseGrainedFields> snapshots = read_snapshot_fields(inputs.cross_section);
     const BedRegion bed = find_bed_region(average, inputs.drum_radius);
-    const std::array<double, 2> e{bed.normal[0], bed.normal[1]};
+    const std::array<double, 2> e{{bed.normal[0], bed.normal[1]}};
 
     const FlowingLayerMask mask;
     const SlopeFit fit =

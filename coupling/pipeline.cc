@@ -1,6 +1,7 @@
 #include <coupling/pipeline.h>
 
 #include <coupling/case_parameters.h>
+#include <coupling/coarse_graining_io.h>
 #include <coupling/coarse_graining_stage.h>
 #include <coupling/command_line.h>
 #include <coupling/comparison_stage.h>
@@ -286,46 +287,72 @@ namespace coupling
       return run_continuum_stage(parameters.continuum, inputs, output);
     }
 
-    /// The continuum's zone shares against the DEM's, beside the same
+    /// The continuum's zone shares against the DEM's, from the particles and
+    /// from the coarse-grained fields (like with like), beside the same
     /// continuum run with S = 0 (in without_segregation/).
     nlohmann::json run_comparison(const CommandLine &line, const CaseParameters &parameters,
                                   const nlohmann::json &summary, const fs::path &output)
     {
       const fs::path run = line.from_directory.empty() ? output : fs::path(line.from_directory);
-      ShareSeries dem;
+      ShareSeries particles;
       try
         {
-          dem = read_share_series(run / "observables.csv");
+          particles = read_share_series(run / "observables.csv");
         }
       catch (const std::runtime_error &error)
         {
           // A run too short to have a series (a test's hundredth of a rotation).
           return {{"skipped", std::string("no DEM series to compare with: ") + error.what()}};
         }
+      const ContinuumInputs inputs = continuum_inputs(line, parameters, summary, output);
+      std::vector<double> snapshot_rotations;
+      const ShareSeries fields =
+          field_share_series(read_snapshot_fields(inputs.cross_section, &snapshot_rotations),
+                             snapshot_rotations, inputs.diameters);
       ContinuumParameters without = parameters.continuum;
       without.coefficients = CoefficientSource::case_values;
       without.segregation_coefficient = 0;
       const nlohmann::json reference =
-          run_continuum_stage(without, continuum_inputs(line, parameters, summary, output),
-                              output / "without_segregation");
-      // The DEM's series beside the continuum's, in their columns, for the plot.
+          run_continuum_stage(without, inputs, output / "without_segregation");
+
+      // The continuum starts at the first snapshot's N_r when it starts from
+      // its concentrations.
+      const double start = parameters.continuum.initial_mixture == InitialMixture::first_snapshot
+                               ? snapshot_rotations.front()
+                               : 0.0;
+      auto continuum_series = [&](const fs::path &csv) {
+        ShareSeries series = read_share_series(csv);
+        for (double &rotations : series.rotations)
+          rotations += start;
+        return series;
+      };
+      const ShareSeries continuum = continuum_series(output / "continuum" / "zone_shares.csv");
+      const ShareSeries without_segregation =
+          continuum_series(output / "without_segregation" / "continuum" / "zone_shares.csv");
+
+      // The DEM's series and the continuum's on one time axis, for the plot.
       fs::create_directories(output / "comparison");
-      dem::write_text_file_atomically(
-          output / "comparison" / "dem_zone_shares.csv", [&](std::ostream &out) {
-            out << "rotations,zone_D_share,radial_segregation_index\n" << std::setprecision(10);
-            for (std::size_t i = 0; i < dem.rotations.size(); ++i)
-              out << dem.rotations[i] << ',' << dem.zone_d[i] << ',' << dem.radial_index[i] << '\n';
-          });
-      return {{"continuum", compare_share_series(
-                                dem, read_share_series(output / "continuum" / "zone_shares.csv"))},
-              {"without_segregation",
-               compare_share_series(dem, read_share_series(output / "without_segregation" /
-                                                           "continuum" / "zone_shares.csv"))},
-              {"without_segregation_run", reference},
-              {"files",
-               {{"dem", "comparison/dem_zone_shares.csv"},
-                {"continuum", "continuum/zone_shares.csv"},
-                {"without_segregation", "without_segregation/continuum/zone_shares.csv"}}}};
+      auto write = [&](const std::string &name, const ShareSeries &series) {
+        dem::write_text_file_atomically(output / "comparison" / name, [&](std::ostream &out) {
+          out << "rotations,zone_D_share,radial_segregation_index\n" << std::setprecision(10);
+          for (std::size_t i = 0; i < series.rotations.size(); ++i)
+            out << series.rotations[i] << ',' << series.zone_d[i] << ',' << series.radial_index[i]
+                << '\n';
+        });
+        return "comparison/" + name;
+      };
+      return {
+          {"continuum", compare_share_series(particles, continuum)},
+          {"without_segregation", compare_share_series(particles, without_segregation)},
+          {"continuum_vs_dem_fields", compare_share_series(fields, continuum)},
+          {"without_segregation_vs_dem_fields", compare_share_series(fields, without_segregation)},
+          {"continuum_start_rotations", start},
+          {"without_segregation_run", reference},
+          {"files",
+           {{"dem_particles", write("dem_particles.csv", particles)},
+            {"dem_fields", write("dem_fields.csv", fields)},
+            {"continuum", write("continuum.csv", continuum)},
+            {"without_segregation", write("without_segregation.csv", without_segregation)}}}};
     }
 
     int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)

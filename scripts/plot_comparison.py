@@ -3,12 +3,11 @@
 
 Usage: plot_comparison.py OUTPUT_DIR
 
-Reads OUTPUT_DIR/comparison/dem_zone_shares.csv (the DEM's series),
-OUTPUT_DIR/continuum/zone_shares.csv and
-OUTPUT_DIR/without_segregation/continuum/zone_shares.csv
-and writes, atomically, OUTPUT_DIR/plots/comparison_shares.png: zone D's
-share and the radial segregation index against rotations, from the DEM, the
-continuum and the continuum with S = 0.
+Reads the series of OUTPUT_DIR/comparison/ (dem_particles.csv, dem_fields.csv,
+continuum.csv, without_segregation.csv, on one time axis) and writes,
+atomically, OUTPUT_DIR/plots/comparison_shares.png: zone D's share and the
+radial segregation index against rotations, from the DEM's particles and
+coarse-grained fields, the continuum and the continuum with S = 0.
 Needs numpy and matplotlib (Debian: python3-matplotlib).
 """
 
@@ -32,12 +31,12 @@ def main():
     output = sys.argv[1]
     plots = os.path.join(output, "plots")
     os.makedirs(plots, exist_ok=True)
-    series = {"DEM": zone_shares(os.path.join(output, "comparison", "dem_zone_shares.csv")),
-              "continuum": zone_shares(os.path.join(output, "continuum", "zone_shares.csv")),
-              "continuum, S = 0": zone_shares(os.path.join(
-                  output, "without_segregation", "continuum", "zone_shares.csv"))}
+    folder = os.path.join(output, "comparison")
+    series = {name: zone_shares(os.path.join(folder, file)) for name, file in
+              [("DEM, particles", "dem_particles.csv"), ("DEM, fields", "dem_fields.csv"),
+               ("continuum", "continuum.csv"), ("continuum, S = 0", "without_segregation.csv")]}
     figure, (zone, index) = plt.subplots(1, 2, figsize=(10, 4))
-    for (name, table), style in zip(series.items(), ["k-", "r-o", "b--s"]):
+    for (name, table), style in zip(series.items(), ["k-", "k:^", "r-o", "b--s"]):
         zone.plot(table["rotations"], 100 * table["zone_D_share"], style, label=name)
         index.plot(table["rotations"], table["radial_segregation_index"], style, label=name)
     zone.set_xlabel("rotations")

@@ -81,7 +81,7 @@ namespace
                         const char *name)
   {
     const double s0 = 2.6e-6;
-    const std::array<double, 2> e{std::sin(0.3), std::cos(0.3)};
+    const std::array<double, 2> e{{std::sin(0.3), std::cos(0.3)}};
     int covered = 0;
     double worst = 0;
     for (std::uint64_t fit_number = 0; fit_number < 20; ++fit_number)
