@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 
 namespace
 {
@@ -51,6 +54,54 @@ namespace
     // continuum's 0.05 + 0.9 * 0.5 = 0.5 at N_r = 1.8 -> 2.
     EXPECT_NEAR(result["radial_index_time_to_90_percent_dem"].get<double>(), 1.9, 1e-12);
     EXPECT_NEAR(result["radial_index_time_to_90_percent_continuum"].get<double>(), 2.0, 1e-12);
+  }
+
+  /// Three classes on a disk of radius 1 mm in a 81 x 81 grid: mixed
+  /// uniformly, or the small class inside r < 0.5 mm and the large outside.
+  coupling::CoarseGrainedFields disk(bool segregated)
+  {
+    coupling::CoarseGrainedFields fields;
+    fields.grid.origin = {-1e-3, -1e-3};
+    fields.grid.spacing = 2.5e-5;
+    fields.grid.n = {81, 81};
+    fields.n_classes = 3;
+    fields.class_volume_fraction.assign(3 * fields.grid.n_nodes(), 0);
+    for (std::size_t node = 0; node < fields.grid.n_nodes(); ++node)
+      {
+        const double x = -1e-3 + double(node / 81) * 2.5e-5, z = -1e-3 + double(node % 81) * 2.5e-5;
+        const double r = std::hypot(x, z);
+        if (r > 1e-3)
+          continue;
+        for (int k = 0; k < 3; ++k)
+          fields.class_volume_fraction[3 * node + k] = !segregated                ? 0.2
+                                                       : k == 1                   ? 0.2
+                                                       : (k == 0) == (r < 0.5e-3) ? 0.4
+                                                                                  : 0.0;
+      }
+    return fields;
+  }
+
+  TEST(Comparison, ZoneSharesOfFieldsOnADisk)
+  {
+    const std::vector<double> diameters{10e-6, 20e-6, 30e-6};
+    const auto mixed = coupling::field_share_series({disk(false), disk(false)}, {0, 1}, diameters);
+    // Zone D holds half by construction (to the grid's steps), and a uniform
+    // mixture has no radial segregation.
+    EXPECT_NEAR(mixed.zone_d[0], 0.5, 0.01);
+    EXPECT_EQ(mixed.zone_d[1], mixed.zone_d[0]);
+    EXPECT_NEAR(mixed.radial_index[0], 0, 1e-12);
+    // Small inside r < R/2, large outside: mean distances R/3 (the inner
+    // disk) and 7R/9 (the ring); all classes by number, with the numbers
+    // 0.4 / 1, 0.2 / 8 and 0.4 / 27 per unit of pi d_0^3 / 6 over the areas
+    // pi R^2 / 4, pi R^2 and 3 pi R^2 / 4:
+    // <rho> = (0.1 R/3 + 0.025 2R/3 + 0.0111 7R/9) / 0.1361 = 0.4308 R,
+    // so the index is (7/9 - 1/3) / 0.4308 = 1.032, to the grid's R/40.
+    const auto segregated =
+        coupling::field_share_series({disk(false), disk(true)}, {0, 1}, diameters);
+    std::cout << "segregated disk: radial index " << segregated.radial_index[1]
+              << " (1.032 exact), zone D " << segregated.zone_d[1] << '\n';
+    EXPECT_NEAR(segregated.radial_index[1], 1.032, 0.03);
+    EXPECT_NE(segregated.zone_d[1], segregated.zone_d[0]);
   }
 
   TEST(Comparison, SeriesWithoutTheColumnsAreRefused)
