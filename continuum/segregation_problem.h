@@ -179,6 +179,9 @@ namespace continuum
     std::pair<double, double> concentration_range() const;
     /// The nodal values of every c_k (interleaved by node).
     const dealii::PETScWrappers::MPI::Vector &concentrations() const { return solution; }
+    /// Their degrees of freedom and the bed's mapping, to evaluate them.
+    const dealii::DoFHandler<dim> &dofs() const { return dof_handler; }
+    const dealii::Mapping<dim> &mapping_of_the_bed() const { return mapping; }
     /// Totals of Newton and GMRES iterations so far.
     unsigned int n_nonlinear_iterations() const { return total_nonlinear_iterations; }
     unsigned int n_linear_iterations() const { return total_linear_iterations; }

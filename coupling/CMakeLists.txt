@@ -10,6 +10,7 @@ add_library(coupling
   continuum_stage.cc
   dem_stage.cc
   fit_stage.cc
+  inverse_fit.cc
   kinematic_fit.cc
   pipeline.cc
 )

@@ -258,8 +258,11 @@ namespace coupling
         "polydisperse: w_k = S gammadot ln(d_k / dbar) (Schlick et al. 2016), corrected so "
         "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes.");
     add("Model coefficients", continuum.coefficients, coefficient_source_names,
-        "kinematic fit: S from the fit stage where it ran (full and fit modes), the segregation "
-        "coefficient below otherwise; case: always the values below.");
+        "inverse fit: the fit stage (full and fit modes) fits S and A to the coarse-grained "
+        "snapshots with the continuum in the loop, from the kinematic S and the diffusion "
+        "coefficient below, and the continuum runs with them; kinematic fit: the kinematic S "
+        "and the diffusion coefficient below; case: the two values below. Without a fit "
+        "(--mode continuum) the values below.");
     add("Segregation coefficient", continuum.segregation_coefficient, "1",
         continuum.segregation_coefficient_range,
         "C in S = C d_min (0.26 from Fan et al. 2014 for S = C d_s ln R in the bidisperse "

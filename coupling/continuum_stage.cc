@@ -1,6 +1,7 @@
 #include <coupling/bed_mesh.h>
 #include <coupling/coarse_graining_io.h>
 #include <coupling/continuum_stage.h>
+#include <coupling/inverse_fit.h>
 
 #include <continuum/flowing_layer.h>
 
@@ -360,28 +361,22 @@ namespace coupling
       return fields;
     }
 
-    template <int dim>
-    nlohmann::json run_in(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
-                          const fs::path &output)
+    /// The solver's parameters for S [m] and A.
+    continuum::SegregationParameters model_of(const ContinuumParameters &parameters,
+                                              const ContinuumInputs &inputs,
+                                              double segregation_length,
+                                              double diffusion_coefficient)
     {
-      const auto started = std::chrono::steady_clock::now();
-      SectionFields fields = section_fields(parameters, inputs);
       const double period = 2 * M_PI / std::abs(inputs.angular_velocity);
-      const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
       double mean_diameter = 0;
       for (std::size_t k = 0; k < inputs.diameters.size(); ++k)
         mean_diameter += inputs.volume_shares[k] * inputs.diameters[k];
-
       continuum::SegregationParameters model;
       model.diameters = inputs.diameters;
       model.closure = parameters.closure;
-      const bool fitted = parameters.coefficients == CoefficientSource::kinematic_fit &&
-                          std::isfinite(inputs.fitted_segregation_length);
-      model.segregation_length =
-          fitted ? inputs.fitted_segregation_length : parameters.segregation_coefficient * d_min;
-      model.diffusion_coefficient = parameters.diffusion_coefficient;
-      model.minimum_diffusivity = parameters.minimum_diffusivity *
-                                  parameters.diffusion_coefficient *
+      model.segregation_length = segregation_length;
+      model.diffusion_coefficient = diffusion_coefficient;
+      model.minimum_diffusivity = parameters.minimum_diffusivity * diffusion_coefficient *
                                   std::abs(inputs.angular_velocity) * mean_diameter * mean_diameter;
       model.degree = parameters.element_degree;
       model.stabilisation = parameters.stabilisation;
@@ -390,19 +385,29 @@ namespace coupling
       model.time_step = parameters.time_step * period;
       model.nonlinear_tolerance = parameters.nonlinear_tolerance;
       model.newton_forcing_term = parameters.newton_forcing_term;
+      return model;
+    }
 
+    /// The problem on the bed's mesh with the kinematics and the initial
+    /// mixture of @p fields, ready to run.
+    template <int dim>
+    std::unique_ptr<continuum::SegregationProblem<dim>>
+    prepared_problem(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
+                     const SectionFields &fields, const continuum::SegregationParameters &model)
+    {
       const auto refinements = static_cast<unsigned int>(parameters.mesh_refinements);
       const auto layer_levels = static_cast<unsigned int>(parameters.layer_refinements);
       const BedRegion bed = fields.bed;
       const double half_length = inputs.half_length;
       const dealii::Function<2> &section_shear = fields.shear();
-      continuum::SegregationProblem<dim> problem(model, [&](dealii::Triangulation<dim> &mesh) {
-        if constexpr (dim == 2)
-          make_bed_mesh(bed, refinements, mesh);
-        else
-          make_bed_mesh(bed, refinements, half_length, mesh);
-        refine_the_layer(mesh, section_shear, layer_levels);
-      });
+      auto problem = std::make_unique<continuum::SegregationProblem<dim>>(
+          model, [&](dealii::Triangulation<dim> &mesh) {
+            if constexpr (dim == 2)
+              make_bed_mesh(bed, refinements, mesh);
+            else
+              make_bed_mesh(bed, refinements, half_length, mesh);
+            refine_the_layer(mesh, section_shear, layer_levels);
+          });
 
       const OfTheCrossSection<dim> stream(fields.stream()), shear(fields.shear());
       std::unique_ptr<OfTheCrossSection<dim>> pressure;
@@ -418,10 +423,32 @@ namespace coupling
           kinematics.pressure_gradient_scale =
               parameters.pressure_gradient_scale * inputs.bulk_density * inputs.gravity;
         }
-      problem.set_kinematics(kinematics);
+      problem->set_kinematics(kinematics);
       const dealii::Functions::ConstantFunction<2> uniform(inputs.volume_shares);
-      problem.set_initial_concentrations(OfTheCrossSection<dim>(
+      problem->set_initial_concentrations(OfTheCrossSection<dim>(
           fields.initial ? static_cast<const dealii::Function<2> &>(*fields.initial) : uniform));
+      return problem;
+    }
+
+    template <int dim>
+    nlohmann::json run_in(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
+                          const fs::path &output)
+    {
+      const auto started = std::chrono::steady_clock::now();
+      SectionFields fields = section_fields(parameters, inputs);
+      const double period = 2 * M_PI / std::abs(inputs.angular_velocity);
+      const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
+      const bool fitted = parameters.coefficients != CoefficientSource::case_values &&
+                          std::isfinite(inputs.fitted_segregation_length);
+      const continuum::SegregationParameters model = model_of(
+          parameters, inputs,
+          fitted ? inputs.fitted_segregation_length : parameters.segregation_coefficient * d_min,
+          fitted && std::isfinite(inputs.fitted_diffusion_coefficient)
+              ? inputs.fitted_diffusion_coefficient
+              : parameters.diffusion_coefficient);
+      const BedRegion bed = fields.bed;
+      const auto problem_pointer = prepared_problem<dim>(parameters, inputs, fields, model);
+      continuum::SegregationProblem<dim> &problem = *problem_pointer;
 
       const fs::path folder = output / "continuum";
       fs::create_directories(folder);
@@ -484,8 +511,7 @@ namespace coupling
             {"surface_offset_m", bed.offset},
             {"area_m2", bed.area()}}},
           {"segregation_length_m", model.segregation_length},
-          {"segregation_length_source",
-           fitted ? "kinematic fit" : "Continuum/Segregation coefficient"},
+          {"coefficients_source", fitted ? inputs.fitted_by : "case"},
           {"diffusion_coefficient", model.diffusion_coefficient},
           {"minimum_diffusivity_m2_per_s", model.minimum_diffusivity},
           {"time_step_s", model.time_step},
@@ -514,5 +540,55 @@ namespace coupling
   {
     return parameters.dimension == 3 ? run_in<3>(parameters, inputs, output)
                                      : run_in<2>(parameters, inputs, output);
+  }
+
+  nlohmann::json run_inverse_fit(const ContinuumParameters &parameters,
+                                 const ContinuumInputs &inputs, double segregation_length,
+                                 double diffusion_coefficient)
+  {
+    const auto started = std::chrono::steady_clock::now();
+    ContinuumParameters section = parameters;
+    section.initial_mixture = InitialMixture::first_snapshot;
+    const SectionFields fields = section_fields(section, inputs);
+    std::vector<double> rotations;
+    const std::vector<CoarseGrainedFields> snapshots =
+        read_snapshot_fields(inputs.cross_section, &rotations);
+    const double period = 2 * M_PI / std::abs(inputs.angular_velocity);
+    const double end = parameters.rotations > 0 ? parameters.rotations : inputs.rotations;
+
+    // Every later snapshot within the continuum's rotations is a target.
+    InverseFitProblem problem;
+    std::vector<std::unique_ptr<GridFunction<2>>> targets;
+    for (std::size_t s = 1; s < snapshots.size(); ++s)
+      if (rotations[s] - rotations[0] <= end + 1e-9)
+        {
+          problem.times.push_back((rotations[s] - rotations[0]) * period);
+          targets.push_back(std::make_unique<GridFunction<2>>(
+              snapshots[s].grid, concentrations_of(snapshots[s]), snapshots[s].n_classes));
+          problem.targets.push_back(targets.back().get());
+        }
+    if (problem.times.empty())
+      return {{"skipped", "no snapshot after the first to fit to"}};
+    problem.area = fields.bed.area();
+    problem.make = [&](double S, double A) {
+      return prepared_problem<2>(section, inputs, fields, model_of(section, inputs, S, A));
+    };
+    const InverseFit fit = fit_inversely(problem, segregation_length, diffusion_coefficient);
+    const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
+    return {{"segregation_length_m", fit.segregation_length},
+            {"segregation_coefficient", fit.segregation_length / d_min},
+            {"diffusion_coefficient", fit.diffusion_coefficient},
+            {"start",
+             {{"segregation_length_m", segregation_length},
+              {"diffusion_coefficient", diffusion_coefficient}}},
+            {"misfit_at_start", fit.misfit_at_start},
+            {"misfit", fit.misfit},
+            {"misfit_definition", "rms over the bed, the classes and the snapshots of "
+                                  "c_k(continuum) - c_k(coarse-grained DEM)"},
+            {"snapshots", problem.times.size()},
+            {"continuum_solves", fit.solves},
+            {"status", fit.status},
+            {"wall_seconds",
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};
   }
 } // namespace coupling

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace coupling
@@ -38,14 +39,16 @@ namespace coupling
     first_snapshot, ///< c_k of the DEM's first snapshot after settling
     uniform         ///< the sample's mean composition everywhere
   };
-  /// Where S comes from.
+  /// Where S and A come from.
   enum class CoefficientSource
   {
-    kinematic_fit, ///< the fit stage's, where it ran; the case's otherwise
-    case_values    ///< Continuum/Segregation coefficient
+    inverse_fit,   ///< the inverse fit's S and A, which the fit stage then runs
+    kinematic_fit, ///< the kinematic fit's S, the case's A
+    case_values    ///< Continuum/Segregation coefficient and Diffusion coefficient
   };
-  inline constexpr dem::EnumNames<CoefficientSource, 2> coefficient_source_names{
-      {{CoefficientSource::kinematic_fit, "kinematic fit"},
+  inline constexpr dem::EnumNames<CoefficientSource, 3> coefficient_source_names{
+      {{CoefficientSource::inverse_fit, "inverse fit"},
+       {CoefficientSource::kinematic_fit, "kinematic fit"},
        {CoefficientSource::case_values, "case"}}};
 
   inline constexpr dem::EnumNames<InitialMixture, 2> initial_mixture_names{
@@ -84,7 +87,7 @@ namespace coupling
     SegregationDirection direction = SegregationDirection::surface_normal;
     double pressure_gradient_scale = 0.1; ///< g_0 in units of rho_bulk |g|
     continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
-    CoefficientSource coefficients = CoefficientSource::kinematic_fit;
+    CoefficientSource coefficients = CoefficientSource::inverse_fit;
     double segregation_coefficient = 0.26; ///< C in S = C d_min
     double diffusion_coefficient = 0.042;  ///< A
     double minimum_diffusivity = 0.01;     ///< D_min in units of A Omega dbar^2
@@ -121,8 +124,11 @@ namespace coupling
     std::vector<double> volume_shares;   ///< the sample's volume fraction per class
     double rotations = 0;                ///< the DEM's, used when Continuum/Rotations = 0
     std::filesystem::path cross_section; ///< fields/cross_section.h5; empty: none
-    /// S from the fit stage [m]; NaN: none ran.
+    /// S [m] and A from the fit stage; NaN: none ran (A: only the inverse
+    /// fit gives it), and which fit gave them.
     double fitted_segregation_length = std::numeric_limits<double>::quiet_NaN();
+    double fitted_diffusion_coefficient = std::numeric_limits<double>::quiet_NaN();
+    std::string fitted_by;
   };
 
   /// The continuum stage of run_case: the advection-segregation-diffusion
@@ -134,4 +140,13 @@ namespace coupling
   nlohmann::json run_continuum_stage(const ContinuumParameters &parameters,
                                      const ContinuumInputs &inputs,
                                      const std::filesystem::path &output);
+
+  /// The inverse fit (docs/fit.md): S and A that minimise the rms difference
+  /// between the 2-D continuum's concentrations, started from the first
+  /// snapshot's, and the coarse-grained snapshots' over the run, from
+  /// @p segregation_length and @p diffusion_coefficient. Returns the
+  /// "inverse" section of summary.json's "fit".
+  nlohmann::json run_inverse_fit(const ContinuumParameters &parameters,
+                                 const ContinuumInputs &inputs, double segregation_length,
+                                 double diffusion_coefficient);
 } // namespace coupling

@@ -257,6 +257,19 @@ namespace coupling
       return inputs;
     }
 
+    /// MPI and PETSc, started only for the stages that need them (one
+    /// process, one thread for deal.II's own tasks), finalised at exit.
+    void start_mpi_and_petsc()
+    {
+      static int argc = 1;
+      static char name[] = "run_case";
+      static char *arguments[] = {name, nullptr};
+      static char **argv = arguments;
+      static const dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
+    }
+
+    /// The kinematic fit, then (with Continuum/Model coefficients = inverse
+    /// fit) the inverse fit from its S and the case's A.
     nlohmann::json run_fit(const CommandLine &line, const CaseParameters &parameters,
                            const nlohmann::json &summary, const fs::path &output)
     {
@@ -266,24 +279,38 @@ namespace coupling
       inputs.drum_radius = known.drum_radius;
       inputs.diameters = known.diameters;
       inputs.closure = parameters.continuum.closure;
-      return run_fit_stage(inputs, output);
+      nlohmann::json fit = run_fit_stage(inputs, output);
+      if (parameters.continuum.coefficients == CoefficientSource::inverse_fit)
+        {
+          start_mpi_and_petsc();
+          fit["inverse"] = run_inverse_fit(parameters.continuum, known,
+                                           fit["kinematic"]["segregation_length_m"].get<double>(),
+                                           parameters.continuum.diffusion_coefficient);
+        }
+      return fit;
     }
 
-    /// The continuum stage, with the fitted S where the fit ran.
+    /// The continuum stage, with the fitted S (and A) where the fit ran.
     nlohmann::json run_continuum(const CommandLine &line, const CaseParameters &parameters,
                                  const nlohmann::json &summary, const fs::path &output)
     {
-      // MPI and PETSc, started only for the stage that needs them (one
-      // process, one thread for deal.II's own tasks), finalised at exit.
-      static int argc = 1;
-      static char name[] = "run_case";
-      static char *arguments[] = {name, nullptr};
-      static char **argv = arguments;
-      static const dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
+      start_mpi_and_petsc();
       ContinuumInputs inputs = continuum_inputs(line, parameters, summary, output);
-      if (summary.contains("fit"))
-        inputs.fitted_segregation_length =
-            summary["fit"]["kinematic"]["segregation_length_m"].get<double>();
+      if (summary.contains("fit") && summary["fit"].contains("inverse") &&
+          !summary["fit"]["inverse"].contains("skipped"))
+        {
+          inputs.fitted_segregation_length =
+              summary["fit"]["inverse"]["segregation_length_m"].get<double>();
+          inputs.fitted_diffusion_coefficient =
+              summary["fit"]["inverse"]["diffusion_coefficient"].get<double>();
+          inputs.fitted_by = "inverse fit";
+        }
+      else if (summary.contains("fit"))
+        {
+          inputs.fitted_segregation_length =
+              summary["fit"]["kinematic"]["segregation_length_m"].get<double>();
+          inputs.fitted_by = "kinematic fit";
+        }
       return run_continuum_stage(parameters.continuum, inputs, output);
     }
 

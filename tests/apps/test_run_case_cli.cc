@@ -485,8 +485,19 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_GT(count_lines(read_file(work / "fit" / "fit" / "segregation_velocity.csv")), 100);
   EXPECT_EQ(fitted["fit"]["plots"], "done");
   EXPECT_GT(fs::file_size(work / "fit" / "plots" / "fit_segregation.png"), 100u);
-  EXPECT_EQ(fitted["continuum"]["segregation_length_source"], "kinematic fit");
-  EXPECT_EQ(fitted["continuum"]["segregation_length_m"].get<double>(), s);
+  // The inverse fit started from the kinematic S and the case's A, lowered
+  // the misfit to the coarse-grained snapshots, and the continuum took its S
+  // and A.
+  const auto &inverse = fitted["fit"]["inverse"];
+  EXPECT_EQ(inverse["start"]["segregation_length_m"].get<double>(), s);
+  EXPECT_EQ(inverse["snapshots"], 4);
+  EXPECT_GT(inverse["continuum_solves"].get<int>(), 3);
+  EXPECT_LE(inverse["misfit"].get<double>(), inverse["misfit_at_start"].get<double>());
+  EXPECT_GT(inverse["segregation_length_m"].get<double>(), 0);
+  EXPECT_GT(inverse["diffusion_coefficient"].get<double>(), 0);
+  EXPECT_EQ(fitted["continuum"]["coefficients_source"], "inverse fit");
+  EXPECT_EQ(fitted["continuum"]["segregation_length_m"], inverse["segregation_length_m"]);
+  EXPECT_EQ(fitted["continuum"]["diffusion_coefficient"], inverse["diffusion_coefficient"]);
 
   // The comparison stage set the continuum's zone shares against the DEM's,
   // beside the continuum with S = 0; its numbers exist and are finite.

@@ -1,0 +1,114 @@
+#include <coupling/inverse_fit.h>
+
+#include <Eigen/Core>
+#include <unsupported/Eigen/LevenbergMarquardt>
+#include <unsupported/Eigen/NumericalDiff>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace coupling
+{
+  double misfit_of(const InverseFitProblem &problem, double S, double A,
+                   std::vector<double> *residuals)
+  {
+    const auto continuum = problem.make(S, A);
+    const unsigned int n_classes = problem.targets.front()->n_components;
+    double squares = 0;
+    std::size_t count = 0;
+    if (residuals)
+      residuals->clear();
+    for (std::size_t s = 0; s < problem.times.size(); ++s)
+      {
+        continuum->run(problem.times[s], INFINITY, {});
+        for (unsigned int k = 0; k < n_classes; ++k)
+          {
+            const double r = continuum->l2_error(k, *problem.targets[s]) / std::sqrt(problem.area);
+            squares += r * r;
+            ++count;
+            if (residuals)
+              residuals->push_back(r);
+          }
+      }
+    return std::sqrt(squares / count);
+  }
+
+  namespace
+  {
+    /// The residuals as a function of x = (S/S0, A/A0), for Eigen: of order
+    /// one, as its tolerance on the step relative to |x| needs (ln S/S0 is
+    /// near zero at the optimum, which no step would satisfy). |x| keeps S
+    /// and A positive.
+    struct Residuals : Eigen::DenseFunctor<double>
+    {
+      Residuals(const InverseFitProblem &problem, double s0, double a0, int values,
+                unsigned int *solves)
+          : Eigen::DenseFunctor<double>(2, values)
+          , problem(&problem)
+          , s0(s0)
+          , a0(a0)
+          , solves(solves)
+      {
+      }
+
+      int operator()(const Eigen::VectorXd &x, Eigen::VectorXd &f) const
+      {
+        std::vector<double> r;
+        misfit_of(*problem, s0 * std::abs(x[0]), a0 * std::abs(x[1]), &r);
+        ++*solves;
+        f = Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+        return 0;
+      }
+
+      const InverseFitProblem *problem;
+      double s0, a0;
+      unsigned int *solves; // shared by the copies Eigen makes
+    };
+
+    std::string status_name(Eigen::LevenbergMarquardtSpace::Status status)
+    {
+      using namespace Eigen::LevenbergMarquardtSpace;
+      switch (status)
+        {
+        case RelativeReductionTooSmall:
+          return "converged: relative reduction of the misfit below ftol";
+        case RelativeErrorTooSmall:
+          return "converged: relative change of the parameters below xtol";
+        case RelativeErrorAndReductionTooSmall:
+          return "converged: both below tolerance";
+        case CosinusTooSmall:
+          return "converged: residuals orthogonal to the Jacobian";
+        case TooManyFunctionEvaluation:
+          return "stopped: too many continuum runs";
+        default:
+          return "stopped: status " + std::to_string(int(status));
+        }
+    }
+  } // namespace
+
+  InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0)
+  {
+    if (!(s0 > 0 && a0 > 0))
+      throw std::invalid_argument("the inverse fit starts from S > 0 and A > 0");
+    if (problem.times.empty() || problem.times.size() != problem.targets.size())
+      throw std::invalid_argument("the inverse fit needs one target per time");
+    InverseFit fit;
+    std::vector<double> start;
+    fit.misfit_at_start = misfit_of(problem, s0, a0, &start);
+    fit.solves = 1;
+    Residuals residuals(problem, s0, a0, static_cast<int>(start.size()), &fit.solves);
+    Eigen::NumericalDiff<Residuals> differences(residuals, 1e-4); // steps of 1 %
+    Eigen::LevenbergMarquardt<Eigen::NumericalDiff<Residuals>> optimiser(differences);
+    optimiser.setXtol(1e-3);
+    optimiser.setFtol(1e-4);
+    optimiser.setMaxfev(40);
+    Eigen::VectorXd x = Eigen::VectorXd::Ones(2);
+    fit.status = status_name(optimiser.minimize(x));
+    fit.segregation_length = s0 * std::abs(x[0]);
+    fit.diffusion_coefficient = a0 * std::abs(x[1]);
+    fit.misfit = misfit_of(problem, fit.segregation_length, fit.diffusion_coefficient);
+    ++fit.solves;
+    return fit;
+  }
+} // namespace coupling

@@ -1,0 +1,80 @@
+// The inverse fit recovers the S0 and A0 of concentrations the continuum
+// itself made, with 5 % noise on every nodal value (issue 8).
+
+#include "segregation_test_cases.h"
+
+#include <coupling/inverse_fit.h>
+
+#include <deal.II/numerics/fe_field_function.h>
+
+#include <gtest/gtest.h>
+
+#include <iostream>
+#include <random>
+
+namespace
+{
+  using namespace dealii;
+  using namespace segregation_test;
+
+  TEST(InverseFit, RecoversSAndAOfTheContinuumsOwnConcentrationsThroughFivePercentNoise)
+  {
+    const DrumBed drum;
+    continuum::SegregationParameters p = DrumBed::five_classes();
+    const double period = 2 * M_PI / DrumBed::omega;
+    p.time_step = period / 20;
+    p.nonlinear_tolerance = 1e-6;
+    // D must show on this mesh: with A = 0.2 the fronts of segregation are a
+    // few cells wide, and without the residual viscosity no numerical
+    // diffusion hides D (on 64 cells the viscosity is 100 times D at A = 0.042).
+    p.diffusion_coefficient = 0.2;
+    p.discontinuity_capturing = false;
+    const double s0 = p.segregation_length, a0 = p.diffusion_coefficient;
+    const UniformMixture<2> uniform(5);
+    auto make = [&](double S, double A) {
+      continuum::SegregationParameters q = p;
+      q.segregation_length = S;
+      q.diffusion_coefficient = A;
+      auto problem = std::make_unique<continuum::SegregationProblem<2>>(q, drum.mesh(2));
+      problem->set_kinematics(drum.kinematics());
+      problem->set_initial_concentrations(uniform);
+      return problem;
+    };
+
+    // The "DEM": the continuum with S0 and A0 at a quarter, half, three
+    // quarters and one rotation, each nodal value times 1 + 0.05 N(0, 1).
+    coupling::InverseFitProblem fit_problem;
+    fit_problem.make = make;
+    fit_problem.area = drum.bed.area();
+    const auto truth = make(s0, a0);
+    std::mt19937_64 random(5);
+    std::normal_distribution<double> noise(0, 0.05);
+    std::vector<Vector<double>> nodal;
+    std::vector<std::unique_ptr<Functions::FEFieldFunction<2>>> targets;
+    for (int quarter = 1; quarter <= 4; ++quarter)
+      {
+        fit_problem.times.push_back(quarter * period / 4);
+        truth->run(fit_problem.times.back(), INFINITY, {});
+        nodal.emplace_back(truth->concentrations());
+      }
+    for (Vector<double> &values : nodal)
+      {
+        for (double &value : values)
+          value *= 1 + noise(random);
+        targets.push_back(std::make_unique<Functions::FEFieldFunction<2>>(
+            truth->dofs(), values, truth->mapping_of_the_bed()));
+        fit_problem.targets.push_back(targets.back().get());
+      }
+
+    const coupling::InverseFit fit = coupling::fit_inversely(fit_problem, 1.5 * s0, 0.6 * a0);
+    std::cout << "from S = 1.5 S0, A = 0.6 A0: S / S0 = " << fit.segregation_length / s0
+              << ", A / A0 = " << fit.diffusion_coefficient / a0 << " after " << fit.solves
+              << " continuum runs (" << fit.status << "); rms misfit " << fit.misfit_at_start
+              << " -> " << fit.misfit << ", at S0 and A0 "
+              << coupling::misfit_of(fit_problem, s0, a0) << '\n';
+    EXPECT_NEAR(fit.segregation_length / s0, 1, 0.10);
+    EXPECT_NEAR(fit.diffusion_coefficient / a0, 1, 0.10);
+    EXPECT_LT(fit.misfit, fit.misfit_at_start);
+    EXPECT_EQ(fit.status.rfind("converged", 0), 0u) << fit.status;
+  }
+} // namespace
