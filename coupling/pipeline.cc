@@ -336,9 +336,14 @@ namespace coupling
       const ShareSeries fields =
           field_share_series(read_snapshot_fields(inputs.cross_section, &snapshot_rotations),
                              snapshot_rotations, inputs.diameters);
+      // The same continuum but for S = 0: the fitted A where the inverse fit ran.
       ContinuumParameters without = parameters.continuum;
       without.coefficients = CoefficientSource::case_values;
       without.segregation_coefficient = 0;
+      if (summary.contains("fit") && summary["fit"].contains("inverse") &&
+          !summary["fit"]["inverse"].contains("skipped"))
+        without.diffusion_coefficient =
+            summary["fit"]["inverse"]["diffusion_coefficient"].get<double>();
       const nlohmann::json reference =
           run_continuum_stage(without, inputs, output / "without_segregation");
 

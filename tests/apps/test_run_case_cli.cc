@@ -510,6 +510,8 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
           "radial_index_time_to_90_percent_continuum"})
       EXPECT_TRUE(std::isfinite(fitted["comparison"][run][key].get<double>())) << run << " " << key;
   EXPECT_EQ(fitted["comparison"]["without_segregation_run"]["segregation_length_m"], 0.0);
+  EXPECT_EQ(fitted["comparison"]["without_segregation_run"]["diffusion_coefficient"],
+            fitted["fit"]["inverse"]["diffusion_coefficient"]);
   EXPECT_EQ(fitted["comparison"]["plots"], "done");
   EXPECT_GT(fs::file_size(work / "fit" / "plots" / "comparison_shares.png"), 100u);
 
