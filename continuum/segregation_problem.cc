@@ -335,7 +335,9 @@ namespace continuum
   SegregationProblem<dim>::flow_in(const typename DoFHandler<dim>::active_cell_iterator &cell) const
   {
     AssertThrow(!flow_at_points.empty(), ExcMessage("set_kinematics must come before a step"));
-    return &flow_at_points[cell->active_cell_index() * cell_quadrature().size()];
+    // The points per cell, without building the quadrature in the hot loop.
+    const std::size_t per_cell = flow_at_points.size() / triangulation.n_active_cells();
+    return &flow_at_points[cell->active_cell_index() * per_cell];
   }
 
   /// The classes share one scalar element, so their values at the

@@ -5,7 +5,6 @@
 #include <unsupported/Eigen/NumericalDiff>
 
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 
 namespace coupling

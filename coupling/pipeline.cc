@@ -257,6 +257,15 @@ namespace coupling
       return inputs;
     }
 
+    /// The inverse fit's section of @p summary where it ran, else null.
+    const nlohmann::json *inverse_fit_in(const nlohmann::json &summary)
+    {
+      if (!summary.contains("fit") || !summary["fit"].contains("inverse") ||
+          summary["fit"]["inverse"].contains("skipped"))
+        return nullptr;
+      return &summary["fit"]["inverse"];
+    }
+
     /// MPI and PETSc, started only for the stages that need them (one
     /// process, one thread for deal.II's own tasks), finalised at exit.
     void start_mpi_and_petsc()
@@ -296,13 +305,10 @@ namespace coupling
     {
       start_mpi_and_petsc();
       ContinuumInputs inputs = continuum_inputs(line, parameters, summary, output);
-      if (summary.contains("fit") && summary["fit"].contains("inverse") &&
-          !summary["fit"]["inverse"].contains("skipped"))
+      if (const nlohmann::json *inverse = inverse_fit_in(summary))
         {
-          inputs.fitted_segregation_length =
-              summary["fit"]["inverse"]["segregation_length_m"].get<double>();
-          inputs.fitted_diffusion_coefficient =
-              summary["fit"]["inverse"]["diffusion_coefficient"].get<double>();
+          inputs.fitted_segregation_length = (*inverse)["segregation_length_m"].get<double>();
+          inputs.fitted_diffusion_coefficient = (*inverse)["diffusion_coefficient"].get<double>();
           inputs.fitted_by = "inverse fit";
         }
       else if (summary.contains("fit"))
@@ -340,10 +346,8 @@ namespace coupling
       ContinuumParameters without = parameters.continuum;
       without.coefficients = CoefficientSource::case_values;
       without.segregation_coefficient = 0;
-      if (summary.contains("fit") && summary["fit"].contains("inverse") &&
-          !summary["fit"]["inverse"].contains("skipped"))
-        without.diffusion_coefficient =
-            summary["fit"]["inverse"]["diffusion_coefficient"].get<double>();
+      if (const nlohmann::json *inverse = inverse_fit_in(summary))
+        without.diffusion_coefficient = (*inverse)["diffusion_coefficient"].get<double>();
       const nlohmann::json reference =
           run_continuum_stage(without, inputs, output / "without_segregation");
 

@@ -93,6 +93,14 @@ namespace
     return std::count(text.begin(), text.end(), '\n');
   }
 
+  /// The continuum alone on 64 cells of the analytic flowing layer from a
+  /// uniform mixture, half a rotation, an output every quarter.
+  const std::string flowing_layer_half_rotation = " --set 'Continuum/Kinematics=flowing layer'"
+                                                  " --set 'Continuum/Initial mixture=uniform'"
+                                                  " --set 'Continuum/Mesh refinements=2'"
+                                                  " --set 'Continuum/Rotations=0.5'"
+                                                  " --set 'Continuum/Output interval=0.25'";
+
   void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
   {
     EXPECT_EQ(result.status, 2) << result.output;
@@ -209,12 +217,7 @@ TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
   // The DEM's fields are needed unless the kinematics and the mixture are
   // analytic.
   expect_refused(run_case(c + " --output a", work), {"Continuum/Kinematics", "--from"});
-  const Result result = run_case(c + " --output b --set 'Continuum/Kinematics=flowing layer'"
-                                     " --set 'Continuum/Initial mixture=uniform'"
-                                     " --set 'Continuum/Mesh refinements=2'"
-                                     " --set 'Continuum/Rotations=0.5'"
-                                     " --set 'Continuum/Output interval=0.25'",
-                                 work);
+  const Result result = run_case(c + " --output b" + flowing_layer_half_rotation, work);
   ASSERT_EQ(result.status, 0) << result.output;
   const auto summary = nlohmann::json::parse(read_file(work / "b" / "summary.json"));
   EXPECT_EQ(summary["stages"]["continuum"], "done");
@@ -261,12 +264,7 @@ TEST(RunCaseContinuum, TwoProcessesGiveTheAnswerOfOne)
   expect_refused(run_case(c + " --mode dem --output a", work, mpirun),
                  {"mpirun (2 processes)", "--mode continuum only"});
 
-  const std::string flowing_layer = c + " --mode continuum"
-                                        " --set 'Continuum/Kinematics=flowing layer'"
-                                        " --set 'Continuum/Initial mixture=uniform'"
-                                        " --set 'Continuum/Mesh refinements=2'"
-                                        " --set 'Continuum/Rotations=0.5'"
-                                        " --set 'Continuum/Output interval=0.25'";
+  const std::string flowing_layer = c + " --mode continuum" + flowing_layer_half_rotation;
   const Result one = run_case(flowing_layer + " --output one", work);
   const Result two = run_case(flowing_layer + " --output two", work, mpirun);
   ASSERT_EQ(one.status, 0) << one.output;
