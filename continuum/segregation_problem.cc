@@ -857,13 +857,25 @@ namespace continuum
   template <int dim>
   double SegregationProblem<dim>::l2_error(unsigned int k, const Function<dim> &exact) const
   {
+    return error_norm(k, exact, VectorTools::L2_norm);
+  }
+
+  template <int dim>
+  double SegregationProblem<dim>::max_error(unsigned int k, const Function<dim> &exact) const
+  {
+    return error_norm(k, exact, VectorTools::Linfty_norm);
+  }
+
+  template <int dim>
+  double SegregationProblem<dim>::error_norm(unsigned int k, const Function<dim> &exact,
+                                             VectorTools::NormType norm) const
+  {
     const unsigned int n = parameters.n_classes();
     Vector<float> cellwise(triangulation.n_active_cells());
     const ComponentSelectFunction<dim> only_k(k, n);
     VectorTools::integrate_difference(mapping, dof_handler, solution, PerClass<dim>(exact, n, k),
-                                      cellwise, QGauss<dim>(fe.degree + 3), VectorTools::L2_norm,
-                                      &only_k);
-    return VectorTools::compute_global_error(triangulation, cellwise, VectorTools::L2_norm);
+                                      cellwise, QGauss<dim>(fe.degree + 3), norm, &only_k);
+    return VectorTools::compute_global_error(triangulation, cellwise, norm);
   }
 
   template <int dim>

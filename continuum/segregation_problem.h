@@ -13,6 +13,7 @@
 #include <deal.II/lac/petsc_sparse_matrix.h>
 #include <deal.II/lac/petsc_vector.h>
 #include <deal.II/lac/vector.h>
+#include <deal.II/numerics/vector_tools_common.h>
 
 #include <filesystem>
 #include <functional>
@@ -173,6 +174,8 @@ namespace continuum
     integrate(const std::function<double(const dealii::Point<dim> &)> &weight) const;
     /// The L2 norm of c_k - exact.value(x, k) over the bed.
     double l2_error(unsigned int k, const dealii::Function<dim> &exact) const;
+    /// The largest |c_k - exact.value(x, k)| at the quadrature points of l2_error.
+    double max_error(unsigned int k, const dealii::Function<dim> &exact) const;
     /// max over the nodes of |sum_k c_k - 1|.
     double sum_defect() const;
     /// The smallest and largest nodal concentration of any class.
@@ -187,6 +190,9 @@ namespace continuum
     unsigned int n_linear_iterations() const { return total_linear_iterations; }
 
   private:
+    /// The norm @p norm of c_k - exact.value(x, k) over the bed.
+    double error_norm(unsigned int k, const dealii::Function<dim> &exact,
+                      dealii::VectorTools::NormType norm) const;
     /// The flow at a quadrature point.
     struct FlowAtPoint
     {

@@ -12,6 +12,9 @@ add_library(coupling
   fit_stage.cc
   inverse_fit.cc
   kinematic_fit.cc
+  lammps_dump.cc
+  diffusion_fit.cc
+  field_comparison.cc
   pipeline.cc
 )
 # Plain signature: deal_ii_setup_target links with it.

@@ -47,6 +47,9 @@ namespace coupling
     dem::require_in_range("Output/Snapshots per rotation",
                           static_cast<double>(snapshots_per_rotation),
                           snapshots_per_rotation_range);
+    dem::require_in_range("Output/Displacement lag", displacement_lag, displacement_lag_range);
+    dem::require_in_range("Output/Displacement lags", static_cast<double>(displacement_lags),
+                          displacement_lags_range);
   }
 
   CaseParameters::CaseParameters()
@@ -172,6 +175,12 @@ namespace coupling
         "for the M-th of each rotation), written at the first output after each 1/n of a "
         "rotation: the coarse-graining stage's input, whose time averages have as many "
         "samples. At most one per output interval.");
+    add("Displacement lag", output.displacement_lag, "rotations", output.displacement_lag_range,
+        "Time between the lagged snapshots that follow each snapshot (particles only, "
+        "snapshots/lagged/NAME_lag_J.h5 at J lags after NAME.h5): the mean-square displacements "
+        "from which the fit stage finds the diffusion coefficient (Fit/Displacement window).");
+    add("Displacement lags", output.displacement_lags, output.displacement_lags_range,
+        "Lagged snapshots after each snapshot; 0: none, and no kinematic fit of A.");
     leave();
 
     enter("Observables");
@@ -310,6 +319,44 @@ namespace coupling
         "first snapshot: the coarse-grained concentrations of the DEM's first snapshot after "
         "settling; uniform: the sample's mean composition.");
     leave();
+
+    enter("LAMMPS dump");
+    add("File pattern", lammps_dump.file_pattern,
+        "Which files of the folder of --from are LAMMPS/LIGGGHTS text dumps (used when that "
+        "folder has no summary.json): a file name pattern with * and ?. Each file holds one or "
+        "more timesteps of 'dump custom' (ITEM: ATOMS, columns by name: id, x y z, vx vy vz, "
+        "radius or diameter; type, omegax omegay omegaz optional) or of 'dump local' of pair "
+        "contacts (ITEM: ENTRIES); docs/lammps_dumps.md.");
+    add("Contact columns", lammps_dump.contact_columns,
+        "The meaning of each column of a contact dump, in order (the column names of dump local "
+        "say nothing): id1, id2 (the pair), fx, fy, fz (the force on id1 from id2, as LIGGGHTS' "
+        "compute pair/gran/local gives it), optionally cx, cy, cz (the contact point, else the "
+        "point between the surfaces on the line of centres); any other word skips a column. The "
+        "default is the output of 'compute ID all pair/gran/local id force'.");
+    add("Time step", lammps_dump.time_step, "s", lammps_dump.time_step_range,
+        "Simulated time of one dump step (the dump's timestep counts steps); required to read "
+        "dumps (0: not given).");
+    add("Rotation start step", lammps_dump.rotation_start_step,
+        lammps_dump.rotation_start_step_range,
+        "The timestep at which the drum began to turn: a dump at step s is at N_r = (s - start) "
+        "dt / period rotations.");
+    add("Drum diameter", lammps_dump.drum_diameter, "m", lammps_dump.drum_size_range,
+        "Inner diameter of the dumped run's drum; required to read dumps (0: not given).");
+    add("Drum length", lammps_dump.drum_length, "m", lammps_dump.drum_size_range,
+        "Axial length between the end walls of the dumped run's drum; required to read dumps "
+        "(0: not given).");
+    add("Angular velocity", lammps_dump.angular_velocity, "rad/s",
+        lammps_dump.angular_velocity_range,
+        "Omega of the dumped run's drum (its period 2 pi / Omega); required to read dumps (0: "
+        "not given).");
+    add("Axis", lammps_dump.axis, dump_axis_names,
+        "The drum's axis in the dump's frame. y: as this project (gravity along -z); x: gravity "
+        "along -z, the dump's (x, y, z) becomes (-y, x, z); z: gravity along -y, (x, y, z) "
+        "becomes (x, -z, y). Positions, velocities, spins and forces are turned alike.");
+    add("Drum centre", lammps_dump.drum_centre,
+        "The middle of the drum's axis, between its end walls, in the dump's frame: three "
+        "numbers x y z [m], subtracted from every position before the turn of Axis.");
+    leave();
   }
 
   void CaseParameters::enter(const std::string &section)
@@ -446,6 +493,7 @@ namespace coupling
     observables.validate();
     coarse_graining.validate();
     continuum.validate();
+    lammps_dump.validate();
   }
 
   void CaseParameters::print_prm(std::ostream &out) const

@@ -2,6 +2,7 @@
 
 #include <coupling/coarse_graining_stage.h>
 #include <coupling/continuum_stage.h>
+#include <coupling/lammps_dump.h>
 
 #include <dem/parameters.h>
 
@@ -21,11 +22,15 @@ namespace coupling
     static constexpr dem::Range interval_range{0, 1e6, true};
     static constexpr dem::Range checkpoint_interval_range{0, 1e9};
     static constexpr dem::Range snapshots_per_rotation_range{1, 1000};
+    static constexpr dem::Range displacement_lag_range{0, 1, true};
+    static constexpr dem::Range displacement_lags_range{0, 100};
 
     std::string directory;            ///< empty: output/<case folder name> in the working directory
     double interval = 0.01;           ///< simulated time between outputs [s]
     double checkpoint_interval = 900; ///< wall time between checkpoints [s]; 0: every output
     std::int64_t snapshots_per_rotation = 1; ///< particle snapshots for the coarse-graining
+    double displacement_lag = 0.02;          ///< [rotations] between lagged snapshots
+    std::int64_t displacement_lags = 3;      ///< lagged snapshots after each snapshot
 
     void validate() const;
   };
@@ -53,6 +58,7 @@ namespace coupling
     dem::ObservableParameters observables;
     CoarseGrainingParameters coarse_graining;
     ContinuumParameters continuum;
+    LammpsDumpParameters lammps_dump;
 
     /// Reads a parameter file. Throws dem::InputError naming the file, the
     /// line and the parameter for an unknown name, a malformed line or a

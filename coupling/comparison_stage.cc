@@ -198,6 +198,25 @@ namespace coupling
           ++count;
         }
     const double dem_final = ShareSeries::at(dem.rotations, dem.radial_index, last);
+    // The DEM's last sample sits anywhere in its fluctuation: the means
+    // over the last quarter of the span measure where each run ends.
+    const double window = last - 0.25 * (last - first);
+    auto final_mean = [&](const std::vector<double> &rotations, const std::vector<double> &values) {
+      double sum = 0;
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < rotations.size(); ++i)
+        if (rotations[i] >= window - 1e-9 && rotations[i] <= last + 1e-9)
+          {
+            sum += values[i];
+            ++n;
+          }
+      return n > 0 ? sum / n : ShareSeries::at(rotations, values, last);
+    };
+    auto windowed_gain = [&](const ShareSeries &s) {
+      return final_mean(s.rotations, s.zone_d) - ShareSeries::at(s.rotations, s.zone_d, first);
+    };
+    const double dem_windowed = windowed_gain(dem), continuum_windowed = windowed_gain(continuum);
+    const double dem_final_mean = final_mean(dem.rotations, dem.radial_index);
     return {{"from_rotations", first},
             {"to_rotations", last},
             {"zone_D_gain_dem", dem_gain},
@@ -208,6 +227,15 @@ namespace coupling
              ShareSeries::at(continuum.rotations, continuum.radial_index, last)},
             {"radial_index_relative_l2_difference",
              count > 0 ? std::sqrt(squares / count) / std::abs(dem_final) : NAN},
+            {"final_window_from_rotations", window},
+            {"zone_D_gain_windowed_dem", dem_windowed},
+            {"zone_D_gain_windowed_continuum", continuum_windowed},
+            {"zone_D_gain_windowed_relative_difference", continuum_windowed / dem_windowed - 1},
+            {"radial_index_final_mean_dem", dem_final_mean},
+            {"radial_index_final_mean_continuum",
+             final_mean(continuum.rotations, continuum.radial_index)},
+            {"radial_index_relative_l2_difference_to_final_mean",
+             count > 0 ? std::sqrt(squares / count) / std::abs(dem_final_mean) : NAN},
             {"radial_index_time_to_90_percent_dem",
              time_to_90_percent(dem.rotations, dem.radial_index)},
             {"radial_index_time_to_90_percent_continuum",

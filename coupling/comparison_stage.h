@@ -43,6 +43,8 @@ namespace coupling
   /// first to the last time both cover, and the L2 norm of the radial
   /// index's difference over the continuum's outputs in that span (to half a
   /// DEM sample), relative to the DEM's final index; the time to 90 % of
-  /// each final radial index.
+  /// each final radial index. The same gain and L2 norm with "final" the
+  /// mean over the last quarter of the span (the "windowed" and
+  /// "final_mean" entries), which a fluctuating DEM series needs.
   nlohmann::json compare_share_series(const ShareSeries &dem, const ShareSeries &continuum);
 } // namespace coupling

@@ -1,6 +1,7 @@
 #include <coupling/bed_mesh.h>
 #include <coupling/coarse_graining_io.h>
 #include <coupling/continuum_stage.h>
+#include <coupling/field_comparison.h>
 #include <coupling/inverse_fit.h>
 
 #include <continuum/flowing_layer.h>
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 namespace coupling
@@ -88,33 +90,6 @@ namespace coupling
     private:
       const dealii::Function<2> &section;
     };
-
-    /// c_k = nu_k / nu of a cross-section's fields at each node where the
-    /// bed is (nu above a tenth of its 95th percentile), elsewhere the mean
-    /// composition of those nodes: a mixture everywhere, sum c_k = 1.
-    std::vector<double> concentrations_of(const CoarseGrainedFields &fields)
-    {
-      const std::size_t n_nodes = fields.volume_fraction.size();
-      const int n = fields.n_classes;
-      std::vector<double> sorted = fields.volume_fraction;
-      std::sort(sorted.begin(), sorted.end());
-      const double threshold = 0.1 * sorted[std::size_t(0.95 * (n_nodes - 1))];
-      std::vector<double> c(n_nodes * n, 0.0), mean(n, 0.0);
-      double total = 0;
-      for (std::size_t node = 0; node < n_nodes; ++node)
-        if (fields.volume_fraction[node] > threshold)
-          for (int k = 0; k < n; ++k)
-            {
-              c[node * n + k] = fields.concentration(node, k);
-              mean[k] += fields.class_volume_fraction[node * n + k];
-              total += fields.class_volume_fraction[node * n + k];
-            }
-      for (std::size_t node = 0; node < n_nodes; ++node)
-        if (!(fields.volume_fraction[node] > threshold))
-          for (int k = 0; k < n; ++k)
-            c[node * n + k] = mean[k] / total;
-      return c;
-    }
 
     /// Shares and indices of the continuum's fields, computed as the DEM's
     /// observables are but by number from the volume concentrations:
@@ -480,12 +455,24 @@ namespace coupling
         (first.is_null() ? first : last) = row;
       };
       record();
+      // Against the DEM's fields at its snapshots where it starts from them.
+      std::optional<FieldComparison> comparison;
+      if constexpr (dim == 2)
+        if (parameters.initial_mixture == InitialMixture::first_snapshot)
+          comparison.emplace(inputs.cross_section, rotations, bed, inputs.diameters);
       try
         {
-          // Outputs every interval and at the end, which need not fall on one.
+          // Outputs every interval and at the end, which need not fall on
+          // one; the comparisons at the snapshots between them.
           for (double done = 0; done < rotations - 1e-9;)
             {
               done = std::min(done + parameters.output_interval, rotations);
+              if constexpr (dim == 2)
+                while (comparison && comparison->next_rotations() <= done + 1e-9)
+                  {
+                    problem.run(comparison->next_rotations() * period, INFINITY, {});
+                    comparison->record(problem);
+                  }
               problem.run(done * period, INFINITY, {});
               record();
             }
@@ -531,6 +518,8 @@ namespace coupling
            std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};
       if (!failure.empty())
         result["convergence_failure"] = failure;
+      if (comparison)
+        result["fields_against_dem"] = comparison->write(folder);
       return result;
     }
   } // namespace

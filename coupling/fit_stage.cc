@@ -3,6 +3,7 @@
 #include <coupling/bed_mesh.h>
 #include <coupling/coarse_graining_io.h>
 #include <coupling/continuum_stage.h>
+#include <coupling/diffusion_fit.h>
 #include <coupling/kinematic_fit.h>
 
 #include <dem/atomic_file.h>
@@ -17,6 +18,106 @@ namespace coupling
 {
   namespace fs = std::filesystem;
 
+  namespace
+  {
+    /// The snapshot files of @p directory/@p folder with their N_r.
+    std::vector<std::pair<double, fs::path>> snapshot_files(const fs::path &folder)
+    {
+      std::vector<std::pair<double, fs::path>> found;
+      if (fs::is_directory(folder))
+        for (const auto &entry : fs::directory_iterator(folder))
+          if (entry.path().extension() == ".h5" &&
+              entry.path().filename().string().rfind("rotation_", 0) == 0)
+            found.emplace_back(
+                dem::Hdf5Reader(entry.path()).read_attribute<double>("/", "rotations"),
+                entry.path());
+      std::sort(found.begin(), found.end());
+      return found;
+    }
+
+    /// Each coarse-grained snapshot with the particles of the snapshots
+    /// (lagged or not) within the window after it, as many lags as the
+    /// first such record has.
+    std::vector<DisplacementRecord>
+    displacement_records(const FitInputs &inputs, const std::vector<CoarseGrainedFields> &fields,
+                         const std::vector<double> &field_rotations)
+    {
+      std::vector<DisplacementRecord> records;
+      if (!(inputs.displacement_window > 0))
+        return records;
+      const fs::path snapshots = inputs.dem_directory / "snapshots";
+      auto candidates = snapshot_files(snapshots);
+      const auto lagged = snapshot_files(snapshots / "lagged");
+      candidates.insert(candidates.end(), lagged.begin(), lagged.end());
+      std::sort(candidates.begin(), candidates.end());
+      const int n_classes = static_cast<int>(inputs.diameters.size());
+      for (std::size_t f = 0; f < fields.size(); ++f)
+        {
+          const double start = field_rotations[f];
+          std::vector<fs::path> later;
+          fs::path base;
+          for (const auto &[rotations, path] : candidates)
+            if (std::abs(rotations - start) < 1e-9)
+              base = path;
+            else if (rotations > start && rotations <= start + inputs.displacement_window)
+              later.push_back(path);
+          if (base.empty() || later.empty() ||
+              (!records.empty() && later.size() < records.front().lags.size()))
+            continue;
+          if (!records.empty())
+            later.resize(records.front().lags.size());
+          const ParticleSnapshot first = read_particle_snapshot(base, inputs.density, n_classes);
+          DisplacementRecord record{fields[f], first.position, first.size_class, {}, {}};
+          for (const fs::path &path : later)
+            {
+              ParticleSnapshot next = read_particle_snapshot(path, inputs.density, n_classes);
+              if (next.position.size() != first.position.size())
+                throw dem::InputError(
+                    path.string() + " holds " + std::to_string(next.position.size()) +
+                    " particles, the snapshot before it " + std::to_string(first.position.size()));
+              record.lags.push_back(next.time - first.time);
+              record.later.push_back(std::move(next.position));
+            }
+          records.push_back(std::move(record));
+        }
+      return records;
+    }
+
+    /// The kinematic fit of A, or why there is none.
+    nlohmann::json diffusion_fit_of(const FitInputs &inputs, const CoarseGrainedFields &average,
+                                    const std::vector<CoarseGrainedFields> &snapshots,
+                                    const std::vector<double> &rotations,
+                                    const std::array<double, 2> &e, const FlowingLayerMask &mask,
+                                    const fs::path &output)
+    {
+      const auto records = displacement_records(inputs, snapshots, rotations);
+      if (records.empty())
+        return {{"diffusion_coefficient", nullptr},
+                {"diffusion_note",
+                 "no lagged snapshots within the displacement window after any coarse-grained "
+                 "snapshot (Output/Displacement lags = 0, or a run made before them): the "
+                 "continuum takes Continuum/Diffusion coefficient"}};
+      const DiffusionFit fit =
+          fit_diffusion_coefficient(records, average, inputs.diameters, e, mask);
+      dem::write_text_file_atomically(output / "fit" / "displacements.csv", [&](std::ostream &out) {
+        out << "bin,mixing_term_m2_per_s,particles,lag_s,variance_m2,diffusion_m2_per_s\n"
+            << std::setprecision(10);
+        for (std::size_t b = 0; b < fit.bins.size(); ++b)
+          for (std::size_t j = 0; j < fit.lags.size(); ++j)
+            out << b << ',' << fit.bins[b].mixing_term << ',' << fit.bins[b].particles << ','
+                << fit.lags[j] << ',' << fit.bins[b].variance[j] << ',' << fit.bins[b].diffusion
+                << '\n';
+      });
+      return {{"diffusion_coefficient", fit.coefficient.slope},
+              {"diffusion_coefficient_interval", {fit.coefficient.low, fit.coefficient.high}},
+              {"diffusion_displacements", fit.coefficient.points},
+              {"diffusion_records", records.size()},
+              {"diffusion_record_coefficients", fit.coefficient.replicas},
+              {"diffusion_lags_s", fit.lags},
+              {"diffusion_variance_growth_exponent", fit.growth_exponent}};
+    }
+  } // namespace
+
   nlohmann::json run_fit_stage(const FitInputs &inputs, const fs::path &output)
   {
     const auto started = std::chrono::steady_clock::now();
@@ -24,7 +125,9 @@ namespace coupling
       throw dem::InputError("the fit needs the coarse-grained cross-section "
                             "(fields/cross_section.h5): run the coarse-graining first");
     const CoarseGrainedFields average = read_coarse_grained_fields(inputs.cross_section, "average");
-    const std::vector<CoarseGrainedFields> snapshots = read_snapshot_fields(inputs.cross_section);
+    std::vector<double> rotations;
+    const std::vector<CoarseGrainedFields> snapshots =
+        read_snapshot_fields(inputs.cross_section, &rotations);
     const BedRegion bed = find_bed_region(average, inputs.drum_radius);
     const std::array<double, 2> e{{bed.normal[0], bed.normal[1]}};
 
@@ -58,17 +161,17 @@ namespace coupling
         {"surface_normal_xz", {e[0], e[1]}},
         {"flowing_layer",
          {{"shear_fraction_of_p99", mask.shear_fraction},
-          {"volume_fraction_fraction_of_p95", mask.volume_fraction_fraction}}},
-        {"diffusion_coefficient", nullptr},
-        {"diffusion_note", "the kinematic fit of A (mean-square displacement normal to the flow) "
-                           "is not implemented yet: the continuum takes Continuum/Diffusion "
-                           "coefficient"}};
+          {"volume_fraction_fraction_of_p95", mask.volume_fraction_fraction}}}};
+    kinematic.update(diffusion_fit_of(inputs, average, snapshots, rotations, e, mask, output));
     // The plot reads it before summary.json is written.
     dem::write_text_file_atomically(output / "fit" / "kinematic_fit.json",
                                     [&](std::ostream &out) { out << kinematic.dump(2) << '\n'; });
     return {{"kinematic", kinematic},
             {"files",
              {{"segregation_velocity", "fit/segregation_velocity.csv"},
+              {"displacements", kinematic.contains("diffusion_records")
+                                    ? nlohmann::json("fit/displacements.csv")
+                                    : nlohmann::json()},
               {"kinematic_fit", "fit/kinematic_fit.json"}}},
             {"wall_seconds",
              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};

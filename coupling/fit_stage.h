@@ -16,13 +16,22 @@ namespace coupling
     double drum_radius = 0;              ///< [m]
     std::vector<double> diameters;       ///< d_k [m]
     continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
+    /// The DEM run's folder: its snapshots/ and snapshots/lagged/ give the
+    /// displacements behind the fit of A.
+    std::filesystem::path dem_directory;
+    double density = 0; ///< of the particles [kg/m^3]
+    /// A snapshot's lagged snapshots are those up to this many rotations
+    /// after it; 0: no fit of A.
+    double displacement_window = 0;
   };
 
   /// The fit stage of run_case: the kinematic estimate of S from the
   /// segregation velocities of the coarse-grained cross-section (its
   /// average, and each snapshot for the 95 % interval) in the flowing layer,
-  /// along the bed's surface normal. Writes fit/segregation_velocity.csv (the
-  /// data behind it) and fit/kinematic_fit.json under @p output and returns
-  /// the "fit" section of summary.json.
+  /// along the bed's surface normal, and of A from the particles'
+  /// displacements along it over the lags after each snapshot. Writes
+  /// fit/segregation_velocity.csv and fit/displacements.csv (the data behind
+  /// them) and fit/kinematic_fit.json under @p output and returns the "fit"
+  /// section of summary.json.
   nlohmann::json run_fit_stage(const FitInputs &inputs, const std::filesystem::path &output);
 } // namespace coupling

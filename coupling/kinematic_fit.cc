@@ -110,19 +110,23 @@ namespace coupling
     for (const CoarseGrainedFields &snapshot : snapshots)
       fit.replicas.push_back(slope_through_origin(
           segregation_samples(snapshot, in_layer, diameters, closure, direction)));
+    set_interval_from_replicas(fit);
+    return fit;
+  }
+
+  void set_interval_from_replicas(SlopeFit &fit)
+  {
     fit.low = fit.high = fit.slope;
     const std::size_t n = fit.replicas.size();
-    if (n >= 2)
-      {
-        const double mean = std::accumulate(fit.replicas.begin(), fit.replicas.end(), 0.0) / n;
-        double variance = 0;
-        for (const double s : fit.replicas)
-          variance += (s - mean) * (s - mean) / (n - 1);
-        const double half_width = student_t_95(n - 1) * std::sqrt(variance / n);
-        fit.low = fit.slope - half_width;
-        fit.high = fit.slope + half_width;
-      }
-    return fit;
+    if (n < 2)
+      return;
+    const double mean = std::accumulate(fit.replicas.begin(), fit.replicas.end(), 0.0) / n;
+    double variance = 0;
+    for (const double s : fit.replicas)
+      variance += (s - mean) * (s - mean) / (n - 1);
+    const double half_width = student_t_95(n - 1) * std::sqrt(variance / n);
+    fit.low = fit.slope - half_width;
+    fit.high = fit.slope + half_width;
   }
 
   double student_t_95(std::size_t degrees)

@@ -36,6 +36,10 @@ namespace coupling
     std::vector<double> replicas; ///< the slope of each independent sample
   };
 
+  /// Sets @p fit's interval from its replicas (Student's t on their mean's
+  /// standard error); a point interval with fewer than two.
+  void set_interval_from_replicas(SlopeFit &fit);
+
   /// Where the kinematic fit looks: the flowing layer, nodes of the dense
   /// bed whose mean shear rate exceeds a fraction of its largest value.
   struct FlowingLayerMask

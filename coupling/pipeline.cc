@@ -8,6 +8,7 @@
 #include <coupling/dem_stage.h>
 #include <coupling/exit_status.h>
 #include <coupling/fit_stage.h>
+#include <coupling/lammps_dump.h>
 
 #include <continuum/library_versions.h>
 
@@ -190,7 +191,8 @@ namespace coupling
           if (!in)
             throw dem::InputError("--from " + line.from_directory +
                                   ": no summary.json there; give the output folder of a run "
-                                  "with the DEM stage");
+                                  "with the DEM stage, or a folder of LAMMPS/LIGGGHTS text "
+                                  "dumps (files matching LAMMPS dump/File pattern)");
           try
             {
               dem_run = nlohmann::json::parse(in);
@@ -288,13 +290,24 @@ namespace coupling
       inputs.drum_radius = known.drum_radius;
       inputs.diameters = known.diameters;
       inputs.closure = parameters.continuum.closure;
+      inputs.dem_directory = line.from_directory.empty() ? output : fs::path(line.from_directory);
+      const nlohmann::json dem_parameters = dem_run_of(line, summary)["parameters"];
+      inputs.density = dem_parameters.at("DEM").at("Density").get<double>();
+      // The lagged snapshots of the DEM run, and half a lag more.
+      const nlohmann::json &lags = dem_parameters.at("Output");
+      if (lags.contains("Displacement lags"))
+        inputs.displacement_window = lags["Displacement lag"].get<double>() *
+                                     (lags["Displacement lags"].get<double>() + 0.5);
       nlohmann::json fit = run_fit_stage(inputs, output);
       if (parameters.continuum.coefficients == CoefficientSource::inverse_fit)
         {
           start_mpi_and_petsc();
-          fit["inverse"] = run_inverse_fit(parameters.continuum, known,
-                                           fit["kinematic"]["segregation_length_m"].get<double>(),
-                                           parameters.continuum.diffusion_coefficient);
+          // From the kinematic A where there is one.
+          const nlohmann::json &a = fit["kinematic"]["diffusion_coefficient"];
+          fit["inverse"] = run_inverse_fit(
+              parameters.continuum, known, fit["kinematic"]["segregation_length_m"].get<double>(),
+              a.is_number() && a.get<double>() > 0 ? a.get<double>()
+                                                   : parameters.continuum.diffusion_coefficient);
         }
       return fit;
     }
@@ -313,8 +326,10 @@ namespace coupling
         }
       else if (summary.contains("fit"))
         {
-          inputs.fitted_segregation_length =
-              summary["fit"]["kinematic"]["segregation_length_m"].get<double>();
+          const nlohmann::json &kinematic = summary["fit"]["kinematic"];
+          inputs.fitted_segregation_length = kinematic["segregation_length_m"].get<double>();
+          if (kinematic["diffusion_coefficient"].is_number())
+            inputs.fitted_diffusion_coefficient = kinematic["diffusion_coefficient"].get<double>();
           inputs.fitted_by = "kinematic fit";
         }
       return run_continuum_stage(parameters.continuum, inputs, output);
@@ -335,6 +350,10 @@ namespace coupling
       catch (const std::runtime_error &error)
         {
           // A run too short to have a series (a test's hundredth of a rotation).
+          if (summary.contains("imported_dem"))
+            return {{"skipped", "the run imported from LAMMPS/LIGGGHTS dumps has no series of "
+                                "the particles' zone shares (observables.csv) to compare the "
+                                "continuum with"}};
           return {{"skipped", std::string("no DEM series to compare with: ") + error.what()}};
         }
       const ContinuumInputs inputs = continuum_inputs(line, parameters, summary, output);
@@ -391,8 +410,10 @@ namespace coupling
             {"without_segregation", write("without_segregation.csv", without_segregation)}}}};
     }
 
-    int run_stages(const CommandLine &line, const CaseParameters &parameters, std::ostream &err)
+    int run_stages(const CommandLine &command_line, const CaseParameters &parameters,
+                   std::ostream &err)
     {
+      CommandLine line = command_line; // --from may become the imported dumps' folder
       const auto started = std::chrono::steady_clock::now();
       // Under mpirun every process runs the stages; only the first writes.
       const Launch launch = launch_by_mpirun();
@@ -429,6 +450,17 @@ namespace coupling
       for (const auto &[library, version] : continuum::library_versions())
         summary["version"][library] = version;
       summary["parameters"] = parameters.to_json();
+      // A folder of LAMMPS/LIGGGHTS dumps becomes a run folder of this
+      // project, which every later stage reads as --from.
+      if (!line.from_directory.empty() &&
+          !fs::exists(fs::path(line.from_directory) / "summary.json") &&
+          !lammps_dump_files(line.from_directory, parameters.lammps_dump.file_pattern).empty())
+        {
+          const fs::path imported = output / "imported_dem";
+          summary["imported_dem"] = import_lammps_dumps(
+              parameters.lammps_dump, summary["parameters"], line.from_directory, imported);
+          line.from_directory = imported.string();
+        }
 
       auto write_summary = [&] {
         summary["wall_seconds"] =
@@ -447,6 +479,8 @@ namespace coupling
               control.progress_style = progress;
               control.checkpoint_interval = parameters.output.checkpoint_interval;
               control.snapshots_per_rotation = parameters.output.snapshots_per_rotation;
+              control.displacement_lag = parameters.output.displacement_lag;
+              control.displacement_lags = parameters.output.displacement_lags;
               control.max_wall_time = line.max_wall_time;
               control.resume = line.resume;
               // The checkpoint must belong to the same run: every parameter

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -70,11 +71,11 @@ namespace dem
       std::ostringstream rows;
     };
 
-    /// The particles and the contacts of the last step (which recorded its
-    /// contact forces) at N_r = @p rotations, in an HDF5 file (layout in
-    /// docs/output_format.md).
+    /// The particles and (with @p with_contacts) the contacts of the last
+    /// step, which recorded its contact forces, at N_r = @p rotations, in an
+    /// HDF5 file (layout in docs/output_format.md).
     void write_snapshot(const std::filesystem::path &path, const Simulation &engine,
-                        double rotations)
+                        double rotations, bool with_contacts = true)
     {
       const ParticleSet &p = engine.particles();
       auto vectors = [](const std::vector<Vector> &values) {
@@ -94,7 +95,9 @@ namespace dem
                  std::vector<std::int64_t>(p.size_class.begin(), p.size_class.end()));
       std::vector<std::int64_t> first, second;
       std::vector<Vector> point, force;
-      for (const auto &contact : engine.contacts())
+      const std::vector<Simulation::ContactRecord> contacts =
+          with_contacts ? engine.contacts() : std::vector<Simulation::ContactRecord>();
+      for (const auto &contact : contacts)
         {
           first.push_back(contact.i);
           second.push_back(contact.j);
@@ -118,6 +121,7 @@ namespace dem
     {
       if (!std::filesystem::is_directory(folder))
         return;
+      remove_old_snapshots(folder / "lagged");
       std::vector<std::filesystem::path> old;
       for (const auto &entry : std::filesystem::directory_iterator(folder))
         if (entry.path().extension() == ".h5" &&
@@ -294,6 +298,16 @@ namespace dem
     };
     double last_checkpoint = 0;
     const std::int64_t first_step = engine.step_count();
+    // The lagged snapshots still to come after the last snapshot (lost on a
+    // resume, which costs that snapshot its displacements only).
+    struct LaggedSnapshot
+    {
+      std::int64_t step;
+      std::filesystem::path path;
+    };
+    std::deque<LaggedSnapshot> lagged;
+    const std::int64_t lag_steps = std::max<std::int64_t>(
+        1, std::llround(control.displacement_lag * result.geometry.period / dt));
     // The first output interval of each phase calibrates the estimate of
     // its wall time, printed before the long part.
     std::int64_t phase_first_step = first_step;
@@ -345,6 +359,14 @@ namespace dem
           {
             engine.record_contact_forces(state.phase == 1 && s == n_steps - 1);
             engine.step();
+            if (!lagged.empty() && engine.step_count() == lagged.front().step)
+              {
+                write_snapshot(lagged.front().path, engine,
+                               (engine.step_count() - state.rotation_start) * dt /
+                                   result.geometry.period,
+                               false);
+                lagged.pop_front();
+              }
           }
         engine.record_contact_forces(false);
 
@@ -380,10 +402,16 @@ namespace dem
             const std::int64_t before = engine.step_count() - state.rotation_start - n_steps;
             const auto part = static_cast<std::int64_t>(std::floor(rotations * k));
             if (before == 0 || std::floor(before * dt / result.geometry.period * k) < part)
-              write_snapshot(control.output_directory / "snapshots" /
-                                 ("rotation_" + std::to_string(part / k) +
-                                  (k > 1 ? "_" + std::to_string(part % k) : std::string()) + ".h5"),
-                             engine, rotations);
+              {
+                const std::string name = "rotation_" + std::to_string(part / k) +
+                                         (k > 1 ? "_" + std::to_string(part % k) : std::string());
+                write_snapshot(control.output_directory / "snapshots" / (name + ".h5"), engine,
+                               rotations);
+                for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
+                  lagged.push_back({engine.step_count() + j * lag_steps,
+                                    control.output_directory / "snapshots" / "lagged" /
+                                        (name + "_lag_" + std::to_string(j) + ".h5")});
+              }
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);
           }

@@ -54,7 +54,12 @@ namespace dem
     double checkpoint_interval = 900; ///< [s] of wall time between checkpoints; 0: every output
     double max_wall_time = INFINITY;  ///< [s]; then a checkpoint, and the run stops
     std::int64_t snapshots_per_rotation = 1; ///< particle snapshots while the drum turns
-    bool resume = false;                     ///< continue from <output>/checkpoint.h5
+    /// After each snapshot, this many more at multiples of displacement_lag
+    /// (a fraction of a rotation), particles only: the mean-square
+    /// displacements behind the kinematic fit of the diffusion coefficient.
+    std::int64_t displacement_lags = 0;
+    double displacement_lag = 0;
+    bool resume = false;    ///< continue from <output>/checkpoint.h5
     std::string parameters; ///< what identifies the run: a checkpoint of another is refused
   };
 

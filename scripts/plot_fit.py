@@ -8,7 +8,10 @@ Reads OUTPUT_DIR/fit/segregation_velocity.csv and OUTPUT_DIR/fit/kinematic_fit.j
 OUTPUT_DIR/plots/fit_segregation.png: each class's segregation velocity
 w_k = (u_k - u) . e at the nodes of the flowing layer against the closure's
 shear term x_k, the weighted means in bins of x_k, and the fitted line
-w = S x with its 95 % interval.
+w = S x with its 95 % interval; where the fit of A ran (fit/displacements.csv),
+OUTPUT_DIR/plots/fit_diffusion.png: each bin's variance of the displacement
+normal to the flow against the lag with the fitted lines, and the bins'
+D against gammadot dbar^2 with the fitted D = A gammadot dbar^2.
 Needs numpy and matplotlib (Debian: python3-matplotlib).
 """
 
@@ -56,6 +59,40 @@ def main():
     axes.set_title(f"kinematic fit, {fit['points']} points, {fit['snapshots']} snapshots")
     axes.legend(fontsize=7)
     save(figure, plots, "fit_segregation.png")
+    if os.path.exists(os.path.join(output, "fit", "displacements.csv")):
+        draw_diffusion(output, plots, fit)
+
+
+def draw_diffusion(output, plots, fit):
+    data = np.atleast_2d(np.genfromtxt(os.path.join(output, "fit", "displacements.csv"),
+                                       delimiter=",", skip_header=1))
+    bins = data[:, 0].astype(int)
+    figure, (msd, slope) = plt.subplots(1, 2, figsize=(11, 4.5))
+    colours = plt.cm.plasma(np.linspace(0, 0.9, bins.max() + 1))
+    mixing, diffusion = [], []
+    for b in range(bins.max() + 1):
+        mine = data[bins == b]
+        lag, variance, d = 1e3 * mine[:, 3], 1e12 * mine[:, 4], mine[0, 5]
+        msd.plot(lag, variance, "o", color=colours[b],
+                 label=f"gammadot dbar^2 = {1e9 * mine[0, 1]:.3g} um^2/ms")
+        # The fitted line: slope 2 D through the bins' mean point.
+        msd.plot(lag, variance.mean() + 2 * d * 1e9 * (lag - lag.mean()), "-", color=colours[b])
+        mixing.append(mine[0, 1])
+        diffusion.append(d)
+    msd.set_xlabel("lag [ms]")
+    msd.set_ylabel("<dz'^2> normal to the flow [um^2]")
+    msd.legend(fontsize=6)
+    a, (low, high) = fit["diffusion_coefficient"], fit["diffusion_coefficient_interval"]
+    slope.plot(1e9 * np.array(mixing), 1e9 * np.array(diffusion), "ko", label="bins")
+    line = np.linspace(0, max(mixing), 2)
+    slope.plot(1e9 * line, 1e9 * a * line, "r-", label=f"A = {a:.3g} ({low:.3g} to {high:.3g})")
+    slope.fill_between(1e9 * line, 1e9 * low * line, 1e9 * high * line, color="r", alpha=0.2)
+    slope.set_xlabel("gammadot dbar^2 [um^2/ms]")
+    slope.set_ylabel("D [um^2/ms]")
+    slope.set_title(f"{fit['diffusion_displacements']} displacements, "
+                    f"{fit['diffusion_records']} snapshots", fontsize=9)
+    slope.legend(fontsize=8)
+    save(figure, plots, "fit_diffusion.png")
 
 
 if __name__ == "__main__":

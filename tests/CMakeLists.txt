@@ -43,7 +43,7 @@ drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOU
 
 drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOURCES
   coupling/test_coarse_graining.cc coupling/test_bed_mesh.cc coupling/test_kinematic_fit.cc
-  coupling/test_comparison.cc)
+  coupling/test_comparison.cc coupling/test_diffusion_fit.cc)
 
 drum_add_test(test_continuum LABEL physics LIBRARIES continuum coupling DEAL_II MPI_MAIN SOURCES
   continuum/test_flowing_layer.cc continuum/test_segregation_problem.cc
@@ -63,6 +63,16 @@ drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_jso
 target_compile_definitions(test_run_case_cli PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_cli run_case)
+
+# LAMMPS/LIGGGHTS text dumps: the reader; run_case --mode fit on the stored
+# dump and on the stored output of this project's DEM.
+drum_add_test(test_lammps_dump LABEL unit LIBRARIES coupling DEAL_II SOURCES
+  coupling/test_lammps_dump.cc)
+drum_add_test(test_run_case_stored_runs LABEL case LIBRARIES dem nlohmann_json::nlohmann_json
+  SOURCES apps/test_run_case_lammps_dump.cc apps/test_run_case_stored_run.cc)
+target_compile_definitions(test_run_case_stored_runs PRIVATE
+  RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_run_case_stored_runs run_case)
 
 # The LIGGGHTS comparison in brief, our engine only: the pieces fit (bench/README.md).
 add_test(NAME dem_vs_liggghts_smoke

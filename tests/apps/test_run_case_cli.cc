@@ -483,11 +483,24 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_GT(count_lines(read_file(work / "fit" / "fit" / "segregation_velocity.csv")), 100);
   EXPECT_EQ(fitted["fit"]["plots"], "done");
   EXPECT_GT(fs::file_size(work / "fit" / "plots" / "fit_segregation.png"), 100u);
-  // The inverse fit started from the kinematic S and the case's A, lowered
+  // The kinematic fit of A ran on the displacements over the three lags
+  // after each of the four snapshots of the turning drum (the final
+  // particles.h5 has none), with an interval from the four.
+  const double a = kinematic["diffusion_coefficient"].get<double>();
+  EXPECT_GT(a, 0);
+  EXPECT_LT(kinematic["diffusion_coefficient_interval"][0].get<double>(), a);
+  EXPECT_GT(kinematic["diffusion_coefficient_interval"][1].get<double>(), a);
+  EXPECT_EQ(kinematic["diffusion_records"], 4);
+  EXPECT_EQ(kinematic["diffusion_lags_s"].size(), 3u);
+  EXPECT_GT(kinematic["diffusion_displacements"].get<int>(), 100);
+  EXPECT_EQ(count_lines(read_file(work / "fit" / "fit" / "displacements.csv")), 1 + 8 * 3);
+  EXPECT_GT(fs::file_size(work / "fit" / "plots" / "fit_diffusion.png"), 100u);
+  // The inverse fit started from the kinematic S and A, lowered
   // the misfit to the coarse-grained snapshots, and the continuum took its S
   // and A.
   const auto &inverse = fitted["fit"]["inverse"];
   EXPECT_EQ(inverse["start"]["segregation_length_m"].get<double>(), s);
+  EXPECT_EQ(inverse["start"]["diffusion_coefficient"].get<double>(), a);
   EXPECT_EQ(inverse["snapshots"], 4);
   EXPECT_GT(inverse["continuum_solves"].get<int>(), 3);
   EXPECT_LE(inverse["misfit"].get<double>(), inverse["misfit_at_start"].get<double>());
@@ -505,13 +518,28 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
          {"zone_D_gain_dem", "zone_D_gain_continuum", "zone_D_gain_relative_difference",
           "radial_index_final_dem", "radial_index_final_continuum",
           "radial_index_relative_l2_difference", "radial_index_time_to_90_percent_dem",
-          "radial_index_time_to_90_percent_continuum"})
+          "radial_index_time_to_90_percent_continuum", "zone_D_gain_windowed_dem",
+          "zone_D_gain_windowed_continuum", "zone_D_gain_windowed_relative_difference",
+          "radial_index_final_mean_dem", "radial_index_relative_l2_difference_to_final_mean"})
       EXPECT_TRUE(std::isfinite(fitted["comparison"][run][key].get<double>())) << run << " " << key;
   EXPECT_EQ(fitted["comparison"]["without_segregation_run"]["segregation_length_m"], 0.0);
   EXPECT_EQ(fitted["comparison"]["without_segregation_run"]["diffusion_coefficient"],
             fitted["fit"]["inverse"]["diffusion_coefficient"]);
   EXPECT_EQ(fitted["comparison"]["plots"], "done");
   EXPECT_GT(fs::file_size(work / "fit" / "plots" / "comparison_shares.png"), 100u);
+  // The continuum's fields against the DEM's at the four snapshots after
+  // the first, class by class; the maps side by side.
+  const auto &against = fitted["continuum"]["fields_against_dem"];
+  EXPECT_EQ(against["snapshots"], 4);
+  for (const char *key : {"largest_rms_difference", "largest_max_difference"})
+    {
+      EXPECT_GT(against[key].get<double>(), 0) << key;
+      EXPECT_LT(against[key].get<double>(), 1) << key;
+    }
+  EXPECT_EQ(against["last"]["rms_difference"].size(), 5u);
+  EXPECT_EQ(count_lines(read_file(work / "fit" / "continuum" / "field_differences.csv")),
+            1 + 4 * 5);
+  EXPECT_GT(fs::file_size(work / "fit" / "plots" / "comparison_maps.png"), 100u);
 
   // The continuum stage ran on the fields: from the first snapshot's
   // concentrations, in the projected DEM flow, for the preset's rotation,

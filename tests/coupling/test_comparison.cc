@@ -52,6 +52,14 @@ namespace
     // 90 % of the way from the first index to the last: 0.025 + 0.9 * 0.475
     // at N_r = 1.81 -> the first sample at or past it, 1.9 (DEM); the
     // continuum's 0.05 + 0.9 * 0.5 = 0.5 at N_r = 1.8 -> 2.
+    // The last quarter of 0.1 to 2 starts at 1.525: the DEM's samples 1.6 to
+    // 2 (mean at 1.8), the continuum's at 2 alone.
+    EXPECT_NEAR(result["final_window_from_rotations"].get<double>(), 1.525, 1e-12);
+    EXPECT_NEAR(result["zone_D_gain_windowed_dem"].get<double>(), 0.025 * 1.7, 1e-12);
+    EXPECT_NEAR(result["zone_D_gain_windowed_continuum"].get<double>(), 0.03 * 1.9, 1e-12);
+    EXPECT_NEAR(result["radial_index_final_mean_dem"].get<double>(), 0.25 * 1.8, 1e-12);
+    EXPECT_NEAR(result["radial_index_relative_l2_difference_to_final_mean"].get<double>(),
+                0.05 / (0.25 * 1.8), 1e-12);
     EXPECT_NEAR(result["radial_index_time_to_90_percent_dem"].get<double>(), 1.9, 1e-12);
     EXPECT_NEAR(result["radial_index_time_to_90_percent_continuum"].get<double>(), 2.0, 1e-12);
   }

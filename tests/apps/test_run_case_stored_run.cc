@@ -1,0 +1,51 @@
+// run_case --mode fit --from a small DEM output of this project kept in the
+// repository (tests/data/dem_alpha5_n1000_seed1/README.md): the kinematic
+// fits of S and A give the values recorded when it was made, within the
+// spread of the same fit over outputs of six random seeds (issue 8).
+
+#include <tests/support/run_case_process.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+namespace
+{
+  namespace fs = std::filesystem;
+
+  const fs::path case_alpha5 = fs::path(SOURCE_DIR) / "cases" / "drum_alpha5";
+  const fs::path stored_run = fs::path(SOURCE_DIR) / "tests" / "data" / "dem_alpha5_n1000_seed1";
+} // namespace
+
+// Recorded on 2026-12-15 (commit of this test), the ci preset, the kinematic
+// fit: S = 5.794 um, A = 0.0802. The same fit to the outputs of seeds 1 to 6
+// (README.md there) gave S = 8.23 +- 2.69 um and A = 0.0829 +- 0.0113 (mean,
+// standard deviation): a change to the fit, the coarse-graining or the
+// reading of snapshots that moves either by more than one seed-to-seed
+// standard deviation is more than sampling would explain, and fails.
+TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
+{
+  const fs::path work = test_support::fresh_directory("drum_stored_run_cli");
+  const auto result = test_support::run_case(
+      "'" + case_alpha5.string() + "' --mode fit --preset ci --quiet --from '" +
+          stored_run.string() + "' --output fit --set 'Continuum/Model coefficients=kinematic fit'",
+      work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = test_support::read_json(work / "fit" / "summary.json");
+  const auto &kinematic = summary["fit"]["kinematic"];
+  const double s = kinematic["segregation_length_m"].get<double>();
+  const double a = kinematic["diffusion_coefficient"].get<double>();
+  std::cout << "[ measured ] S = " << s << " m, A = " << a << '\n';
+  EXPECT_NEAR(s, 5.794e-6, 2.69e-6);
+  EXPECT_NEAR(a, 0.0802, 0.0113);
+  // Six snapshots (N_r = 0 to 1.25 by quarters) with three lags each, and
+  // the final particles.h5 without.
+  EXPECT_EQ(kinematic["snapshots"], 7);
+  EXPECT_EQ(kinematic["diffusion_records"], 6);
+  EXPECT_EQ(summary["continuum"]["coefficients_source"], "kinematic fit");
+  EXPECT_EQ(summary["continuum"]["diffusion_coefficient"].get<double>(), a);
+  fs::remove_all(work);
+}
