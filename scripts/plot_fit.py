@@ -90,7 +90,8 @@ def draw_diffusion(output, plots, fit):
     slope.set_xlabel("gammadot dbar^2 [um^2/ms]")
     slope.set_ylabel("D [um^2/ms]")
     slope.set_title(f"{fit['diffusion_displacements']} displacements, "
-                    f"{fit['diffusion_records']} snapshots", fontsize=9)
+                    f"{fit['diffusion_records']} snapshots; <dz'^2> ~ t^"
+                    f"{fit['diffusion_variance_growth_exponent']:.2f}", fontsize=9)
     slope.legend(fontsize=8)
     save(figure, plots, "fit_diffusion.png")
 
