@@ -178,7 +178,7 @@ namespace coupling
     add("Displacement lag", output.displacement_lag, "rotations", output.displacement_lag_range,
         "Time between the lagged snapshots that follow each snapshot (particles only, "
         "snapshots/lagged/NAME_lag_J.h5 at J lags after NAME.h5): the mean-square displacements "
-        "from which the fit stage finds the diffusion coefficient (Fit/Displacement window).");
+        "from which the fit stage finds the diffusion coefficient A.");
     add("Displacement lags", output.displacement_lags, output.displacement_lags_range,
         "Lagged snapshots after each snapshot; 0: none, and no kinematic fit of A.");
     leave();
@@ -268,10 +268,10 @@ namespace coupling
         "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes.");
     add("Model coefficients", continuum.coefficients, coefficient_source_names,
         "inverse fit: the fit stage (full and fit modes) fits S and A to the coarse-grained "
-        "snapshots with the continuum in the loop, from the kinematic S and the diffusion "
-        "coefficient below, and the continuum runs with them; kinematic fit: the kinematic S "
-        "and the diffusion coefficient below; case: the two values below. Without a fit "
-        "(--mode continuum) the values below.");
+        "snapshots with the continuum in the loop, from the kinematic S and A, and the "
+        "continuum runs with them; kinematic fit: the kinematic S and A; case: the two values "
+        "below. Where there are no lagged snapshots for the kinematic A, and without a fit "
+        "(--mode continuum), the values below.");
     add("Segregation coefficient", continuum.segregation_coefficient, "1",
         continuum.segregation_coefficient_range,
         "C in S = C d_min (0.26 from Fan et al. 2014 for S = C d_s ln R in the bidisperse "

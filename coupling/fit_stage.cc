@@ -20,7 +20,7 @@ namespace coupling
 
   namespace
   {
-    /// The snapshot files of @p directory/@p folder with their N_r.
+    /// The snapshots of @p folder (snapshots/rotation_*.h5) by their N_r.
     std::vector<std::pair<double, fs::path>> snapshot_files(const fs::path &folder)
     {
       std::vector<std::pair<double, fs::path>> found;
@@ -35,51 +35,55 @@ namespace coupling
       return found;
     }
 
-    /// Each coarse-grained snapshot with the particles of the snapshots
-    /// (lagged or not) within the window after it, as many lags as the
-    /// first such record has.
+    /// snapshots/lagged/NAME_lag_1.h5, NAME_lag_2.h5, ... of NAME.h5, as
+    /// many as there are in a row.
+    std::vector<fs::path> lagged_snapshots_of(const fs::path &snapshot)
+    {
+      std::vector<fs::path> lagged;
+      for (int j = 1;; ++j)
+        {
+          const fs::path file = snapshot.parent_path() / "lagged" /
+                                (snapshot.stem().string() + "_lag_" + std::to_string(j) + ".h5");
+          if (!fs::exists(file))
+            return lagged;
+          lagged.push_back(file);
+        }
+    }
+
+    /// Each coarse-grained snapshot that has lagged snapshots, with their
+    /// particles: as many lags as the first such record has.
     std::vector<DisplacementRecord>
     displacement_records(const FitInputs &inputs, const std::vector<CoarseGrainedFields> &fields,
                          const std::vector<double> &field_rotations)
     {
       std::vector<DisplacementRecord> records;
-      if (!(inputs.displacement_window > 0))
-        return records;
-      const fs::path snapshots = inputs.dem_directory / "snapshots";
-      auto candidates = snapshot_files(snapshots);
-      const auto lagged = snapshot_files(snapshots / "lagged");
-      candidates.insert(candidates.end(), lagged.begin(), lagged.end());
-      std::sort(candidates.begin(), candidates.end());
+      const auto snapshots = snapshot_files(inputs.dem_directory / "snapshots");
       const int n_classes = static_cast<int>(inputs.diameters.size());
       for (std::size_t f = 0; f < fields.size(); ++f)
-        {
-          const double start = field_rotations[f];
-          std::vector<fs::path> later;
-          fs::path base;
-          for (const auto &[rotations, path] : candidates)
-            if (std::abs(rotations - start) < 1e-9)
-              base = path;
-            else if (rotations > start && rotations <= start + inputs.displacement_window)
-              later.push_back(path);
-          if (base.empty() || later.empty() ||
-              (!records.empty() && later.size() < records.front().lags.size()))
-            continue;
-          if (!records.empty())
-            later.resize(records.front().lags.size());
-          const ParticleSnapshot first = read_particle_snapshot(base, inputs.density, n_classes);
-          DisplacementRecord record{fields[f], first.position, first.size_class, {}, {}};
-          for (const fs::path &path : later)
-            {
-              ParticleSnapshot next = read_particle_snapshot(path, inputs.density, n_classes);
-              if (next.position.size() != first.position.size())
-                throw dem::InputError(
-                    path.string() + " holds " + std::to_string(next.position.size()) +
-                    " particles, the snapshot before it " + std::to_string(first.position.size()));
-              record.lags.push_back(next.time - first.time);
-              record.later.push_back(std::move(next.position));
-            }
-          records.push_back(std::move(record));
-        }
+        for (const auto &[rotations, base] : snapshots)
+          {
+            if (std::abs(rotations - field_rotations[f]) > 1e-9)
+              continue;
+            std::vector<fs::path> later = lagged_snapshots_of(base);
+            if (later.empty() || (!records.empty() && later.size() < records.front().lags.size()))
+              break;
+            if (!records.empty())
+              later.resize(records.front().lags.size());
+            const ParticleSnapshot first = read_particle_snapshot(base, inputs.density, n_classes);
+            DisplacementRecord record{fields[f], first.position, first.size_class, {}, {}};
+            for (const fs::path &path : later)
+              {
+                ParticleSnapshot next = read_particle_snapshot(path, inputs.density, n_classes);
+                if (next.position.size() != first.position.size())
+                  throw dem::InputError(
+                      path.string() + " holds " + std::to_string(next.position.size()) +
+                      " particles, its snapshot " + std::to_string(first.position.size()));
+                record.lags.push_back(next.time - first.time);
+                record.later.push_back(std::move(next.position));
+              }
+            records.push_back(std::move(record));
+            break;
+          }
       return records;
     }
 
@@ -94,9 +98,9 @@ namespace coupling
       if (records.empty())
         return {{"diffusion_coefficient", nullptr},
                 {"diffusion_note",
-                 "no lagged snapshots within the displacement window after any coarse-grained "
-                 "snapshot (Output/Displacement lags = 0, or a run made before them): the "
-                 "continuum takes Continuum/Diffusion coefficient"}};
+                 "no coarse-grained snapshot has lagged snapshots (snapshots/lagged/: "
+                 "Output/Displacement lags = 0, or a run made before them): the continuum "
+                 "takes Continuum/Diffusion coefficient"}};
       const DiffusionFit fit =
           fit_diffusion_coefficient(records, average, inputs.diameters, e, mask);
       dem::write_text_file_atomically(output / "fit" / "displacements.csv", [&](std::ostream &out) {

@@ -20,9 +20,6 @@ namespace coupling
     /// displacements behind the fit of A.
     std::filesystem::path dem_directory;
     double density = 0; ///< of the particles [kg/m^3]
-    /// A snapshot's lagged snapshots are those up to this many rotations
-    /// after it; 0: no fit of A.
-    double displacement_window = 0;
   };
 
   /// The fit stage of run_case: the kinematic estimate of S from the

@@ -291,13 +291,8 @@ namespace coupling
       inputs.diameters = known.diameters;
       inputs.closure = parameters.continuum.closure;
       inputs.dem_directory = line.from_directory.empty() ? output : fs::path(line.from_directory);
-      const nlohmann::json dem_parameters = dem_run_of(line, summary)["parameters"];
-      inputs.density = dem_parameters.at("DEM").at("Density").get<double>();
-      // The lagged snapshots of the DEM run, and half a lag more.
-      const nlohmann::json &lags = dem_parameters.at("Output");
-      if (lags.contains("Displacement lags"))
-        inputs.displacement_window = lags["Displacement lag"].get<double>() *
-                                     (lags["Displacement lags"].get<double>() + 0.5);
+      inputs.density =
+          dem_run_of(line, summary)["parameters"].at("DEM").at("Density").get<double>();
       nlohmann::json fit = run_fit_stage(inputs, output);
       if (parameters.continuum.coefficients == CoefficientSource::inverse_fit)
         {

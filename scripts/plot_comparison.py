@@ -94,8 +94,10 @@ def draw_maps(output, plots):
             axis.set_ylabel("z [mm]")
         figure.colorbar(image, ax=row[1], label="local mean diameter [um]")
         difference = pictures[1][1] - pictures[0][1]
+        # A quarter of the diameters' range either way.
+        limit = 0.25e6 * (max(diameters) - min(diameters))
         image = row[2].imshow(1e6 * difference, origin="lower", extent=extent, cmap="RdBu_r",
-                              vmin=-10, vmax=10)
+                              vmin=-limit, vmax=limit)
         row[2].contour(np.linspace(extent[0], extent[1], solid.shape[1]),
                        np.linspace(extent[2], extent[3], solid.shape[0]), solid, [0.3],
                        colors="k", linewidths=0.5)
