@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -147,15 +148,24 @@ namespace coupling
     std::istringstream fields(header);
     for (std::string name; std::getline(fields, name, ',');)
       names.push_back(bare_name(name));
-    auto column = [&](std::initializer_list<const char *> candidates) {
+    auto find = [&](std::initializer_list<const char *> candidates) -> std::optional<std::size_t> {
       for (const char *candidate : candidates)
         if (const auto at = std::find(names.begin(), names.end(), candidate); at != names.end())
           return static_cast<std::size_t>(at - names.begin());
+      return std::nullopt;
+    };
+    auto column = [&](std::initializer_list<const char *> candidates) {
+      if (const auto at = find(candidates))
+        return *at;
       throw std::runtime_error(csv.string() + ": no column " + *candidates.begin());
     };
     const std::size_t rotations = column({"rotations"}),
                       zone_d = column({"zone D", "zone_D_share"}),
                       radial = column({"radial segregation index", "radial_segregation_index"});
+    const std::array<std::optional<std::size_t>, 3> axial{{find({"zone A", "zone_A_share"}),
+                                                           find({"zone B", "zone_B_share"}),
+                                                           find({"zone C", "zone_C_share"})}};
+    const bool has_axial = axial[0] && axial[1] && axial[2];
     ShareSeries series;
     for (std::string line; std::getline(in, line);)
       {
@@ -168,6 +178,8 @@ namespace coupling
         series.rotations.push_back(values[rotations]);
         series.zone_d.push_back(values[zone_d]);
         series.radial_index.push_back(values[radial]);
+        if (has_axial)
+          series.axial_zones.push_back({{values[*axial[0]], values[*axial[1]], values[*axial[2]]}});
       }
     if (series.rotations.size() < 2)
       throw std::runtime_error(csv.string() + ": fewer than two rows");
@@ -217,6 +229,35 @@ namespace coupling
     };
     const double dem_windowed = windowed_gain(dem), continuum_windowed = windowed_gain(continuum);
     const double dem_final_mean = final_mean(dem.rotations, dem.radial_index);
+    nlohmann::json axial = "not compared: the continuum's zone shares have no zones A, B, C "
+                           "(a 2-D continuum)";
+    if (!dem.axial_zones.empty() && !continuum.axial_zones.empty())
+      {
+        axial = nlohmann::json::object();
+        for (int zone = 0; zone < 3; ++zone)
+          {
+            auto values = [&](const ShareSeries &s) {
+              std::vector<double> v;
+              for (const auto &row : s.axial_zones)
+                v.push_back(row[zone]);
+              return v;
+            };
+            const std::vector<double> d = values(dem), c = values(continuum);
+            auto gain_of = [&](const ShareSeries &s, const std::vector<double> &v) {
+              return ShareSeries::at(s.rotations, v, last) - ShareSeries::at(s.rotations, v, first);
+            };
+            auto windowed_of = [&](const ShareSeries &s, const std::vector<double> &v) {
+              return final_mean(s.rotations, v) - ShareSeries::at(s.rotations, v, first);
+            };
+            axial[std::string(1, char('A' + zone))] = {
+                {"gain_dem", gain_of(dem, d)},
+                {"gain_continuum", gain_of(continuum, c)},
+                {"gain_windowed_dem", windowed_of(dem, d)},
+                {"gain_windowed_continuum", windowed_of(continuum, c)},
+                {"final_mean_dem", final_mean(dem.rotations, d)},
+                {"final_mean_continuum", final_mean(continuum.rotations, c)}};
+          }
+      }
     return {{"from_rotations", first},
             {"to_rotations", last},
             {"zone_D_gain_dem", dem_gain},
@@ -236,6 +277,7 @@ namespace coupling
              final_mean(continuum.rotations, continuum.radial_index)},
             {"radial_index_relative_l2_difference_to_final_mean",
              count > 0 ? std::sqrt(squares / count) / std::abs(dem_final_mean) : NAN},
+            {"axial_zones", axial},
             {"radial_index_time_to_90_percent_dem",
              time_to_90_percent(dem.rotations, dem.radial_index)},
             {"radial_index_time_to_90_percent_continuum",

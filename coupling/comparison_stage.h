@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,6 +16,9 @@ namespace coupling
   struct ShareSeries
   {
     std::vector<double> rotations, zone_d, radial_index;
+    /// Zones A, B and C (the axial slabs), where the series has them: the
+    /// DEM's always, the continuum's in 3-D.
+    std::vector<std::array<double, 3>> axial_zones;
 
     /// Linear interpolation of @p values at N_r = @p at (clamped to the ends).
     static double at(const std::vector<double> &rotations, const std::vector<double> &values,
@@ -34,9 +38,11 @@ namespace coupling
                                  const std::vector<double> &rotations,
                                  const std::vector<double> &diameters);
 
-  /// Reads the columns "rotations", "zone D" and "radial segregation index" of
-  /// the DEM's observables.csv ("# name [unit], ..." header) or rotations,
-  /// zone_D_share and radial_segregation_index of zone_shares.csv.
+  /// Reads the columns "rotations", "zone D" and "radial segregation index"
+  /// (and "zone A", "zone B", "zone C" if all three are there) of the DEM's
+  /// observables.csv ("# name [unit], ..." header) or rotations,
+  /// zone_D_share, radial_segregation_index (zone_A_share ... in 3-D) of
+  /// zone_shares.csv.
   ShareSeries read_share_series(const std::filesystem::path &csv);
 
   /// How the continuum's series follows the DEM's: zone D's gain from the
@@ -45,6 +51,8 @@ namespace coupling
   /// DEM sample), relative to the DEM's final index; the time to 90 % of
   /// each final radial index. The same gain and L2 norm with "final" the
   /// mean over the last quarter of the span (the "windowed" and
-  /// "final_mean" entries), which a fluctuating DEM series needs.
+  /// "final_mean" entries), which a fluctuating DEM series needs. Where both
+  /// series have zones A, B and C, "axial_zones" gives each one's gains the
+  /// same two ways and its final means.
   nlohmann::json compare_share_series(const ShareSeries &dem, const ShareSeries &continuum);
 } // namespace coupling

@@ -303,6 +303,9 @@ namespace coupling
               parameters.continuum, known, fit["kinematic"]["segregation_length_m"].get<double>(),
               a.is_number() && a.get<double>() > 0 ? a.get<double>()
                                                    : parameters.continuum.diffusion_coefficient);
+          // It starts from the kinematic values: its first misfit is theirs.
+          if (fit["inverse"].contains("misfit_at_start"))
+            fit["kinematic"]["misfit"] = fit["inverse"]["misfit_at_start"];
         }
       return fit;
     }

@@ -501,6 +501,7 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   const auto &inverse = fitted["fit"]["inverse"];
   EXPECT_EQ(inverse["start"]["segregation_length_m"].get<double>(), s);
   EXPECT_EQ(inverse["start"]["diffusion_coefficient"].get<double>(), a);
+  EXPECT_EQ(kinematic["misfit"], inverse["misfit_at_start"]);
   EXPECT_EQ(inverse["snapshots"], 4);
   EXPECT_GT(inverse["continuum_solves"].get<int>(), 3);
   EXPECT_LE(inverse["misfit"].get<double>(), inverse["misfit_at_start"].get<double>());

@@ -64,6 +64,50 @@ namespace
     EXPECT_NEAR(result["radial_index_time_to_90_percent_continuum"].get<double>(), 2.0, 1e-12);
   }
 
+  // Zones A, B and C are compared where both series have them (the DEM's
+  // observables and a 3-D continuum's zone shares), and said to be missing
+  // otherwise.
+  TEST(Comparison, AxialZonesWhereBothSeriesHaveThem)
+  {
+    const fs::path folder = fs::temp_directory_path() / "drum_test_comparison_axial";
+    fs::create_directories(folder);
+    {
+      std::ofstream dem(folder / "observables.csv");
+      dem << "# rotations [1], zone A [1], zone B [1], zone C [1], zone D [1], "
+             "radial segregation index [1]\n";
+      for (int i = 0; i <= 10; ++i)
+        dem << 0.1 * i << ", " << 0.2 + 0.01 * i << ", 0.2, " << 0.2 - 0.01 * i << ", 0.5, "
+            << 0.01 * i << '\n';
+      std::ofstream three(folder / "zone_shares_3d.csv");
+      std::ofstream two(folder / "zone_shares_2d.csv");
+      three << "rotations,zone_D_share,radial_segregation_index,zone_A_share,zone_B_share,"
+               "zone_C_share\n";
+      two << "rotations,zone_D_share,radial_segregation_index\n";
+      for (int i = 0; i <= 2; ++i)
+        {
+          three << 0.5 * i << ",0.5," << 0.05 * i << ',' << 0.2 + 0.02 * i << ",0.2,0.2\n";
+          two << 0.5 * i << ",0.5," << 0.05 * i << '\n';
+        }
+    }
+    const auto dem = coupling::read_share_series(folder / "observables.csv");
+    const auto three = coupling::read_share_series(folder / "zone_shares_3d.csv");
+    const auto two = coupling::read_share_series(folder / "zone_shares_2d.csv");
+    fs::remove_all(folder);
+    ASSERT_EQ(dem.axial_zones.size(), 11u);
+    EXPECT_TRUE(two.axial_zones.empty());
+    const auto result = coupling::compare_share_series(dem, three);
+    // From 0 to 1 rotation: zone A gains 0.1 (DEM) and 0.04 (continuum),
+    // zone C loses 0.1 in the DEM; the last quarter's mean of the DEM's
+    // zone A (samples 0.8 to 1) is 0.29.
+    const auto &a = result["axial_zones"]["A"];
+    EXPECT_NEAR(a["gain_dem"].get<double>(), 0.1, 1e-12);
+    EXPECT_NEAR(a["gain_continuum"].get<double>(), 0.04, 1e-12);
+    EXPECT_NEAR(a["final_mean_dem"].get<double>(), 0.29, 1e-12);
+    EXPECT_NEAR(result["axial_zones"]["C"]["gain_dem"].get<double>(), -0.1, 1e-12);
+    EXPECT_NEAR(result["axial_zones"]["B"]["gain_continuum"].get<double>(), 0.0, 1e-12);
+    EXPECT_TRUE(coupling::compare_share_series(dem, two)["axial_zones"].is_string());
+  }
+
   /// Three classes on a disk of radius 1 mm in a 81 x 81 grid: mixed
   /// uniformly, or the small class inside r < 0.5 mm and the large outside.
   coupling::CoarseGrainedFields disk(bool segregated)
