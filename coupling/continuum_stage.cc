@@ -427,6 +427,9 @@ namespace coupling
 
       const fs::path folder = output / "continuum";
       fs::create_directories(folder);
+      // An earlier run's comparison, which this one may not write.
+      for (const char *file : {"field_differences.csv", "fields_on_grid.h5"})
+        fs::remove(folder / file);
       ZoneShares<dim> zones(problem, inputs.diameters, inputs.half_length);
       const double rotations = parameters.rotations > 0 ? parameters.rotations : inputs.rotations;
       std::ostringstream table;
@@ -499,6 +502,9 @@ namespace coupling
             {"area_m2", bed.area()}}},
           {"segregation_length_m", model.segregation_length},
           {"coefficients_source", fitted ? inputs.fitted_by : "case"},
+          {"diffusion_coefficient_source",
+           fitted && std::isfinite(inputs.fitted_diffusion_coefficient) ? inputs.fitted_by
+                                                                        : "case"},
           {"diffusion_coefficient", model.diffusion_coefficient},
           {"minimum_diffusivity_m2_per_s", model.minimum_diffusivity},
           {"time_step_s", model.time_step},

@@ -184,6 +184,8 @@ namespace coupling
               weighted += bin.particles * bin.variance[j];
               particles += bin.particles;
             }
+          if (!(weighted > 0))
+            return std::numeric_limits<double>::quiet_NaN();
           log_t.push_back(std::log(lags[j]));
           log_v.push_back(std::log(weighted / particles));
         }
@@ -241,18 +243,27 @@ namespace coupling
       edges.push_back(sorted[b * sorted.size() / n_bins]);
     edges.push_back(sorted.back());
 
-    // The lags of each record differ by rounding to whole steps only.
+    // All records together at their mean lags: the DEM's differ by rounding
+    // to whole steps only, imported dumps' by up to a tenth of a lag.
     DiffusionFit fit;
-    fit.lags = lags;
-    fit.bins = bins_of(all, edges, lags, average.n_classes);
+    fit.lags.assign(lags.size(), 0.0);
+    for (const DisplacementRecord &record : records)
+      for (std::size_t j = 0; j < lags.size(); ++j)
+        fit.lags[j] += record.lags[j] / records.size();
+    const std::vector<double> &mean_lags = fit.lags;
+    fit.bins = bins_of(all, edges, mean_lags, average.n_classes);
     fit.coefficient.slope = slope_of(fit.bins);
-    fit.growth_exponent = growth_exponent_of(fit.bins, lags);
+    fit.growth_exponent = growth_exponent_of(fit.bins, mean_lags);
     for (const DiffusionBin &bin : fit.bins)
       fit.coefficient.points += bin.particles;
+    // A record too thin in the layer to fill a bin gives no replica.
     if (records.size() >= 2)
       for (std::size_t r = 0; r < records.size(); ++r)
-        fit.coefficient.replicas.push_back(
-            slope_of(bins_of(per_record[r], edges, records[r].lags, average.n_classes)));
+        {
+          const auto bins = bins_of(per_record[r], edges, records[r].lags, average.n_classes);
+          if (!bins.empty())
+            fit.coefficient.replicas.push_back(slope_of(bins));
+        }
     set_interval_from_replicas(fit.coefficient);
     return fit;
   }

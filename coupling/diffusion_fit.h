@@ -30,7 +30,7 @@ namespace coupling
   struct DiffusionBin
   {
     double mixing_term = 0;       ///< the bin's mean gammadot dbar^2 [m^2/s]
-    std::size_t particles = 0;    ///< behind each variance (per lag)
+    std::size_t particles = 0;    ///< in the bin, all classes
     std::vector<double> variance; ///< <dz'^2> at each lag [m^2]
     double diffusion = 0;         ///< D [m^2/s]
   };
@@ -57,8 +57,11 @@ namespace coupling
   /// fields, interpolated) by the trapezoidal rule. Variances are taken
   /// within each size class and pooled, so that the classes' segregation
   /// drifts do not count as spread. Each bin's D is half the slope of a line
-  /// fitted to its variances against the lag, whose intercept takes the
-  /// short-time (ballistic) part; with one lag, D = <dz'^2> / (2 t).
+  /// fitted to its variances against the lag, whose intercept takes a
+  /// constant offset (noise in the positions, a short ballistic start) once
+  /// the spreading is diffusive, <dz'^2> = c + 2 D t; with one lag,
+  /// D = <dz'^2> / (2 t). Where it is not yet (growth_exponent above 1), the
+  /// slope is the spreading rate over these lags.
   /// gammadot and dbar = sum_k c_k d_k are the record's fields at the start.
   DiffusionFit fit_diffusion_coefficient(const std::vector<DisplacementRecord> &records,
                                          const CoarseGrainedFields &average,

@@ -94,6 +94,7 @@ namespace coupling
                                     const std::array<double, 2> &e, const FlowingLayerMask &mask,
                                     const fs::path &output)
     {
+      fs::remove(output / "fit" / "displacements.csv"); // an earlier run's
       const auto records = displacement_records(inputs, snapshots, rotations);
       if (records.empty())
         return {{"diffusion_coefficient", nullptr},
@@ -101,8 +102,17 @@ namespace coupling
                  "no coarse-grained snapshot has lagged snapshots (snapshots/lagged/: "
                  "Output/Displacement lags = 0, or a run made before them): the continuum "
                  "takes Continuum/Diffusion coefficient"}};
-      const DiffusionFit fit =
-          fit_diffusion_coefficient(records, average, inputs.diameters, e, mask);
+      DiffusionFit fit;
+      try
+        {
+          fit = fit_diffusion_coefficient(records, average, inputs.diameters, e, mask);
+        }
+      catch (const std::runtime_error &error)
+        {
+          return {{"diffusion_coefficient", nullptr},
+                  {"diffusion_note", std::string("the fit of A failed: ") + error.what() +
+                                         "; the continuum takes Continuum/Diffusion coefficient"}};
+        }
       dem::write_text_file_atomically(output / "fit" / "displacements.csv", [&](std::ostream &out) {
         out << "bin,mixing_term_m2_per_s,particles,lag_s,variance_m2,diffusion_m2_per_s\n"
             << std::setprecision(10);
@@ -118,7 +128,13 @@ namespace coupling
               {"diffusion_records", records.size()},
               {"diffusion_record_coefficients", fit.coefficient.replicas},
               {"diffusion_lags_s", fit.lags},
-              {"diffusion_variance_growth_exponent", fit.growth_exponent}};
+              {"diffusion_variance_growth_exponent", fit.growth_exponent},
+              {"diffusion_note",
+               fit.growth_exponent > 1.3
+                   ? "the displacements' variance grows faster than linearly over the lags "
+                     "(exponent above 1.3): the spreading is not yet diffusive there, and A is "
+                     "the rate over these lags rather than a diffusion coefficient"
+                   : "the displacements' variance grows about linearly over the lags"}};
     }
   } // namespace
 

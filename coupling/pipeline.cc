@@ -280,7 +280,8 @@ namespace coupling
     }
 
     /// The kinematic fit, then (with Continuum/Model coefficients = inverse
-    /// fit) the inverse fit from its S and the case's A.
+    /// fit) the inverse fit from its S and A (the case's A where there is
+    /// no positive kinematic one).
     nlohmann::json run_fit(const CommandLine &line, const CaseParameters &parameters,
                            const nlohmann::json &summary, const fs::path &output)
     {
@@ -326,8 +327,10 @@ namespace coupling
         {
           const nlohmann::json &kinematic = summary["fit"]["kinematic"];
           inputs.fitted_segregation_length = kinematic["segregation_length_m"].get<double>();
-          if (kinematic["diffusion_coefficient"].is_number())
-            inputs.fitted_diffusion_coefficient = kinematic["diffusion_coefficient"].get<double>();
+          // A from a noisy line fit can come out negative: then the case's.
+          const nlohmann::json &a = kinematic["diffusion_coefficient"];
+          if (a.is_number() && a.get<double>() > 0)
+            inputs.fitted_diffusion_coefficient = a.get<double>();
           inputs.fitted_by = "kinematic fit";
         }
       return run_continuum_stage(parameters.continuum, inputs, output);
@@ -454,6 +457,10 @@ namespace coupling
           !fs::exists(fs::path(line.from_directory) / "summary.json") &&
           !lammps_dump_files(line.from_directory, parameters.lammps_dump.file_pattern).empty())
         {
+          if (launch.processes > 1)
+            throw dem::InputError("--from " + line.from_directory +
+                                  ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
+                                  "them with --mode fit first, then give its imported_dem/");
           const fs::path imported = output / "imported_dem";
           summary["imported_dem"] = import_lammps_dumps(
               parameters.lammps_dump, summary["parameters"], line.from_directory, imported);

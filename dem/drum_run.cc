@@ -3,10 +3,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <deque>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 namespace dem
@@ -298,14 +298,10 @@ namespace dem
     };
     double last_checkpoint = 0;
     const std::int64_t first_step = engine.step_count();
-    // The lagged snapshots still to come after the last snapshot (lost on a
-    // resume, which costs that snapshot its displacements only).
-    struct LaggedSnapshot
-    {
-      std::int64_t step;
-      std::filesystem::path path;
-    };
-    std::deque<LaggedSnapshot> lagged;
+    // The lagged snapshots still to come, by their step: those of the next
+    // snapshot may fall before the last of the previous one's. Lost on a
+    // resume, which costs those snapshots their displacements only.
+    std::multimap<std::int64_t, std::filesystem::path> lagged;
     const std::int64_t lag_steps = std::max<std::int64_t>(
         1, std::llround(control.displacement_lag * result.geometry.period / dt));
     // The first output interval of each phase calibrates the estimate of
@@ -359,13 +355,13 @@ namespace dem
           {
             engine.record_contact_forces(state.phase == 1 && s == n_steps - 1);
             engine.step();
-            if (!lagged.empty() && engine.step_count() == lagged.front().step)
+            while (!lagged.empty() && lagged.begin()->first <= engine.step_count())
               {
-                write_snapshot(lagged.front().path, engine,
+                write_snapshot(lagged.begin()->second, engine,
                                (engine.step_count() - state.rotation_start) * dt /
                                    result.geometry.period,
                                false);
-                lagged.pop_front();
+                lagged.erase(lagged.begin());
               }
           }
         engine.record_contact_forces(false);
@@ -408,9 +404,9 @@ namespace dem
                 write_snapshot(control.output_directory / "snapshots" / (name + ".h5"), engine,
                                rotations);
                 for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
-                  lagged.push_back({engine.step_count() + j * lag_steps,
-                                    control.output_directory / "snapshots" / "lagged" /
-                                        (name + "_lag_" + std::to_string(j) + ".h5")});
+                  lagged.emplace(engine.step_count() + j * lag_steps,
+                                 control.output_directory / "snapshots" / "lagged" /
+                                     (name + "_lag_" + std::to_string(j) + ".h5"));
               }
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);

@@ -9,9 +9,11 @@ atomically, OUTPUT_DIR/plots/comparison_shares.png: zone D's share and the
 radial segregation index against rotations, from the DEM's particles and
 coarse-grained fields, the continuum and the continuum with S = 0. Where the continuum compared its
 fields with the DEM's (continuum/field_differences.csv, fields_on_grid.h5), also
-OUTPUT_DIR/plots/comparison_maps.png: the local mean diameter sum_k c_k d_k of
-the coarse-grained DEM and of the continuum side by side at the first, middle
-and last compared snapshot, and each class's rms difference against rotations.
+OUTPUT_DIR/plots/comparison_maps.png (the local mean diameter sum_k c_k d_k of
+the coarse-grained DEM and of the continuum side by side, and their
+difference, at the first, middle and last compared snapshot) and
+OUTPUT_DIR/plots/comparison_field_differences.png (each class's rms
+difference against rotations).
 Needs numpy, matplotlib and h5py (Debian: python3-matplotlib, python3-h5py).
 """
 

@@ -59,7 +59,7 @@ def main():
     axes.set_title(f"kinematic fit, {fit['points']} points, {fit['snapshots']} snapshots")
     axes.legend(fontsize=7)
     save(figure, plots, "fit_segregation.png")
-    if os.path.exists(os.path.join(output, "fit", "displacements.csv")):
+    if fit.get("diffusion_records"):
         draw_diffusion(output, plots, fit)
 
 
@@ -89,9 +89,10 @@ def draw_diffusion(output, plots, fit):
     slope.fill_between(1e9 * line, 1e9 * low * line, 1e9 * high * line, color="r", alpha=0.2)
     slope.set_xlabel("gammadot dbar^2 [um^2/ms]")
     slope.set_ylabel("D [um^2/ms]")
+    exponent = fit.get("diffusion_variance_growth_exponent")
+    growth = f"; <dz'^2> ~ t^{exponent:.2f}" if exponent is not None else ""
     slope.set_title(f"{fit['diffusion_displacements']} displacements, "
-                    f"{fit['diffusion_records']} snapshots; <dz'^2> ~ t^"
-                    f"{fit['diffusion_variance_growth_exponent']:.2f}", fontsize=9)
+                    f"{fit['diffusion_records']} snapshots{growth}", fontsize=9)
     slope.legend(fontsize=8)
     save(figure, plots, "fit_diffusion.png")
 

@@ -65,11 +65,12 @@ target_compile_definitions(test_run_case_cli PRIVATE
 add_dependencies(test_run_case_cli run_case)
 
 # LAMMPS/LIGGGHTS text dumps: the reader; run_case --mode fit on the stored
-# dump and on the stored output of this project's DEM.
+# dump and on the stored output of this project's DEM; the DEM's lagged snapshots.
 drum_add_test(test_lammps_dump LABEL unit LIBRARIES coupling DEAL_II SOURCES
   coupling/test_lammps_dump.cc)
 drum_add_test(test_run_case_stored_runs LABEL case LIBRARIES dem nlohmann_json::nlohmann_json
-  SOURCES apps/test_run_case_lammps_dump.cc apps/test_run_case_stored_run.cc)
+  SOURCES apps/test_run_case_lammps_dump.cc apps/test_run_case_stored_run.cc
+  apps/test_run_case_lagged_snapshots.cc)
 target_compile_definitions(test_run_case_stored_runs PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_stored_runs run_case)

@@ -493,7 +493,11 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_EQ(kinematic["diffusion_records"], 4);
   EXPECT_EQ(kinematic["diffusion_lags_s"].size(), 3u);
   EXPECT_GT(kinematic["diffusion_displacements"].get<int>(), 100);
-  EXPECT_EQ(count_lines(read_file(work / "fit" / "fit" / "displacements.csv")), 1 + 8 * 3);
+  // Three lags per bin; a bin of tied gammadot dbar^2 may come out empty.
+  const long displacement_rows =
+      count_lines(read_file(work / "fit" / "fit" / "displacements.csv")) - 1;
+  EXPECT_EQ(displacement_rows % 3, 0);
+  EXPECT_GE(displacement_rows, 6 * 3);
   EXPECT_GT(fs::file_size(work / "fit" / "plots" / "fit_diffusion.png"), 100u);
   // The inverse fit started from the kinematic S and A, lowered
   // the misfit to the coarse-grained snapshots, and the continuum took its S
