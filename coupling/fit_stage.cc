@@ -50,8 +50,10 @@ namespace coupling
         }
     }
 
-    /// Each coarse-grained snapshot that has lagged snapshots, with their
-    /// particles: as many lags as the first such record has.
+    /// Each coarse-grained snapshot of the averaging window (whose flowing
+    /// layer the fit looks in: before it the flow is still setting in) that
+    /// has lagged snapshots, with their particles: as many lags as the first
+    /// such record has.
     std::vector<DisplacementRecord>
     displacement_records(const FitInputs &inputs, const std::vector<CoarseGrainedFields> &fields,
                          const std::vector<double> &field_rotations)
@@ -59,10 +61,13 @@ namespace coupling
       std::vector<DisplacementRecord> records;
       const auto snapshots = snapshot_files(inputs.dem_directory / "snapshots");
       const int n_classes = static_cast<int>(inputs.diameters.size());
+      const double window_start = dem::Hdf5Reader(inputs.cross_section)
+                                      .read_attribute<double>("/", "average_from_rotations");
       for (std::size_t f = 0; f < fields.size(); ++f)
         for (const auto &[rotations, base] : snapshots)
           {
-            if (std::abs(rotations - field_rotations[f]) > 1e-9)
+            if (std::abs(rotations - field_rotations[f]) > 1e-9 ||
+                rotations < window_start - 1e-9)
               continue;
             std::vector<fs::path> later = lagged_snapshots_of(base);
             if (later.empty() || (!records.empty() && later.size() < records.front().lags.size()))

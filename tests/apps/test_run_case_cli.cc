@@ -484,13 +484,13 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_EQ(fitted["fit"]["plots"], "done");
   EXPECT_GT(fs::file_size(work / "fit" / "plots" / "fit_segregation.png"), 100u);
   // The kinematic fit of A ran on the displacements over the three lags
-  // after each of the four snapshots of the turning drum (the final
-  // particles.h5 has none), with an interval from the four.
+  // after the two snapshots of the averaging window, N_r = 0.5 and 0.75 (the
+  // final particles.h5 has none), with an interval from the two.
   const double a = kinematic["diffusion_coefficient"].get<double>();
   EXPECT_GT(a, 0);
   EXPECT_LT(kinematic["diffusion_coefficient_interval"][0].get<double>(), a);
   EXPECT_GT(kinematic["diffusion_coefficient_interval"][1].get<double>(), a);
-  EXPECT_EQ(kinematic["diffusion_records"], 4);
+  EXPECT_EQ(kinematic["diffusion_records"], 2);
   EXPECT_EQ(kinematic["diffusion_lags_s"].size(), 3u);
   EXPECT_GT(kinematic["diffusion_displacements"].get<int>(), 100);
   // Three lags per bin; a bin of tied gammadot dbar^2 may come out empty.

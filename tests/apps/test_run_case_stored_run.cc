@@ -21,8 +21,8 @@ namespace
 } // namespace
 
 // Recorded on 2026-12-15 (commit of this test), the ci preset, the kinematic
-// fit: S = 5.794 um, A = 0.0802. The same fit to the outputs of seeds 1 to 6
-// (README.md there) gave S = 8.23 +- 2.69 um and A = 0.0829 +- 0.0113 (mean,
+// fit: S = 5.794 um, A = 0.0784. The same fit to the outputs of seeds 1 to 6
+// (README.md there) gave S = 8.23 +- 2.69 um and A = 0.0815 +- 0.0119 (mean,
 // standard deviation): a change to the fit, the coarse-graining or the
 // reading of snapshots that moves either by more than one seed-to-seed
 // standard deviation is more than sampling would explain, and fails.
@@ -40,11 +40,12 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
   const double a = kinematic["diffusion_coefficient"].get<double>();
   std::cout << "[ measured ] S = " << s << " m, A = " << a << '\n';
   EXPECT_NEAR(s, 5.794e-6, 2.69e-6);
-  EXPECT_NEAR(a, 0.0802, 0.0113);
+  EXPECT_NEAR(a, 0.0784, 0.0119);
   // Six snapshots (N_r = 0 to 1.25 by quarters) with three lags each, and
-  // the final particles.h5 without.
+  // the final particles.h5 without; those of the averaging window (its
+  // second half, from N_r = 0.75) give A.
   EXPECT_EQ(kinematic["snapshots"], 7);
-  EXPECT_EQ(kinematic["diffusion_records"], 6);
+  EXPECT_EQ(kinematic["diffusion_records"], 3);
   EXPECT_EQ(summary["continuum"]["coefficients_source"], "kinematic fit");
   EXPECT_EQ(summary["continuum"]["diffusion_coefficient"].get<double>(), a);
   fs::remove_all(work);
