@@ -3,11 +3,10 @@
 #include <dem/atomic_file.h>
 #include <dem/hdf5_file.h>
 #include <dem/input_error.h>
+#include <dem/lammps_data.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -30,20 +29,10 @@ namespace coupling
       return {std::istream_iterator<std::string>(in), std::istream_iterator<std::string>()};
     }
 
-    bool parse(const std::string &word, double &value)
+    template <typename T>
+    bool parse(const std::string &word, T &value)
     {
-      char *end = nullptr;
-      errno = 0;
-      value = std::strtod(word.c_str(), &end);
-      return end == word.c_str() + word.size() && errno == 0 && std::isfinite(value);
-    }
-
-    bool parse(const std::string &word, std::int64_t &value)
-    {
-      char *end = nullptr;
-      errno = 0;
-      value = std::strtoll(word.c_str(), &end, 10);
-      return !word.empty() && end == word.c_str() + word.size() && errno == 0;
+      return dem::parse_number(word, value);
     }
 
     /// The three numbers of a text such as "0 0 0" or "1e-3, 0, 2e-3".

@@ -77,20 +77,10 @@ namespace dem
       std::string content;
     };
 
-    bool parse(const std::string &word, double &value)
+    template <typename T>
+    bool parse(const std::string &word, T &value)
     {
-      char *end = nullptr;
-      errno = 0;
-      value = std::strtod(word.c_str(), &end);
-      return end == word.c_str() + word.size() && errno == 0 && std::isfinite(value);
-    }
-
-    bool parse(const std::string &word, std::int64_t &value)
-    {
-      char *end = nullptr;
-      errno = 0;
-      value = std::strtoll(word.c_str(), &end, 10);
-      return end == word.c_str() + word.size() && errno == 0;
+      return parse_number(word, value);
     }
 
     std::string trimmed(const std::string &text)
@@ -348,5 +338,20 @@ namespace dem
     permute(p.size_class, order);
     permute(data.id, order);
     permute(data.density, order);
+  }
+  bool parse_number(const std::string &word, double &value)
+  {
+    char *end = nullptr;
+    errno = 0;
+    value = std::strtod(word.c_str(), &end);
+    return !word.empty() && end == word.c_str() + word.size() && errno == 0 && std::isfinite(value);
+  }
+
+  bool parse_number(const std::string &word, std::int64_t &value)
+  {
+    char *end = nullptr;
+    errno = 0;
+    value = std::strtoll(word.c_str(), &end, 10);
+    return !word.empty() && end == word.c_str() + word.size() && errno == 0;
   }
 } // namespace dem

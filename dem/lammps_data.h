@@ -48,4 +48,9 @@ namespace dem
   /// largest diameter, x fastest, then y, then z (as LAMMPS' atom sort does):
   /// neighbours then lie near each other in memory.
   void sort_spatially(LammpsData &data);
+
+  /// @p word as a whole finite real or integer, as LAMMPS files write them;
+  /// false (and @p value unspecified) for anything else.
+  bool parse_number(const std::string &word, double &value);
+  bool parse_number(const std::string &word, std::int64_t &value);
 } // namespace dem

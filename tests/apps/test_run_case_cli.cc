@@ -2,13 +2,14 @@
 // refused with exit status 2 and a message that names what is wrong, and a
 // good run must leave parameters.prm and summary.json that repeat it.
 
+#include <tests/support/run_case_process.h>
+
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -17,42 +18,18 @@
 #include <sstream>
 #include <vector>
 
-#include <sys/wait.h>
-
 namespace
 {
   namespace fs = std::filesystem;
 
   const fs::path case_alpha5 = fs::path(SOURCE_DIR) / "cases" / "drum_alpha5";
 
-  struct Result
-  {
-    int status;
-    std::string output; ///< stdout and stderr together
-  };
-
-  /// Runs run_case with @p arguments (shell words) in @p directory, under
-  /// @p launcher (for example mpirun) if one is given.
-  Result run_case(const std::string &arguments, const fs::path &directory,
-                  const std::string &launcher = "")
-  {
-    const std::string command = "cd '" + directory.string() + "' && " + launcher +
-                                " '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
-    FILE *pipe = ::popen(command.c_str(), "r");
-    std::string output;
-    char buffer[4096];
-    while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe))
-      output.append(buffer, n);
-    const int status = ::pclose(pipe);
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-  }
+  using test_support::Result;
+  using test_support::run_case;
 
   fs::path fresh_directory(const std::string &name)
   {
-    const fs::path directory = fs::temp_directory_path() / ("drum_cli_" + name);
-    fs::remove_all(directory);
-    fs::create_directories(directory);
-    return directory;
+    return test_support::fresh_directory("drum_cli_" + name);
   }
 
   std::string read_file(const fs::path &path)

@@ -20,11 +20,13 @@ namespace test_support
     std::string output; ///< stdout and stderr together
   };
 
-  /// Runs RUN_CASE_EXECUTABLE with @p arguments in @p directory.
-  inline Result run_case(const std::string &arguments, const std::filesystem::path &directory)
+  /// Runs RUN_CASE_EXECUTABLE with @p arguments (shell words) in
+  /// @p directory, under @p launcher (for example mpirun) if one is given.
+  inline Result run_case(const std::string &arguments, const std::filesystem::path &directory,
+                         const std::string &launcher = "")
   {
-    const std::string command =
-        "cd '" + directory.string() + "' && '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
+    const std::string command = "cd '" + directory.string() + "' && " + launcher +
+                                " '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
     FILE *pipe = ::popen(command.c_str(), "r");
     std::string output;
     char buffer[4096];
