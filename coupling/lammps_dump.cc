@@ -1,6 +1,7 @@
 #include <coupling/lammps_dump.h>
 
 #include <dem/atomic_file.h>
+#include <dem/drum_run.h>
 #include <dem/hdf5_file.h>
 #include <dem/input_error.h>
 #include <dem/lammps_data.h>
@@ -350,13 +351,9 @@ namespace coupling
       return diameters;
     }
 
-    std::string where(const DumpedParticles &block)
-    {
-      return block.file.string() + ":" + std::to_string(block.line) + " (timestep " +
-             std::to_string(block.step) + ")";
-    }
-
-    std::string where(const DumpedContacts &block)
+    /// file:line (timestep N) of a block of particles or contacts.
+    template <typename Block>
+    std::string where(const Block &block)
     {
       return block.file.string() + ":" + std::to_string(block.line) + " (timestep " +
              std::to_string(block.step) + ")";
@@ -407,21 +404,6 @@ namespace coupling
       file.write_attribute("/", "drum_angle_rad", drum_angle);
       file.write_attribute("/", "source", where(*snapshot.dump));
       file.commit();
-    }
-
-    /// Removes the snapshots an earlier import left in @p folder.
-    void remove_old_snapshots(const fs::path &folder)
-    {
-      if (!fs::is_directory(folder))
-        return;
-      remove_old_snapshots(folder / "lagged");
-      std::vector<fs::path> old;
-      for (const auto &entry : fs::directory_iterator(folder))
-        if (entry.path().extension() == ".h5" &&
-            entry.path().filename().string().rfind("rotation_", 0) == 0)
-          old.push_back(entry.path());
-      for (const fs::path &file : old)
-        fs::remove(file);
     }
 
     /// A number of the case's parameters (JSON), or @p otherwise if absent.
@@ -666,7 +648,7 @@ namespace coupling
       const double lag = case_value<double>(case_parameters, "Output", "Displacement lag", 0.0);
       const auto n_lags =
           lag > 0 ? case_value<std::int64_t>(case_parameters, "Output", "Displacement lags", 0) : 0;
-      remove_old_snapshots(destination / "snapshots");
+      dem::remove_old_snapshots(destination / "snapshots");
       nlohmann::json written = nlohmann::json::array();
       std::map<std::string, int> per_rotation;
       std::string name;

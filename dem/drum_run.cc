@@ -115,22 +115,6 @@ namespace dem
       file.commit();
     }
 
-    /// The snapshots a previous run left in the output folder, which the
-    /// coarse-graining stage would otherwise take for this run's.
-    void remove_old_snapshots(const std::filesystem::path &folder)
-    {
-      if (!std::filesystem::is_directory(folder))
-        return;
-      remove_old_snapshots(folder / "lagged");
-      std::vector<std::filesystem::path> old;
-      for (const auto &entry : std::filesystem::directory_iterator(folder))
-        if (entry.path().extension() == ".h5" &&
-            entry.path().filename().string().rfind("rotation_", 0) == 0)
-          old.push_back(entry.path());
-      for (const auto &file : old)
-        std::filesystem::remove(file);
-    }
-
     /// Empty if the state is sound, else what failed.
     std::string blow_up_of(const Simulation &simulation, double d_min, double maximum_overlap)
     {
@@ -153,6 +137,20 @@ namespace dem
       return text.str();
     }
   } // namespace
+
+  void remove_old_snapshots(const std::filesystem::path &folder)
+  {
+    if (!std::filesystem::is_directory(folder))
+      return;
+    remove_old_snapshots(folder / "lagged");
+    std::vector<std::filesystem::path> old;
+    for (const auto &entry : std::filesystem::directory_iterator(folder))
+      if (entry.path().extension() == ".h5" &&
+          entry.path().filename().string().rfind("rotation_", 0) == 0)
+        old.push_back(entry.path());
+    for (const auto &file : old)
+      std::filesystem::remove(file);
+  }
 
   namespace
   {

@@ -85,4 +85,9 @@ namespace dem
                          const SimulationParameters &simulation,
                          const ObservableParameters &observables, double output_interval,
                          const DrumRunControl &control);
+
+  /// Removes the snapshots (rotation_*.h5, and those of its lagged/) that a
+  /// previous run left in @p folder, which the coarse-graining stage would
+  /// otherwise take for this run's.
+  void remove_old_snapshots(const std::filesystem::path &folder);
 } // namespace dem
