@@ -544,6 +544,9 @@ namespace continuum
             // tau and the SUPG residual's D from c^n, the same in every Newton
             // iteration of the step (their change is of order dt tau).
             const double tau = supg ? supg_parameter(u.norm(), old_state.diffusivity, h) : 0.0;
+            if (old_state.diffusivity > 0)
+              largest_peclet =
+                  std::max(largest_peclet, u.norm() * h / (2 * old_state.diffusivity));
             const double JxW = fe_values.JxW(q);
             const double e_grad_gamma = e * flow.shear_rate_gradient;
             for (unsigned int k = 0; k < n_classes; ++k)
@@ -898,6 +901,12 @@ namespace continuum
           }
       }
     return Utilities::MPI::max(worst, communicator);
+  }
+
+  template <int dim>
+  double SegregationProblem<dim>::largest_cell_peclet_number() const
+  {
+    return Utilities::MPI::max(largest_peclet, communicator);
   }
 
   template <int dim>

@@ -185,6 +185,10 @@ namespace continuum
     /// Their degrees of freedom and the bed's mapping, to evaluate them.
     const dealii::DoFHandler<dim> &dofs() const { return dof_handler; }
     const dealii::Mapping<dim> &mapping_of_the_bed() const { return mapping; }
+    /// The largest cell Peclet number |u| h / (2 D) met at a quadrature
+    /// point so far (h the cell's width over the degree, D without the
+    /// artificial viscosity): above 1 plain Galerkin oscillates.
+    double largest_cell_peclet_number() const;
     /// Totals of Newton and GMRES iterations so far.
     unsigned int n_nonlinear_iterations() const { return total_nonlinear_iterations; }
     unsigned int n_linear_iterations() const { return total_linear_iterations; }
@@ -258,6 +262,7 @@ namespace continuum
     dealii::Tensor<1, dim> surface_normal;
     double pressure_gradient_scale = 0;
     std::vector<FlowAtPoint> flow_at_points; // per active cell and quadrature point
+    double largest_peclet = 0;               // on this rank's cells
     dealii::Function<dim> *source = nullptr;
     dealii::Vector<double> artificial_viscosity; // per active cell [m^2/s]
 

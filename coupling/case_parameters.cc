@@ -102,7 +102,9 @@ namespace coupling
     add("Settling energy fraction", drum.settling_energy_fraction, "1",
         drum.settling_energy_fraction_range,
         "The bed counts as settled, and the drum starts to turn, once the kinetic energy per "
-        "particle is below this fraction of m(d_min) g d_min.");
+        "particle is below this fraction of m(d_min) g d_min, checked at output times from "
+        "sqrt(2 d_c / g) on, the time of a fall through the drum (the filled bed starts at "
+        "rest).");
     add("Maximum settling time", drum.maximum_settling_time, "s", drum.maximum_settling_time_range,
         "Simulated time after which the drum turns even if the bed has not settled (a warning "
         "in summary.json says so).");

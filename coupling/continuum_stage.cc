@@ -49,6 +49,19 @@ namespace coupling
 
   namespace
   {
+    /// Whether the concentrations stayed in [0, 1] within the tolerance of
+    /// issue 7's SUPG test, and by how much they left it: the run reports
+    /// its own over- and undershoots (plain Galerkin's oscillations).
+    nlohmann::json bounds_verdict(double lowest, double highest)
+    {
+      constexpr double tolerance = 1e-3;
+      const double undershoot = std::max(0.0, -lowest), overshoot = std::max(0.0, highest - 1);
+      return {{"undershoot", undershoot},
+              {"overshoot", overshoot},
+              {"tolerance", tolerance},
+              {"kept", undershoot <= tolerance && overshoot <= tolerance}};
+    }
+
     /// The bed without DEM fields: the segment of the drum whose area is
     /// the filling degree's share of the disk, its surface at the slope
     /// angle, rising towards the side where the wall goes up (-x for a
@@ -515,6 +528,8 @@ namespace coupling
           {"largest_sum_defect", worst_sum},
           {"lowest_concentration", lowest},
           {"highest_concentration", highest},
+          {"bounds", bounds_verdict(lowest, highest)},
+          {"largest_cell_peclet_number", problem.largest_cell_peclet_number()},
           {"newton_iterations", problem.n_nonlinear_iterations()},
           {"gmres_iterations", problem.n_linear_iterations()},
           {"files",

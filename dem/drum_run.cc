@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 namespace dem
@@ -116,12 +117,18 @@ namespace dem
     }
 
     /// Empty if the state is sound, else what failed.
-    std::string blow_up_of(const Simulation &simulation, double d_min, double maximum_overlap)
+    std::string blow_up_of(const Simulation &simulation, double d_min, double maximum_overlap,
+                           double kinetic_energy_bound)
     {
       std::ostringstream text;
       const std::string non_finite = simulation.non_finite_state();
+      const double kinetic_energy = simulation.energy().kinetic();
       if (!non_finite.empty())
         text << "non-finite state: " << non_finite;
+      else if (kinetic_energy > kinetic_energy_bound)
+        text << "kinetic energy " << kinetic_energy << " J, above the bound " << kinetic_energy_bound
+             << " J (ten times what a fall through the drum diameter and the wall's speed give "
+                "every particle)";
       else if (simulation.n_lost_particles() > 0)
         text << simulation.n_lost_particles() << " particle(s) left the drum, the first particle "
              << simulation.first_lost_particle() << " at ("
@@ -283,6 +290,17 @@ namespace dem
                               control.resume ? engine.step_count() : -1);
     const double settled_energy = drum.settling_energy_fraction * simulation.density * M_PI / 6 *
                                   std::pow(d_min, 3) * gravity * d_min * result.n_particles;
+    // The filled bed starts at rest: it cannot count as settled before it
+    // has had the time to fall through the drum.
+    const double free_fall_time = std::sqrt(2 * result.geometry.diameter / gravity);
+    // No particle of a bounded run has more kinetic energy than a fall through
+    // the drum diameter and the wall's speed give it; ten times that for all
+    // is a blow-up that neither overlaps nor lost particles may show yet.
+    const double wall_speed = 0.5 * result.geometry.diameter * result.geometry.angular_velocity;
+    const double total_mass =
+        std::accumulate(engine.particles().mass.begin(), engine.particles().mass.end(), 0.0);
+    const double kinetic_energy_bound =
+        10 * total_mass * (gravity * result.geometry.diameter + 0.5 * wall_speed * wall_speed);
 
     ProgressReporter settling_progress("DEM settling", settling_limit, "steps", std::cerr,
                                        control.progress_style);
@@ -379,12 +397,13 @@ namespace dem
         if (state.phase == 0)
           {
             settling_progress.update(engine.step_count());
-            state.settled = engine.energy().kinetic() < settled_energy;
+            state.settled =
+                engine.time() >= free_fall_time && engine.energy().kinetic() < settled_energy;
           }
         else
           turning_progress.update(engine.step_count() - state.rotation_start);
 
-        result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap);
+        result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap, kinetic_energy_bound);
         if (!result.blow_up.empty())
           break;
         if (state.phase == 1)

@@ -204,6 +204,8 @@ TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
   EXPECT_NEAR(continuum["bed"]["slope_angle_from_horizontal_deg"].get<double>(), 40, 1e-9);
   EXPECT_LT(continuum["largest_sum_defect"].get<double>(), 1e-10);
   EXPECT_GT(continuum["lowest_concentration"].get<double>(), -1e-3);
+  EXPECT_TRUE(continuum["bounds"]["kept"].get<bool>());
+  EXPECT_GT(continuum["largest_cell_peclet_number"].get<double>(), 0);
   // Zone D holds half of the particles at the start, by construction (to
   // the quadrature of its indicator: on 64 cells the share is a step
   // function of the radius); the mixture then segregates radially, the
@@ -332,6 +334,25 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
   EXPECT_EQ(summary["stages"]["dem"], "blow-up");
   EXPECT_TRUE(summary["dem"]["blow_up"].is_string());
   EXPECT_LE(summary["dem"]["steps"].get<double>(), 0.0005 / 1e-7 + 1); // within one interval
+}
+
+TEST(RunCaseDem, TheBedCountsAsSettledNoSoonerThanItCanFallThroughTheDrum)
+{
+  // The filled bed starts at rest, below the settling energy: with outputs
+  // far more often than its fall takes, the first of them must not end the
+  // settling.
+  const fs::path work = fresh_directory("dem_settling");
+  const Result result = run_case("'" + case_alpha5.string() +
+                                     "' --mode dem --preset ci --quiet --output run"
+                                     " --set 'Sample/Number of particles=300'"
+                                     " --set 'Drum/Rotations=0.01' --set 'Output/Interval=0.0002'"
+                                     " --set 'Output/Displacement lags=0'",
+                                 work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto dem = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["dem"];
+  const double diameter = dem["drum"]["diameter_m"].get<double>();
+  EXPECT_TRUE(dem["settling"]["settled"].get<bool>());
+  EXPECT_GE(dem["settling"]["time_s"].get<double>(), std::sqrt(2 * diameter / 9.81));
 }
 
 TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)

@@ -210,8 +210,13 @@ namespace
   /// Steady advection-diffusion along x at u = 1 with c = 0 at x = 0 and
   /// c = 1 at x = 1, on 20 cells with cell Peclet number u h / (2 D) = 100:
   /// the exact profile is a boundary layer far thinner than a cell.
-  std::pair<double, double> boundary_layer_range(Stabilisation stabilisation,
-                                                 bool discontinuity_capturing)
+  struct BoundaryLayer
+  {
+    std::pair<double, double> range; ///< the lowest and highest nodal value
+    double largest_cell_peclet_number;
+  };
+
+  BoundaryLayer boundary_layer(Stabilisation stabilisation, bool discontinuity_capturing)
   {
     constexpr double h = 0.05, peclet = 100;
     SegregationParameters p;
@@ -237,14 +242,17 @@ namespace
     problem.set_initial_concentrations(Functions::ZeroFunction<2>());
     for (int step = 0; step < 4; ++step)
       problem.solve_time_step();
-    return problem.concentration_range();
+    return {problem.concentration_range(), problem.largest_cell_peclet_number()};
   }
 
   TEST(SegregationProblem, SupgStaysBoundedWhereGalerkinOscillates)
   {
-    const auto supg = boundary_layer_range(Stabilisation::supg, false);
-    const auto galerkin = boundary_layer_range(Stabilisation::galerkin, false);
-    const auto capturing = boundary_layer_range(Stabilisation::galerkin, true);
+    const BoundaryLayer supg_layer = boundary_layer(Stabilisation::supg, false);
+    const auto supg = supg_layer.range;
+    const auto galerkin = boundary_layer(Stabilisation::galerkin, false).range;
+    const auto capturing = boundary_layer(Stabilisation::galerkin, true).range;
+    // The solver reports the cell Peclet number the set-up was built for.
+    EXPECT_NEAR(supg_layer.largest_cell_peclet_number, 100, 1e-9);
     std::cout << "cell Peclet number 100: SUPG in [" << supg.first << ", " << supg.second
               << "], Galerkin in [" << galerkin.first << ", " << galerkin.second
               << "], Galerkin with capturing in [" << capturing.first << ", " << capturing.second
