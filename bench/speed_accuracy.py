@@ -14,8 +14,8 @@ not run again, so that the study can be extended and re-analysed
   of a 12-contact cluster; mesh wall; skin 0.3 d_min; 1,000 particles):
   random seeds (the run-to-run spread), stiffness 10x and 100x (the seed's)
   at the same fraction of the limit, the seed's own dt, explicit dashpots
-  at 0.8 of their limit, the analytic wall, the neighbour skin, the number
-  of particles.
+  at 0.8 of their limit, the analytic wall, a periodic axial slice instead
+  of the lateral walls, the neighbour skin, the number of particles.
   Coarse-graining width: the fit stage on the baseline's snapshots.
   Continuum (from the fit of the baseline, with its kinematic S and A):
   mesh refinement, element degree, time step, 3-D, analytic flowing-layer
@@ -90,6 +90,8 @@ def dem_matrix(rotations, particles, seeds, scales, sizes):
                      baseline + [f"Sample/Random seed={seed}"]))
     runs.append(("analytic_wall", "wall model", "analytic",
                  baseline + ["DEM/Wall model=analytic"]))
+    runs.append(("periodic_slice", "axial boundary", "periodic",
+                 baseline + ["DEM/Axial boundary=periodic"]))
     for skin in (0.1, 1.0):
         runs.append((f"skin_{skin:g}", "neighbour skin [d_min]", skin,
                      baseline + [f"DEM/Neighbour skin={skin:g}"]))
@@ -148,7 +150,8 @@ class Study:
         record_file = folder / "run.json"
         if record_file.exists():
             record = json.loads(record_file.read_text())
-            if record["command"] == line and (folder / "summary.json").exists():
+            # The same command but perhaps another build of run_case.
+            if record["command"][1:] == line[1:] and (folder / "summary.json").exists():
                 return record
         folder.mkdir(parents=True, exist_ok=True)
         with open(folder / "run.log", "w") as log:
@@ -365,7 +368,34 @@ def table_rows(records, spreads):
     return rows
 
 
-def write_tables(records, spreads, output):
+def cost_model(records, rotations, particles, seeds):
+    """CPU time per rotation = a N^p, fitted to the DEM runs of the baseline's
+    law at every N (least squares in logs), and the cost of the seed's
+    stiffness over the baseline's at the baseline's N: what extrapolates the
+    matrix to the seed's 50,000 particles and 20 rotations."""
+    baseline = f"seed_{seeds[0]}"
+    runs = [r for r in records if "series" in r and
+            (r["group"] == "particles" or r["name"] == baseline)]
+    if len(runs) < 2:
+        return None
+    x = [math.log(r["value"] if r["group"] == "particles" else particles) for r in runs]
+    y = [math.log(r["cost_seconds"] / rotations) for r in runs]
+    mean_x, mean_y = sum(x) / len(x), sum(y) / len(y)
+    exponent = (sum((a - mean_x) * (b - mean_y) for a, b in zip(x, y)) /
+                sum((a - mean_x) ** 2 for a in x))
+    prefactor = math.exp(mean_y - exponent * mean_x)
+    by_name = {r["name"]: r for r in records}
+    stiffness_factor = (by_name["stiffness_1"]["cost_seconds"] / by_name[baseline]["cost_seconds"]
+                        if "stiffness_1" in by_name and "cost_seconds" in by_name["stiffness_1"]
+                        else float("nan"))
+    return {"exponent": exponent, "seconds_per_rotation_at_1000": prefactor * 1000 ** exponent,
+            "seed_stiffness_factor": stiffness_factor,
+            "paper_hours_baseline_law": prefactor * 50000 ** exponent * 20 / 3600,
+            "paper_hours_seed_law": prefactor * 50000 ** exponent * 20 * stiffness_factor / 3600,
+            "runs": len(runs)}
+
+
+def write_tables(records, spreads, output, models=None):
     """CSV and Markdown of every run, and the seeds' spread per alpha."""
     rows = table_rows(records, spreads)
     with open(output.with_suffix(".csv"), "w", newline="") as table:
@@ -390,6 +420,16 @@ def write_tables(records, spreads, output):
             index = spread_of(spread, "radial_index_relative_rms")
             table.write(f"| {alpha} | {len(spread)} | {zone[0]:.2f} / {zone[1]:.2f} | "
                         f"{index[0]:.2f} / {index[1]:.2f} |\n")
+        table.write("\n| alpha | DEM CPU per rotation ~ N^p: p | at N = 1,000 [s] | "
+                    "seed's stiffness / baseline's | 50,000 particles, 20 rotations: baseline "
+                    "law / seed's law [core-hours] |\n| --- | --- | --- | --- | --- |\n")
+        for alpha, model in (models or {}).items():
+            if model:
+                table.write(f"| {alpha} | {model['exponent']:.2f} | "
+                            f"{model['seconds_per_rotation_at_1000']:.1f} | "
+                            f"{model['seed_stiffness_factor']:.1f} | "
+                            f"{model['paper_hours_baseline_law']:.1f} / "
+                            f"{model['paper_hours_seed_law']:.1f} |\n")
     return rows
 
 
@@ -463,17 +503,20 @@ def main():
     if not arguments.analyse_only:
         run_all(studies, arguments.jobs)
 
-    records_by_alpha, spreads = {}, {}
+    records_by_alpha, spreads, models = {}, {}, {}
     for study in studies:
         records, reference_name, spread = analyse(study)
         for r in records:
             r["alpha"] = study.alpha
         records_by_alpha[study.alpha] = records
         spreads[study.alpha] = spread
+        models[study.alpha] = cost_model(records, arguments.rotations, arguments.particles,
+                                         arguments.seeds)
         print(f"alpha {study.alpha}: reference {reference_name}, run-to-run spread "
               f"{spread_of(spread)[0]:.2f} pp", file=sys.stderr)
     arguments.output.parent.mkdir(parents=True, exist_ok=True)
-    write_tables([r for rs in records_by_alpha.values() for r in rs], spreads, arguments.output)
+    write_tables([r for rs in records_by_alpha.values() for r in rs], spreads, arguments.output,
+                 models)
     draw_chart(records_by_alpha, spreads, arguments.output.with_suffix(".png"))
 
 if __name__ == "__main__":

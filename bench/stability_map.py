@@ -48,7 +48,8 @@ def run(line, folder):
     record_file = folder / "run.json"
     if record_file.exists():
         record = json.loads(record_file.read_text())
-        if record["command"] == line:
+        # The same command but perhaps another build of run_case.
+        if record["command"][1:] == line[1:]:
             return record
     folder.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
@@ -137,6 +138,7 @@ def continuum_row(folder, record, **keys):
         row.update(undershoot=c["bounds"]["undershoot"], overshoot=c["bounds"]["overshoot"],
                    bounds_kept=c["bounds"]["kept"],
                    largest_cell_peclet_number=c["largest_cell_peclet_number"],
+                   layer_peclet_number=c.get("largest_cell_peclet_number_in_the_layer"),
                    zone_D_last=c["last"]["zone_D_share"], rotations=c["rotations"],
                    convergence_failure=c.get("convergence_failure", ""))
     print(json.dumps(row), file=sys.stderr, flush=True)
@@ -223,16 +225,22 @@ def draw(result, output):
         axes[0].scatter([], [], marker="s", color=colour, label=kind)
     axes[0].legend(fontsize=6, loc="lower left")
 
+    floor = 1e-6  # bounded runs (no over- or undershoot at all) drawn here
     for scheme in dict.fromkeys(r["scheme"] for r in result["peclet"]):
         rows = [r for r in result["peclet"] if r["scheme"] == scheme and "overshoot" in r]
-        rows.sort(key=lambda r: r["largest_cell_peclet_number"])
-        axes[1].plot([r["largest_cell_peclet_number"] for r in rows],
-                     [max(r["overshoot"], r["undershoot"], 1e-16) for r in rows], "o-",
-                     label=scheme)
+        rows.sort(key=lambda r: r["layer_peclet_number"])
+        finished = [r for r in rows if not r["convergence_failure"]]
+        line, = axes[1].plot([r["layer_peclet_number"] for r in finished],
+                             [max(r["overshoot"], r["undershoot"], floor) for r in finished],
+                             "o-", label=scheme)
+        failed = [r for r in rows if r["convergence_failure"]]
+        axes[1].scatter([r["layer_peclet_number"] for r in failed], [1.0] * len(failed),
+                        marker="x", color=line.get_color())
     axes[1].axhline(1e-3, color="k", lw=0.6, ls="--", label="tolerance 1e-3")
+    axes[1].scatter([], [], marker="x", color="k", label="solver failed (exit 3), at 1")
     axes[1].set_xscale("log")
     axes[1].set_yscale("log")
-    axes[1].set_xlabel("largest cell Peclet number")
+    axes[1].set_xlabel("largest cell Peclet number in the flowing layer")
     axes[1].set_ylabel("largest over- or undershoot of c_k")
     axes[1].set_title("continuum: Peclet sweep (through A)", fontsize=9)
     axes[1].legend(fontsize=7)
@@ -271,7 +279,7 @@ def main():
     parser.add_argument("--settle", type=float, default=0.012, help="[s] of collapse")
     parser.add_argument("--rotations", type=float, default=0.1)
     parser.add_argument("--diffusion-coefficients", type=float, nargs="+",
-                        default=[1.0, 0.1, 0.01, 1e-3, 1e-4])
+                        default=[1.0, 0.3, 0.1, 0.03, 0.01, 3e-3, 1e-3])
     parser.add_argument("--time-steps", type=float, nargs="+",
                         default=[0.0025, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5])
     parser.add_argument("--refinements", type=int, default=4)

@@ -326,8 +326,10 @@ namespace continuum
             const Tensor<1, dim> down = -p_gradients[q] + pressure_gradient_scale * n;
             if (with_pressure && down.norm() > 0)
               flow[q].direction = down / down.norm();
+            largest_shear_rate = std::max(largest_shear_rate, flow[q].shear_rate);
           }
       }
+    largest_shear_rate = Utilities::MPI::max(largest_shear_rate, communicator);
   }
 
   template <int dim>
@@ -545,8 +547,12 @@ namespace continuum
             // iteration of the step (their change is of order dt tau).
             const double tau = supg ? supg_parameter(u.norm(), old_state.diffusivity, h) : 0.0;
             if (old_state.diffusivity > 0)
-              largest_peclet =
-                  std::max(largest_peclet, u.norm() * h / (2 * old_state.diffusivity));
+              {
+                const double peclet = u.norm() * h / (2 * old_state.diffusivity);
+                largest_peclet = std::max(largest_peclet, peclet);
+                if (gamma >= 0.1 * largest_shear_rate)
+                  largest_layer_peclet = std::max(largest_layer_peclet, peclet);
+              }
             const double JxW = fe_values.JxW(q);
             const double e_grad_gamma = e * flow.shear_rate_gradient;
             for (unsigned int k = 0; k < n_classes; ++k)
@@ -729,7 +735,22 @@ namespace continuum
     PETScWrappers::PreconditionBlockJacobi preconditioner(system_matrix);
     PETScWrappers::SolverGMRES solver(control, communicator,
                                       PETScWrappers::SolverGMRES::AdditionalData(100));
-    solver.solve(system_matrix, next, system_rhs, preconditioner);
+    try
+      {
+        solver.solve(system_matrix, next, system_rhs, preconditioner);
+      }
+    catch (const SolverControl::NoConvergence &failure)
+      {
+        // A failure of the method (Galerkin's oscillations at high cell
+        // Peclet numbers end here), reported as such, not as a crash.
+        std::ostringstream message;
+        message << "GMRES of the step at t = " << current_time << " s stopped at "
+                << failure.last_step << " iterations with a residual of " << failure.last_residual
+                << ", above its tolerance " << control.tolerance()
+                << "; reduce Continuum/Time step, or use Continuum/Stabilisation = supg with "
+                   "Continuum/Discontinuity capturing";
+        throw ConvergenceFailure(message.str());
+      }
     constraints.distribute(next);
     total_linear_iterations += control.last_step();
     previous -= next;
@@ -907,6 +928,12 @@ namespace continuum
   double SegregationProblem<dim>::largest_cell_peclet_number() const
   {
     return Utilities::MPI::max(largest_peclet, communicator);
+  }
+
+  template <int dim>
+  double SegregationProblem<dim>::largest_cell_peclet_number_in_the_layer() const
+  {
+    return Utilities::MPI::max(largest_layer_peclet, communicator);
   }
 
   template <int dim>

@@ -104,7 +104,8 @@ namespace continuum
     double pressure_gradient_scale = 0; ///< g_0 [Pa/m]
   };
 
-  /// The implicit step's fixed-point iteration did not converge.
+  /// The implicit step's Newton iterations, or a linear solve within them,
+  /// did not reach their tolerance.
   class ConvergenceFailure : public std::runtime_error
   {
   public:
@@ -189,6 +190,10 @@ namespace continuum
     /// point so far (h the cell's width over the degree, D without the
     /// artificial viscosity): above 1 plain Galerkin oscillates.
     double largest_cell_peclet_number() const;
+    /// The same where the shear rate is at least a tenth of its largest: in
+    /// the flowing layer, where the concentrations have their fronts (below
+    /// it the bed turns as a solid body, its Peclet number set by D_min).
+    double largest_cell_peclet_number_in_the_layer() const;
     /// Totals of Newton and GMRES iterations so far.
     unsigned int n_nonlinear_iterations() const { return total_nonlinear_iterations; }
     unsigned int n_linear_iterations() const { return total_linear_iterations; }
@@ -262,7 +267,8 @@ namespace continuum
     dealii::Tensor<1, dim> surface_normal;
     double pressure_gradient_scale = 0;
     std::vector<FlowAtPoint> flow_at_points; // per active cell and quadrature point
-    double largest_peclet = 0;               // on this rank's cells
+    double largest_shear_rate = 0;
+    double largest_peclet = 0, largest_layer_peclet = 0; // on this rank's cells
     dealii::Function<dim> *source = nullptr;
     dealii::Vector<double> artificial_viscosity; // per active cell [m^2/s]
 

@@ -153,7 +153,12 @@ namespace coupling
         "seed keeps overlaps below 0.01 d_min).");
     add("Wall model", simulation.wall_model, dem::wall_model_names,
         "mesh: the drum shell as triangles, as the seed's tetrahedral drum; analytic: an exact "
-        "cylinder. Both with two flat lateral walls, all turning with the drum.");
+        "cylinder. Both with two flat lateral walls, all turning with the drum, unless DEM/Axial "
+        "boundary is periodic.");
+    add("Axial boundary", simulation.axial_boundary, dem::axial_boundary_names,
+        "walls: two flat lateral walls at the drum's ends (the seed's); periodic: none, the bed "
+        "periodic along the axis with the drum's length as period, a slice of the middle of a "
+        "long drum (no axial zones form; the length must exceed 4 d_max plus twice the skin).");
     add("Wall mesh segments", simulation.wall_mesh_segments, simulation.wall_mesh_segments_range,
         "Segments around the generated shell (two triangles each).");
     add("Wall mesh file", simulation.wall_mesh_file,

@@ -530,6 +530,8 @@ namespace coupling
           {"highest_concentration", highest},
           {"bounds", bounds_verdict(lowest, highest)},
           {"largest_cell_peclet_number", problem.largest_cell_peclet_number()},
+          {"largest_cell_peclet_number_in_the_layer",
+           problem.largest_cell_peclet_number_in_the_layer()},
           {"newton_iterations", problem.n_nonlinear_iterations()},
           {"gmres_iterations", problem.n_linear_iterations()},
           {"files",

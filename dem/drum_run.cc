@@ -250,7 +250,14 @@ namespace dem
     result.limits = time_step_limits(simulation.contact, d_min, simulation.density);
     result.warnings =
         check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step);
-    if (result.geometry.length < 10 * sample.size_ratio * d_min)
+    const bool periodic = simulation.axial_boundary == AxialBoundary::periodic;
+    if (periodic && !(result.geometry.length >
+                      2 * (sample.size_ratio * d_min + simulation.neighbor_skin * d_min)))
+      throw InputError("DEM/Axial boundary = periodic: the drum's length " +
+                       std::to_string(result.geometry.length) +
+                       " m must exceed twice the reach of a pair of the largest particles, "
+                       "2 (d_max + skin); set a longer Drum/Length");
+    if (!periodic && result.geometry.length < 10 * sample.size_ratio * d_min)
       result.warnings.push_back(
           "the drum is shorter than 10 d_max: the lateral walls hold the bed");
 
@@ -267,6 +274,7 @@ namespace dem
     settings.time_step = simulation.time_step;
     settings.contact = simulation.contact;
     settings.skin = simulation.neighbor_skin * d_min;
+    settings.axial_period = periodic ? result.geometry.length : 0;
     Simulation engine(std::move(particles), std::move(walls), settings);
 
     DrumObservables &observables = result.observables.emplace(

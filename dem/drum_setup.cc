@@ -282,14 +282,19 @@ namespace dem
         geometry.period = 2 * M_PI / geometry.angular_velocity;
         return walls;
       }
+    const bool periodic = simulation.axial_boundary == AxialBoundary::periodic;
+    // A periodic bed's particles pass the ends by up to half the skin
+    // between two wraps: its shell reaches half a length beyond them.
     if (simulation.wall_model == WallModel::mesh)
-      walls.mesh = TriangleMesh::drum(radius, geometry.length,
+      walls.mesh = TriangleMesh::drum(radius, (periodic ? 2 : 1) * geometry.length,
                                       static_cast<int>(simulation.wall_mesh_segments), false);
     else
       walls.cylinder = CylinderWall{radius};
+    walls.containment_radius = radius;
+    if (periodic)
+      return walls;
     walls.planes.push_back({Vector(0, -half_length, 0), Vector(0, 1, 0)});
     walls.planes.push_back({Vector(0, half_length, 0), Vector(0, -1, 0)});
-    walls.containment_radius = radius;
     walls.containment_half_length = half_length;
     return walls;
   }

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <tuple>
 
 namespace dem
 {
@@ -139,5 +142,55 @@ namespace dem
         }
     std::sort(pairs.begin(), pairs.end());
     return pairs;
+  }
+
+  PeriodicPairs find_pairs_within_periodic(const std::vector<Vector> &position,
+                                           const std::vector<double> &radius, double skin,
+                                           double period)
+  {
+    const std::size_t n = position.size();
+    const double reach = 2 * (n ? *std::max_element(radius.begin(), radius.end()) : 0.0) + skin;
+    if (!(period > 2 * reach))
+      throw std::invalid_argument("the axial period " + std::to_string(period) +
+                                  " m is not above twice the reach of a pair, " +
+                                  std::to_string(2 * reach) + " m");
+    // Every particle near an end again, shifted by one period to beyond the other.
+    std::vector<Vector> extended = position;
+    std::vector<double> extended_radius = radius;
+    std::vector<std::uint32_t> original;
+    std::vector<signed char> shift;
+    for (std::size_t i = 0; i < n; ++i)
+      for (const signed char s : {1, -1})
+        if (s * position[i].y() < -0.5 * period + reach)
+          {
+            extended.push_back(position[i] + Vector(0, s * period, 0));
+            extended_radius.push_back(radius[i]);
+            original.push_back(static_cast<std::uint32_t>(i));
+            shift.push_back(s);
+          }
+    std::vector<std::tuple<std::uint32_t, std::uint32_t, signed char>> found;
+    for (const ParticlePair &pair : find_pairs_within(extended, extended_radius, skin))
+      {
+        if (pair.second < n)
+          found.emplace_back(pair.first, pair.second, 0);
+        else if (pair.first < n)
+          {
+            // The first with the image of a particle shifted by s.
+            const std::uint32_t i = pair.first, j = original[pair.second - n];
+            const signed char s = shift[pair.second - n];
+            found.emplace_back(std::min(i, j), std::max(i, j), i < j ? s : -s);
+          }
+        // Two ghosts: a pair already found between particles or with one ghost.
+      }
+    // A pair across an end can be found from either of its particles' ghosts.
+    std::sort(found.begin(), found.end());
+    found.erase(std::unique(found.begin(), found.end()), found.end());
+    PeriodicPairs result;
+    for (const auto &[first, second, image] : found)
+      {
+        result.pairs.push_back({first, second});
+        result.image.push_back(image);
+      }
+    return result;
   }
 } // namespace dem

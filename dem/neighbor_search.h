@@ -34,4 +34,20 @@ namespace dem
   /// (Ogarko & Luding, Comput. Phys. Commun. 183 (2012) 931).
   std::vector<ParticlePair> find_pairs_within(const std::vector<Vector> &position,
                                               const std::vector<double> &radius, double skin);
+
+  /// The pairs of find_pairs_within in a domain periodic along y, the
+  /// positions wrapped into [-period/2, period/2): image[c] = s says that the
+  /// image of pairs[c].second at s period e_y is the partner of pairs[c].first.
+  struct PeriodicPairs
+  {
+    std::vector<ParticlePair> pairs;
+    std::vector<signed char> image;
+  };
+
+  /// Found with ghost copies of the particles within 2 r_max + skin of either
+  /// end; the period must exceed twice that, so that no pair has two images
+  /// (throws std::invalid_argument otherwise).
+  PeriodicPairs find_pairs_within_periodic(const std::vector<Vector> &position,
+                                           const std::vector<double> &radius, double skin,
+                                           double period);
 } // namespace dem

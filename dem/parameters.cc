@@ -89,6 +89,9 @@ namespace dem
     require_in_range("DEM/Neighbour skin", neighbor_skin, neighbor_skin_range);
     require_in_range("DEM/Wall mesh segments", wall_mesh_segments, wall_mesh_segments_range);
     require_in_range("DEM/Maximum overlap", maximum_overlap, maximum_overlap_range);
+    if (axial_boundary == AxialBoundary::periodic && !wall_mesh_file.empty())
+      throw InputError("DEM/Axial boundary = periodic needs the generated drum shell: the file "
+                       "of DEM/Wall mesh file has its own end caps; leave it empty");
     contact.validate();
   }
 } // namespace dem

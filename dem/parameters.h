@@ -115,6 +115,15 @@ namespace dem
   inline constexpr EnumNames<WallModel, 2> wall_model_names{
       {{WallModel::mesh, "mesh"}, {WallModel::analytic, "analytic"}}};
 
+  /// What bounds the bed along the drum's axis.
+  enum class AxialBoundary
+  {
+    walls,   ///< two flat lateral walls turning with the drum, as the seed's
+    periodic ///< none: a slice of the drum's middle, periodic along the axis
+  };
+  inline constexpr EnumNames<AxialBoundary, 2> axial_boundary_names{
+      {{AxialBoundary::walls, "walls"}, {AxialBoundary::periodic, "periodic"}}};
+
   /// How the dashpot coefficients are set.
   enum class DampingModel
   {
@@ -158,6 +167,7 @@ namespace dem
     bool allow_unstable_time_step = false;
     double neighbor_skin = 0.3; ///< Verlet skin in units of d_min
     WallModel wall_model = WallModel::mesh;
+    AxialBoundary axial_boundary = AxialBoundary::walls;
     std::int64_t wall_mesh_segments = 96; ///< triangles around the generated shell: 2 per segment
     std::string wall_mesh_file;   ///< STL of the whole drum (shell and end caps); empty: generated
     double maximum_overlap = 0.1; ///< blow-up: an overlap above this share of d_min

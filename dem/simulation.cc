@@ -144,6 +144,7 @@ namespace dem
       , dt(settings.time_step)
       , skin(settings.skin)
       , lost(set.size(), 0)
+      , axial_period(settings.axial_period)
       , wall_slot(set.size() * wall_slots)
       , wall_state(set.size() * wall_slots)
       , wall_contact_count(set.size(), 0)
@@ -298,7 +299,7 @@ namespace dem
         {
           const std::uint32_t i = pairs[c].first;
           const std::uint32_t j = pairs[c].second;
-          const Vector offset = sphere[i].head<3>() - sphere[j].head<3>();
+          const Vector offset = pair_offset(c, sphere[i].head<3>(), sphere[j].head<3>());
           const double reach = sphere[i][3] + sphere[j][3];
           if (offset.squaredNorm() >= reach * reach ||
               set.inverse_mass[i] + set.inverse_mass[j] == 0)
@@ -456,7 +457,7 @@ namespace dem
       const std::uint32_t i = pairs[c].first;
       const std::uint32_t j = pairs[c].second;
       const PairLoad &load = pair_load[c];
-      const Vector offset = set.position[i] - set.position[j];
+      const Vector offset = pair_offset(c, set.position[i], set.position[j]);
       const double distance = offset.norm();
       const Vector normal = offset / distance;
       const double overlap = set.radius[i] + set.radius[j] - distance;
@@ -575,8 +576,29 @@ namespace dem
 
   void Simulation::rebuild_neighbors()
   {
+    std::vector<ParticlePair> found;
+    if (axial_period > 0)
+      {
+        // Into one period; the displacements since the last rebuild, which
+        // decide the next, start again from here.
+        for (std::size_t i = 0; i < set.size(); ++i)
+          {
+            double &y = set.position[i][1];
+            y -= axial_period * std::floor(y / axial_period + 0.5);
+            if (sphere.size() == set.size())
+              refresh_sphere(i);
+          }
+        PeriodicPairs periodic =
+            find_pairs_within_periodic(set.position, set.radius, skin, axial_period);
+        found = std::move(periodic.pairs);
+        pair_image = std::move(periodic.image);
+      }
+    else
+      {
+        found = find_pairs_within(set.position, set.radius, skin);
+        pair_image.assign(found.size(), 0);
+      }
     // Carry each pair's history over to the new list (both lists are sorted).
-    std::vector<ParticlePair> found = find_pairs_within(set.position, set.radius, skin);
     std::vector<Vector> history(found.size(), Vector::Zero());
     std::vector<unsigned char> flags(found.size(), 0);
     std::size_t old = 0;
@@ -677,11 +699,23 @@ namespace dem
     auto columns_along = [&](int d) { return (high[d] - low[d]) / width + 1; };
     while (columns_along(0) * columns_along(1) > 8.0 * set.size() + 64)
       width *= 2;
-    const long n_columns[2] = {static_cast<long>(columns_along(0)),
-                               static_cast<long>(columns_along(1))};
+    long n_columns[2] = {static_cast<long>(columns_along(0)),
+                         static_cast<long>(columns_along(1))};
+    double column_width[2] = {width, width};
+    if (axial_period > 0)
+      {
+        // Along the periodic axis the columns close into a ring of an even
+        // number, each no narrower than a pair's reach: a pair across the
+        // ends, put in the last column, then meets no other of its phase.
+        long ring = std::isfinite(width) ? static_cast<long>(axial_period / width) : 1;
+        ring -= ring % 2;
+        n_columns[1] = std::max(ring, 1L);
+        column_width[1] = axial_period / n_columns[1];
+        low[1] = -0.5 * axial_period;
+      }
     auto column_of = [&](std::uint32_t i, int d) {
-      return std::clamp(static_cast<long>((position_at_rebuild[i][d] - low[d]) / width), 0L,
-                        n_columns[d] - 1);
+      return std::clamp(static_cast<long>((position_at_rebuild[i][d] - low[d]) / column_width[d]),
+                        0L, n_columns[d] - 1);
     };
 
     // Columns of each phase, numbered phase by phase.
@@ -701,6 +735,8 @@ namespace dem
         long corner[2];
         for (int d = 0; d < 2; ++d)
           corner[d] = std::min(column_of(pairs[c].first, d), column_of(pairs[c].second, d));
+        if (pair_image[c] != 0)
+          corner[1] = n_columns[1] - 1;
         const int phase = int(corner[0] & 1) + 2 * int(corner[1] & 1);
         column_of_pair[c] =
             impulse_phase_start[phase] +
@@ -733,7 +769,8 @@ namespace dem
     for (std::size_t c = 0; c < pairs.size(); ++c)
       if (pair_flags[c] & touching_flag)
         add_springs(set.radius[pairs[c].first] + set.radius[pairs[c].second] -
-                        (set.position[pairs[c].first] - set.position[pairs[c].second]).norm(),
+                        pair_offset(c, set.position[pairs[c].first], set.position[pairs[c].second])
+                            .norm(),
                     pair_history[c]);
     for (std::size_t i = 0; i < set.size(); ++i)
       for (int k = 0; k < wall_contact_count[i]; ++k)
@@ -755,7 +792,7 @@ namespace dem
         {
           const std::uint32_t i = pairs[c].first;
           const std::uint32_t j = pairs[c].second;
-          const Vector normal = (set.position[i] - set.position[j]).normalized();
+          const Vector normal = pair_offset(c, set.position[i], set.position[j]).normalized();
           const Vector force =
               pair_load[c].force + (implicit ? Vector(pair_impulse[c] / dt) : Vector::Zero());
           result.push_back({i, static_cast<std::int32_t>(j),

@@ -20,6 +20,10 @@ namespace dem
     ContactParameters contact;
     Vector gravity = Vector(0, 0, -9.81);
     double skin; ///< Verlet skin [m]: pairs closer than this are tracked between rebuilds
+    /// [m] > 0: the domain is periodic along y with this period, the
+    /// positions wrapped into [-period/2, period/2) at each rebuild of the
+    /// neighbour lists; 0: not periodic.
+    double axial_period = 0;
   };
 
   /// Energies of the particle system [J].
@@ -194,6 +198,17 @@ namespace dem
     // dashpots need of a contact (normal, overlap, spring forces) follows
     // from the positions, which do not change between the two stages.
     std::vector<ParticlePair> pairs;
+    // With an axial period, the image of each pair's second particle that
+    // touches the first, in periods along y (0 without).
+    double axial_period;
+    std::vector<signed char> pair_image;
+    /// x_first - x_second of pair @p c, through the periodic image.
+    Vector pair_offset(std::size_t c, const Vector &first, const Vector &second) const
+    {
+      Vector offset = first - second;
+      offset[1] -= axial_period * pair_image[c];
+      return offset;
+    }
     std::vector<Vector> pair_history;
     static constexpr unsigned char touching_flag = 1;
     static constexpr unsigned char sliding_flag = 2;

@@ -81,6 +81,7 @@ namespace dem
     file.write(g + "pairs/second", second);
     file.write(g + "pairs/state", flags);
     file.write(g + "pairs/history", flatten(pair_history), {pairs.size(), 3});
+    file.write(g + "pairs/image", as_integers(pair_image));
 
     std::vector<std::int64_t> slot_wall;
     std::vector<Vector> slot_normal, slot_history;
@@ -153,6 +154,13 @@ namespace dem
                                    std::to_string(n) + " particles");
         pairs[c] = {static_cast<std::uint32_t>(first[c]), static_cast<std::uint32_t>(second[c])};
         pair_flags[c] = static_cast<unsigned char>(flags[c] & (touching_flag | sliding_flag));
+      }
+    // Checkpoints from before the periodic axis have no images: all 0.
+    pair_image.assign(first.size(), 0);
+    if (file.exists(g + "pairs/image"))
+      {
+        const auto images = read_values<std::int64_t>(file, g + "pairs/image", first.size());
+        pair_image.assign(images.begin(), images.end());
       }
     index_pairs_by_particle();
 

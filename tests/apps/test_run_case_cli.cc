@@ -336,6 +336,49 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
   EXPECT_LE(summary["dem"]["steps"].get<double>(), 0.0005 / 1e-7 + 1); // within one interval
 }
 
+TEST(RunCaseDem, AKineticEnergyBeyondItsBoundIsABlowUpBeforeAnyOverlapOrLoss)
+{
+  // The seed's law with implicit dashpots at the normal-spring limit of the
+  // smallest pair, 1.9e-7 s, allowed on purpose: the springs' instability
+  // pumps energy into the collapsing bed while the overlaps stay below
+  // DEM/Maximum overlap and no particle leaves (bench/stability_map.py).
+  const fs::path work = fresh_directory("dem_energy_blow_up");
+  const Result result = run_case(
+      "'" + case_alpha5.string() +
+          "' --mode dem --quiet --output run --set 'Sample/Number of particles=300' "
+          "--set 'DEM/Time step=1.9e-7' --set 'DEM/Allow unstable time step=true' "
+          "--set 'Output/Interval=0.0006'",
+      work);
+  EXPECT_EQ(result.status, 3) << result.output;
+  const auto dem = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["dem"];
+  EXPECT_NE(dem["blow_up"].get<std::string>().find("kinetic energy"), std::string::npos)
+      << dem["blow_up"];
+  EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), 0.1);
+  EXPECT_EQ(dem["lost_particles"].get<int>(), 0);
+}
+
+TEST(RunCaseDem, APeriodicSliceTurnsWithoutLateralWallsAndKeepsEveryParticle)
+{
+  const fs::path work = fresh_directory("dem_periodic");
+  const std::string c = "'" + case_alpha5.string() +
+                        "' --mode dem --preset ci --quiet --set 'DEM/Axial boundary=periodic'"
+                        " --set 'Sample/Number of particles=300'";
+  // 300 particles: a drum of 0.26 mm, its length 0.6 of that above the
+  // 0.106 mm a period needs at alpha = 5.
+  const Result result = run_case(c + " --output run --set 'Drum/Rotations=0.1'"
+                                     " --set 'Drum/Length to diameter ratio=0.6'",
+                                 work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto dem = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["dem"];
+  EXPECT_EQ(dem["lost_particles"].get<int>(), 0);
+  EXPECT_GT(dem["contacts"]["particle"].get<int>(), 0);
+  for (const auto &warning : dem["warnings"])
+    EXPECT_EQ(warning.get<std::string>().find("lateral walls"), std::string::npos) << warning;
+  // A period in which a pair of the largest particles could meet twice.
+  expect_refused(run_case(c + " --output short --set 'Drum/Length=8e-5'", work),
+                 {"DEM/Axial boundary = periodic", "Drum/Length"});
+}
+
 TEST(RunCaseDem, TheBedCountsAsSettledNoSoonerThanItCanFallThroughTheDrum)
 {
   // The filled bed starts at rest, below the settling energy: with outputs

@@ -13,7 +13,8 @@ namespace
 {
   /// A turning drum of 400 particles at alpha = 5 with the ci preset's
   /// contact law, the mesh wall, and the seed's implicit dashpots.
-  dem::Simulation turning_drum(std::int64_t n_particles = 400)
+  dem::Simulation turning_drum(std::int64_t n_particles = 400,
+                               dem::AxialBoundary axial = dem::AxialBoundary::walls)
   {
     dem::SampleParameters sample;
     sample.n_particles = n_particles;
@@ -24,6 +25,7 @@ namespace
     simulation.contact.tangential_stiffness = 0.8;
     simulation.contact.normal_damping = 5e-6;
     simulation.contact.tangential_damping = 5e-6;
+    simulation.axial_boundary = axial;
     auto geometry = dem::drum_geometry(sample, drum);
     dem::Walls walls = dem::drum_walls(geometry, simulation);
     walls.angular_velocity = geometry.angular_velocity;
@@ -34,6 +36,8 @@ namespace
     settings.time_step = simulation.time_step;
     settings.contact = simulation.contact;
     settings.skin = 3e-6;
+    if (axial == dem::AxialBoundary::periodic)
+      settings.axial_period = geometry.length;
     return dem::Simulation(std::move(particles), std::move(walls), settings);
   }
 
@@ -60,12 +64,13 @@ namespace
   /// after n, then resumes that checkpoint on @p threads_resumed threads for
   /// n steps: both must end in the same state, bit for bit.
   void expect_resumed_run_identical(std::int64_t n_particles, int n, int threads_uninterrupted,
-                                    int threads_resumed)
+                                    int threads_resumed,
+                                    dem::AxialBoundary axial = dem::AxialBoundary::walls)
   {
     const auto file = std::filesystem::temp_directory_path() /
                       ("drum_test_checkpoint_" + std::to_string(n_particles) + ".h5");
     omp_set_num_threads(threads_uninterrupted);
-    dem::Simulation uninterrupted = turning_drum(n_particles);
+    dem::Simulation uninterrupted = turning_drum(n_particles, axial);
     for (int s = 0; s < n; ++s)
       uninterrupted.step();
     {
@@ -79,7 +84,7 @@ namespace
     ASSERT_GT(uninterrupted.n_neighbor_rebuilds(), 2);
 
     omp_set_num_threads(threads_resumed);
-    dem::Simulation resumed = turning_drum(n_particles);
+    dem::Simulation resumed = turning_drum(n_particles, axial);
     resumed.read_checkpoint(dem::Hdf5Reader(file), "dem");
     for (int s = 0; s < n; ++s)
       resumed.step();
@@ -99,6 +104,13 @@ TEST(Checkpoint, AThreadedRunResumedOnTwoThreadsEqualsItsUninterruptedRunOnOne)
   // 1,200 particles run on the threads, with the implicit dashpots in their
   // column order, which the resumed run rebuilds from the checkpoint.
   expect_resumed_run_identical(1200, 2000, 1, 2);
+}
+
+TEST(Checkpoint, APeriodicThreadedRunResumedOnTwoThreadsEqualsItsUninterruptedRunOnOne)
+{
+  // The pairs across the periodic ends keep their images through the
+  // checkpoint, and their dashpot impulses the column ring's order.
+  expect_resumed_run_identical(1200, 2000, 1, 2, dem::AxialBoundary::periodic);
 }
 
 TEST(Checkpoint, ACheckpointOfAnotherSceneIsRefused)

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <numeric>
 #include <random>
@@ -39,6 +41,78 @@ TEST(NeighborSearch, FindsExactlyTheBruteForcePairsAtSizeRatioFive)
       EXPECT_GT(brute_force.size(), 1000u);
       EXPECT_EQ(found, brute_force) << "seed " << seed;
     }
+}
+
+TEST(NeighborSearch, PeriodicPairsAreTheBruteForcePairsOfTheNearestImage)
+{
+  const double d_min = 10e-6, skin = 3e-6, period = 3e-4;
+  std::mt19937_64 random(4);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::vector<dem::Vector> position;
+  std::vector<double> radius;
+  for (int i = 0; i < 3000; ++i)
+    {
+      const double d = d_min / std::sqrt(1 - unit(random) * (1 - 1 / 25.0));
+      radius.push_back(0.5 * d);
+      position.emplace_back(unit(random) * 6e-4, (unit(random) - 0.5) * period,
+                            unit(random) * 3e-4);
+    }
+  std::vector<dem::ParticlePair> brute_force;
+  std::vector<signed char> brute_force_image;
+  for (std::uint32_t i = 0; i < position.size(); ++i)
+    for (std::uint32_t j = i + 1; j < position.size(); ++j)
+      {
+        // The image of j nearest i: no other can touch it at this period.
+        const auto image =
+            static_cast<signed char>(std::lround((position[i].y() - position[j].y()) / period));
+        const double reach = radius[i] + radius[j] + skin;
+        if ((position[i] - position[j] - dem::Vector(0, image * period, 0)).squaredNorm() <
+            reach * reach)
+          {
+            brute_force.push_back({i, j});
+            brute_force_image.push_back(image);
+          }
+      }
+  const auto found = dem::find_pairs_within_periodic(position, radius, skin, period);
+  const auto across = std::count_if(brute_force_image.begin(), brute_force_image.end(),
+                                    [](signed char s) { return s != 0; });
+  EXPECT_GT(across, 50) << "pairs across the ends";
+  EXPECT_EQ(found.pairs, brute_force);
+  EXPECT_EQ(found.image, brute_force_image);
+  // A period that would let a pair meet two images is refused.
+  EXPECT_THROW(dem::find_pairs_within_periodic(position, radius, skin, 1e-4),
+               std::invalid_argument);
+}
+
+TEST(NeighborSearch, ACollisionAcrossThePeriodicEndsIsTheCollisionInTheMiddle)
+{
+  // Two 10 um spheres 12 um apart, closing at 0.1 m/s: once across the ends
+  // of a 100 um period, once in the middle without one.
+  auto collide = [](double period) {
+    const double y = period > 0 ? 0.5 * period - 6e-6 : -6e-6;
+    dem::ParticleSet two;
+    two.add(dem::Vector(0, y, 0), 5e-6, 3500);
+    two.add(dem::Vector(0, period > 0 ? -y : 6e-6, 0), 5e-6, 3500);
+    two.velocity[0] = dem::Vector(0, 0.05, 0);
+    two.velocity[1] = dem::Vector(0, -0.05, 0);
+    dem::SimulationSettings settings;
+    settings.time_step = 1e-8;
+    settings.contact.normal_stiffness = 100;
+    settings.contact.tangential_stiffness = 80;
+    settings.contact.normal_damping = 5e-6;
+    settings.contact.tangential_damping = 5e-6;
+    settings.gravity = dem::Vector::Zero();
+    settings.skin = 3e-6;
+    settings.axial_period = period;
+    dem::Simulation simulation(std::move(two), dem::Walls{}, settings);
+    for (int s = 0; s < 4000; ++s)
+      simulation.step();
+    return simulation.particles().velocity;
+  };
+  const auto across = collide(1e-4), middle = collide(0);
+  EXPECT_LT(middle[0].y(), 0) << "they bounced";
+  for (int i = 0; i < 2; ++i)
+    EXPECT_LT((across[i] - middle[i]).norm(), 1e-9 * middle[i].norm()) << "particle " << i;
 }
 
 namespace
