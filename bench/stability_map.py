@@ -139,7 +139,9 @@ def continuum_row(folder, record, **keys):
                    bounds_kept=c["bounds"]["kept"],
                    largest_cell_peclet_number=c["largest_cell_peclet_number"],
                    layer_peclet_number=c.get("largest_cell_peclet_number_in_the_layer"),
-                   zone_D_last=c["last"]["zone_D_share"], rotations=c["rotations"],
+                   # A run that failed before its first output past the start has none.
+                   zone_D_last=(c["last"] or c["first"])["zone_D_share"],
+                   rotations=c["rotations"],
                    convergence_failure=c.get("convergence_failure", ""))
     print(json.dumps(row), file=sys.stderr, flush=True)
     return row

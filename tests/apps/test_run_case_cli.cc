@@ -233,6 +233,25 @@ TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
   EXPECT_NEAR(slabs, 1.0, 1e-9) << "the five slabs hold every particle";
 }
 
+TEST(RunCaseContinuum, PlainGalerkinFarAboveCellPecletNumberOneFailsWithExitStatusThree)
+{
+  // A = 0.001 (a layer Peclet number of about 500): Galerkin's oscillations leave its
+  // Newton systems beyond GMRES (bench/stability_map.py), which the run
+  // reports as the method's failure, not as a crash.
+  const fs::path work = fresh_directory("continuum_galerkin_failure");
+  const Result result = run_case(
+      "'" + case_alpha5.string() +
+          "' --mode continuum --preset ci --quiet --output run"
+          " --set 'Continuum/Kinematics=flowing layer' --set 'Continuum/Initial mixture=uniform'"
+          " --set 'Continuum/Stabilisation=galerkin' --set 'Continuum/Discontinuity capturing=false'"
+          " --set 'Continuum/Diffusion coefficient=0.001' --set 'Continuum/Rotations=0.1'",
+      work);
+  EXPECT_EQ(result.status, 3) << result.output;
+  const auto continuum = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["continuum"];
+  EXPECT_NE(continuum["convergence_failure"].get<std::string>().find("GMRES"), std::string::npos);
+  EXPECT_GT(continuum["largest_cell_peclet_number_in_the_layer"].get<double>(), 100);
+}
+
 TEST(RunCaseContinuum, TwoProcessesGiveTheAnswerOfOne)
 {
   const fs::path work = fresh_directory("continuum_mpi");
