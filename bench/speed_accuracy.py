@@ -311,18 +311,32 @@ def analyse(study):
                 start = source["comparison"]["continuum_start_rotations"]
             record["series"] = read_continuum_series(folder, start)
             record["continuum_wall_seconds"] = summary["continuum"]["wall_seconds"]
+            degree = summary["parameters"]["Continuum"]["Element degree"]
+            # Ties (the time steps) go to the smaller time step.
+            record["continuum_cells_times_degree"] = (
+                summary["continuum"]["cells"] * degree ** 2,
+                -summary["parameters"]["Continuum"]["Time step"])
             record["wall_seconds_run_case"] = summary["wall_seconds"]
         records.append(record)
     by_name = {r["name"]: r for r in records}
     reference_name = f"stiffness_1" if "stiffness_1" in by_name else f"seed_{a.seeds[0]}"
     largest = max((r for r in records if r["group"] == "particles" or r["name"] == reference_name),
                   key=lambda r: r["value"] if r["group"] == "particles" else a.particles)
+    # The continuum's own discretisation error: against its finest run.
+    finest = max((r for r in records if r["kind"] == "continuum" and "series" in r
+                  and "three_d" not in r["name"] and r["group"] != "continuum kinematics"),
+                 key=lambda r: r["continuum_cells_times_degree"], default=None)
     for record in records:
         if record.get("failed"):
             continue
         reference = largest if record["group"] == "particles" else by_name[reference_name]
         record["reference"] = reference["name"]
         record.update(errors_against(record["series"], reference["series"], a.at))
+        if finest and record["kind"] == "continuum" and "three_d" not in record["name"]:
+            record["continuum_reference"] = finest["name"]
+            record["discretisation_error_pp"] = errors_against(record["series"],
+                                                               finest["series"],
+                                                               a.at)["zone_errors_pp"]["zone_D"]
     # The run-to-run spread: the same errors between every two seeds.
     seeds = [r for r in records if r["group"] == "random seed" and "series" in r]
     spread = [errors_against(x["series"], y["series"], a.at)
@@ -363,6 +377,7 @@ def table_rows(records, spreads):
                      "zone_D_error_pp": rounded(zones.get("zone_D")),
                      "axial_zone_error_pp": rounded(max(axial) if axial else None),
                      "radial_index_relative_rms": rounded(r.get("radial_index_relative_rms")),
+                     "zone_D_vs_finest_continuum_pp": rounded(r.get("discretisation_error_pp")),
                      "beyond_spread": ("" if "zone_error_pp" not in r or math.isnan(largest)
                                        else r["zone_error_pp"] > largest)})
     return rows
@@ -404,15 +419,17 @@ def write_tables(records, spreads, output, models=None):
         writer.writerows(rows)
     with open(output.with_suffix(".md"), "w") as table:
         table.write("| alpha | run | group | value | CPU [s] | vs | zone error [pp] | "
-                    "zone D [pp] | zones A-C [pp] | radial index rel. rms | beyond spread |\n")
-        table.write("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
+                    "zone D [pp] | zones A-C [pp] | radial index rel. rms | beyond spread | "
+                    "zone D vs finest continuum [pp] |\n")
+        table.write("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
         for row in rows:
             status = "" if row["exit_status"] == 0 else f" (exit {row['exit_status']})"
             table.write(f"| {row['alpha']} | {row['name']}{status} | {row['group']} | "
                         f"{row['value']} | {row['cpu_seconds']} | {row['reference']} | "
                         f"{row['zone_error_pp']} | {row['zone_D_error_pp']} | "
                         f"{row['axial_zone_error_pp']} | {row['radial_index_relative_rms']} | "
-                        f"{'yes' if row['beyond_spread'] is True else ''} |\n")
+                        f"{'yes' if row['beyond_spread'] is True else ''} | "
+                        f"{row['zone_D_vs_finest_continuum_pp']} |\n")
         table.write("\n| alpha | seed pairs | zone error: largest / median [pp] | "
                     "radial index rel. rms: largest / median |\n| --- | --- | --- | --- |\n")
         for alpha, spread in spreads.items():
@@ -442,11 +459,16 @@ def draw_chart(records_by_alpha, spreads, output):
     figure, axes = plt.subplots(1, len(records_by_alpha), figsize=(6.5 * len(records_by_alpha), 5),
                                 squeeze=False)
     for axis, (alpha, records) in zip(axes[0], records_by_alpha.items()):
-        shown = [r for r in records if "zone_error_pp" in r]
+        # The references (error 0 by definition) are lines, not points.
+        shown = [r for r in records if "zone_error_pp" in r and r["reference"] != r["name"]]
+        for r in records:
+            if r.get("reference") == r["name"]:
+                axis.axvline(r["cost_seconds"], color="0.3", lw=0.8, ls="-.")
+                axis.annotate(f"reference {r['name']}", (r["cost_seconds"], 0.3), rotation=90,
+                              fontsize=6, ha="right", va="bottom", color="0.3")
         groups = sorted({r["group"] for r in shown})
         colours = {g: plt.cm.tab20(i % 20) for i, g in enumerate(groups)}
-        # The reference has error 0: drawn at a floor on log axes.
-        floor = 0.05
+        floor = 0.2
         points = [(r["cost_seconds"], max(r["zone_error_pp"], floor)) for r in shown]
         for r, (t, e) in zip(shown, points):
             axis.scatter(t, e, marker=markers[r["kind"]], color=colours[r["group"]],
@@ -463,7 +485,7 @@ def draw_chart(records_by_alpha, spreads, output):
             axis.axhline(median, color="0.5", lw=0.6, ls=":", label="its median")
         axis.set_xscale("log")
         axis.set_yscale("log")
-        axis.set_xlabel("CPU time, one core [s]")
+        axis.set_xlabel("CPU time, one core [s] (continuum: its own, without the DEM it reads)")
         axis.set_ylabel("largest zone-share error [pp]")
         axis.set_title(f"alpha = {alpha} (o DEM, s fit, ^ continuum)")
         handles, labels = axis.get_legend_handles_labels()
@@ -471,6 +493,26 @@ def draw_chart(records_by_alpha, spreads, output):
         axis.legend(unique.values(), unique.keys(), fontsize=6, loc="best")
     figure.tight_layout()
     figure.savefig(output, dpi=130)
+
+
+def run_all(studies, jobs):
+    """Every study's DEM, the costliest first (the reference of each alpha
+    after its baseline, whose fit the continuum runs wait for), then what
+    follows each baseline; @p jobs at once, in the order submitted."""
+    with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
+        pending = []
+        for study in studies:
+            runs = dem_runs(study)
+            future = pool.submit(study.run, "dem", *runs[0])
+            future.add_done_callback(lambda _, s=study: after_the_baseline(s, pool, pending))
+            pending.append(future)
+        rest = [dem_runs(study)[1:] for study in studies]
+        for i in range(max(len(r) for r in rest)):
+            for study, runs in zip(studies, rest):
+                if i < len(runs):
+                    pending.append(pool.submit(study.run, "dem", *runs[i]))
+        while pending:
+            pending.pop(0).result()
 
 
 def main():

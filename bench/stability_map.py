@@ -225,7 +225,7 @@ def draw(result, output):
     axes[0].set_title("DEM: outcome (label: share of sliding contacts)", fontsize=9)
     for kind, colour in OUTCOME_COLOURS.items():
         axes[0].scatter([], [], marker="s", color=colour, label=kind)
-    axes[0].legend(fontsize=6, loc="lower left")
+    axes[0].legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=6)
 
     floor = 1e-6  # bounded runs (no over- or undershoot at all) drawn here
     for scheme in dict.fromkeys(r["scheme"] for r in result["peclet"]):
@@ -252,15 +252,21 @@ def draw(result, output):
                 and r.get("zone_D_error_pp", 0) > 0]
         axes[2].plot([r["time_step_periods"] for r in rows],
                      [r["zone_D_error_pp"] for r in rows], "o-", label=scheme)
+        unbounded = [r for r in rows if not r["bounds_kept"]]
+        axes[2].scatter([r["time_step_periods"] for r in unbounded],
+                        [r["zone_D_error_pp"] for r in unbounded], s=90, facecolor="none",
+                        edgecolor="r")
         failed = [r for r in result["time_step"] if r["scheme"] == scheme
                   and (r["exit_status"] != 0 or r.get("convergence_failure"))]
         for r in failed:
             axes[2].axvline(r["time_step_periods"], color="r", lw=0.6)
+    axes[2].scatter([], [], s=90, facecolor="none", edgecolor="r",
+                    label="c_k left [0, 1] by more than 1e-3")
     axes[2].set_xscale("log")
     axes[2].set_yscale("log")
     axes[2].set_xlabel("time step [drum periods]")
     axes[2].set_ylabel("zone D share vs the smallest step [pp]")
-    axes[2].set_title("continuum: time-step sweep (red: Newton failed)", fontsize=9)
+    axes[2].set_title("continuum: time-step sweep (red line: Newton failed)", fontsize=9)
     axes[2].legend(fontsize=7)
     figure.tight_layout()
     figure.savefig(output, dpi=130)

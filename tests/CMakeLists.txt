@@ -82,6 +82,11 @@ add_test(NAME dem_vs_liggghts_smoke
 set_tests_properties(dem_vs_liggghts_smoke PROPERTIES
   LABELS bench ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 60)
 
+# The speed-accuracy study's measures on series with known answers.
+add_test(NAME speed_accuracy_measures
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/bench/test_speed_accuracy.py")
+set_tests_properties(speed_accuracy_measures PROPERTIES LABELS bench TIMEOUT 60)
+
 # The particle engine must build without deal.II (DESIGN.md, STYLE.md rule 1).
 add_test(NAME dem_does_not_include_deal_ii
   COMMAND sh -c "! grep -rnE '#include *<deal[.]II/' '${CMAKE_SOURCE_DIR}/dem'")
