@@ -302,6 +302,7 @@ namespace continuum
     const bool with_pressure = pressure.size() > 0;
     const Tensor<1, dim> &n = surface_normal;
     flow_at_points.assign(triangulation.n_active_cells() * n_q, FlowAtPoint());
+    largest_shear_rate = 0;
     for (const auto &cell : dof_handler.active_cell_iterators())
       {
         if (!cell->is_locally_owned())

@@ -158,7 +158,8 @@ namespace coupling
     add("Axial boundary", simulation.axial_boundary, dem::axial_boundary_names,
         "walls: two flat lateral walls at the drum's ends (the seed's); periodic: none, the bed "
         "periodic along the axis with the drum's length as period, a slice of the middle of a "
-        "long drum (no axial zones form; the length must exceed 4 d_max plus twice the skin).");
+        "long drum (no axial zones form; the length must exceed 2 (d_max + skin), twice the reach of "
+        "a pair of the largest particles).");
     add("Wall mesh segments", simulation.wall_mesh_segments, simulation.wall_mesh_segments_range,
         "Segments around the generated shell (two triangles each).");
     add("Wall mesh file", simulation.wall_mesh_file,

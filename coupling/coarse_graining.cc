@@ -62,11 +62,15 @@ namespace coupling
     const auto second = reader.read<std::int64_t>("contacts/second").values;
     const auto point = vectors("contacts/point");
     const auto force = vectors("contacts/force");
+    // Snapshots from before the periodic axis, and LAMMPS dumps, have no branches.
+    const bool with_branch = reader.exists("contacts/branch");
+    const auto branch = with_branch ? vectors("contacts/branch") : point;
     if (second.size() != first.size() || point.size() != first.size() ||
-        force.size() != first.size())
+        force.size() != first.size() || branch.size() != first.size())
       throw std::runtime_error(file.string() + ": the contact arrays differ in length");
     for (std::size_t c = 0; c < first.size(); ++c)
-      snapshot.contacts.push_back({first[c], second[c], point[c], force[c]});
+      snapshot.contacts.push_back({first[c], second[c], point[c], force[c],
+                                   with_branch ? std::optional(branch[c]) : std::nullopt});
     snapshot.time = reader.read_attribute<double>("/", "time_s");
     snapshot.rotations = reader.read_attribute<double>("/", "rotations");
     return snapshot;
@@ -83,7 +87,8 @@ namespace coupling
     snapshot.size_class.assign(particles.size_class.begin(), particles.size_class.end());
     snapshot.n_classes = n_classes;
     for (const auto &contact : simulation.contacts())
-      snapshot.contacts.push_back({contact.i, contact.j, contact.point, contact.force});
+      snapshot.contacts.push_back(
+          {contact.i, contact.j, contact.point, contact.force, contact.branch});
     snapshot.time = simulation.time();
     snapshot.rotations = rotations;
     return snapshot;
@@ -443,7 +448,9 @@ namespace coupling
           if (!map.counts(contact.point))
             continue;
           const Eigen::Vector3d &to = snapshot.position[contact.i];
-          const Eigen::Vector3d from = contact.j < 0 ? contact.point : snapshot.position[contact.j];
+          const Eigen::Vector3d from = contact.branch ? Eigen::Vector3d(to - *contact.branch)
+                                       : contact.j < 0 ? contact.point
+                                                       : snapshot.position[contact.j];
           Branch branch{map(from), map(to), {}, {}, (to - from) * contact.force.transpose()};
           branch.low = branch.from.cwiseMin(branch.to);
           branch.high = branch.from.cwiseMax(branch.to);

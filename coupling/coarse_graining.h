@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,10 @@ namespace coupling
       std::int64_t j;        ///< the other particle, -1 for a wall
       Eigen::Vector3d point; ///< the contact point [m]
       Eigen::Vector3d force; ///< on i from j [N]
+      /// From j's centre (its periodic image that touches i) or the wall's
+      /// contact point to i's centre; where absent (older snapshots, LAMMPS
+      /// dumps), from the positions.
+      std::optional<Eigen::Vector3d> branch;
     };
 
     std::vector<Eigen::Vector3d> position; ///< [m]

@@ -360,7 +360,9 @@ namespace dem
             const std::uint32_t j = static_cast<std::uint32_t>(contact.j);
             ++contact_count[j];
             contact_force[j] -= contact.force;
-            virial[j] -= (particles.position[j] - contact.point) * contact.force.transpose();
+            // j's centre through the periodic image that touches i.
+            const Vector centre_j = particles.position[i] - contact.branch;
+            virial[j] -= (centre_j - contact.point) * contact.force.transpose();
           }
       }
 

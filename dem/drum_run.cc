@@ -95,7 +95,7 @@ namespace dem
       file.write("particles/size_class",
                  std::vector<std::int64_t>(p.size_class.begin(), p.size_class.end()));
       std::vector<std::int64_t> first, second;
-      std::vector<Vector> point, force;
+      std::vector<Vector> point, force, branch;
       const std::vector<Simulation::ContactRecord> contacts =
           with_contacts ? engine.contacts() : std::vector<Simulation::ContactRecord>();
       for (const auto &contact : contacts)
@@ -104,11 +104,13 @@ namespace dem
           second.push_back(contact.j);
           point.push_back(contact.point);
           force.push_back(contact.force);
+          branch.push_back(contact.branch);
         }
       file.write("contacts/first", first);
       file.write("contacts/second", second);
       file.write("contacts/point", vectors(point), {point.size(), 3});
       file.write("contacts/force", vectors(force), {force.size(), 3});
+      file.write("contacts/branch", vectors(branch), {branch.size(), 3});
       file.write_attribute("/", "time_s", engine.time());
       file.write_attribute("/", "step", engine.step_count());
       file.write_attribute("/", "rotations", rotations);

@@ -792,11 +792,12 @@ namespace dem
         {
           const std::uint32_t i = pairs[c].first;
           const std::uint32_t j = pairs[c].second;
-          const Vector normal = pair_offset(c, set.position[i], set.position[j]).normalized();
+          const Vector offset = pair_offset(c, set.position[i], set.position[j]);
+          const Vector normal = offset.normalized();
           const Vector force =
               pair_load[c].force + (implicit ? Vector(pair_impulse[c] / dt) : Vector::Zero());
           result.push_back({i, static_cast<std::int32_t>(j),
-                            set.position[i] - pair_load[c].lever_first * normal, force});
+                            set.position[i] - pair_load[c].lever_first * normal, force, offset});
         }
     for (std::size_t i = 0; i < set.size(); ++i)
       for (int k = 0; k < wall_contact_count[i]; ++k)
@@ -806,7 +807,8 @@ namespace dem
           const Vector force =
               state.force + (implicit ? Vector(wall_impulse[slot] / dt) : Vector::Zero());
           result.push_back({static_cast<std::uint32_t>(i), -1,
-                            set.position[i] - state.lever * state.normal, force});
+                            set.position[i] - state.lever * state.normal, force,
+                            state.lever * state.normal});
         }
     return result;
   }

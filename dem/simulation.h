@@ -122,6 +122,11 @@ namespace dem
       std::int32_t j;
       Vector point;
       Vector force;
+      /// From the centre of j (of its periodic image that touches i), or
+      /// from the wall's contact point, to the centre of i: the branch
+      /// vector of the contact stress, which positions alone do not give
+      /// across the ends of a periodic axis.
+      Vector branch;
     };
 
     /// Records the implicit dashpot impulses of the following steps, which

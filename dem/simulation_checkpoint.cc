@@ -3,6 +3,7 @@
 
 #include <dem/simulation.h>
 
+#include <cstdlib>
 #include <stdexcept>
 
 namespace dem
@@ -82,6 +83,7 @@ namespace dem
     file.write(g + "pairs/state", flags);
     file.write(g + "pairs/history", flatten(pair_history), {pairs.size(), 3});
     file.write(g + "pairs/image", as_integers(pair_image));
+    file.write(g + "pairs/axial_period", std::vector<double>{axial_period});
 
     std::vector<std::int64_t> slot_wall;
     std::vector<Vector> slot_normal, slot_history;
@@ -159,8 +161,19 @@ namespace dem
     pair_image.assign(first.size(), 0);
     if (file.exists(g + "pairs/image"))
       {
+        const double period = read_values<double>(file, g + "pairs/axial_period", 1)[0];
+        if (period != axial_period)
+          throw std::runtime_error("checkpoint of an axial period of " + std::to_string(period) +
+                                   " m, this simulation's is " + std::to_string(axial_period) +
+                                   " m");
         const auto images = read_values<std::int64_t>(file, g + "pairs/image", first.size());
-        pair_image.assign(images.begin(), images.end());
+        for (std::size_t c = 0; c < first.size(); ++c)
+          {
+            if (std::abs(images[c]) > (axial_period > 0 ? 1 : 0))
+              throw std::runtime_error("checkpoint pair " + std::to_string(c) +
+                                       " has the periodic image " + std::to_string(images[c]));
+            pair_image[c] = static_cast<signed char>(images[c]);
+          }
       }
     index_pairs_by_particle();
 

@@ -68,7 +68,8 @@ namespace
                                     dem::AxialBoundary axial = dem::AxialBoundary::walls)
   {
     const auto file = std::filesystem::temp_directory_path() /
-                      ("drum_test_checkpoint_" + std::to_string(n_particles) + ".h5");
+                      ("drum_test_checkpoint_" + std::to_string(n_particles) +
+                       (axial == dem::AxialBoundary::periodic ? "_periodic" : "") + ".h5");
     omp_set_num_threads(threads_uninterrupted);
     dem::Simulation uninterrupted = turning_drum(n_particles, axial);
     for (int s = 0; s < n; ++s)

@@ -116,3 +116,31 @@ TEST(ContactRecords, UnrecordedImplicitStepIsRefused)
 INSTANTIATE_TEST_SUITE_P(BothDashpotIntegrations, ContactRecords,
                          ::testing::Values(dem::DashpotIntegration::explicit_update,
                                            dem::DashpotIntegration::implicit_update));
+
+TEST(ContactRecords, ABranchAcrossThePeriodicEndsIsTheShortOne)
+{
+  // Two spheres pressed together across the ends of a 100 um period: the
+  // branch from one centre to the other runs through the ends (10 um long),
+  // not through the slice (90 um), as the contact stress needs.
+  dem::SimulationSettings settings =
+      settings_for(dem::DashpotIntegration::implicit_update, 0.2);
+  settings.gravity = dem::Vector::Zero();
+  settings.axial_period = 1e-4;
+  dem::ParticleSet particles;
+  particles.add(dem::Vector(0, 0.5e-4 - radius + 1e-8, 0), radius, density);
+  particles.add(dem::Vector(0, -0.5e-4 + radius - 1e-8, 0), radius, density);
+  dem::Simulation simulation(std::move(particles), dem::Walls{}, settings);
+  simulation.record_contact_forces(true);
+  simulation.step();
+  const auto contacts = simulation.contacts();
+  ASSERT_EQ(contacts.size(), 1u);
+  const auto &contact = contacts[0];
+  const dem::Vector &x_i = simulation.particles().position[contact.i];
+  EXPECT_NEAR(contact.branch.norm(), 2 * radius - 2e-8, 1e-9);
+  // The force pushes i away from j's image, along the branch.
+  EXPECT_GT(contact.force.dot(contact.branch), 0);
+  // The contact point lies between i and that image, at the ends.
+  EXPECT_NEAR((x_i - contact.point).norm() + (x_i - contact.branch - contact.point).norm(),
+              contact.branch.norm(), 1e-12);
+  EXPECT_NEAR(std::abs(contact.point.y()), 0.5e-4, 1e-8);
+}
