@@ -190,7 +190,8 @@ def dem_runs(study):
     a = study.arguments
     return [(name, group, value, study.command("dem", name, sets))
             for name, group, value, sets in dem_matrix(a.rotations, a.particles, a.seeds,
-                                                       a.scales, a.sizes)]
+                                                       a.scales, a.sizes)
+            if not a.spread_only or group == "random seed"]
 
 
 def after_the_baseline(study, pool, pending):
@@ -504,7 +505,9 @@ def run_all(studies, jobs):
         for study in studies:
             runs = dem_runs(study)
             future = pool.submit(study.run, "dem", *runs[0])
-            future.add_done_callback(lambda _, s=study: after_the_baseline(s, pool, pending))
+            if not study.arguments.spread_only:
+                future.add_done_callback(
+                    lambda _, s=study: after_the_baseline(s, pool, pending))
             pending.append(future)
         rest = [dem_runs(study)[1:] for study in studies]
         for i in range(max(len(r) for r in rest)):
@@ -535,6 +538,8 @@ def main():
     parser.add_argument("--at", type=float, nargs="+", default=[1.0, 2.0],
                         help="rotations at which the zone shares are compared")
     parser.add_argument("--analyse-only", action="store_true")
+    parser.add_argument("--spread-only", action="store_true",
+                        help="the seeds alone: the run-to-run spread at --particles")
     parser.add_argument("--output", type=pathlib.Path,
                         default=pathlib.Path("speed_accuracy/speed_accuracy"),
                         help="table stem (.csv, .md) and chart (.png)")
