@@ -146,33 +146,40 @@ class Study:
 
     def run(self, kind, name, group, value, line):
         """Runs @p line unless its folder already holds this command's result."""
-        folder = self.folder / name
-        record_file = folder / "run.json"
-        if record_file.exists():
-            record = json.loads(record_file.read_text())
-            # The same command but perhaps another build of run_case.
-            if record["command"][1:] == line[1:] and (folder / "summary.json").exists():
-                return record
-        folder.mkdir(parents=True, exist_ok=True)
-        with open(folder / "run.log", "w") as log:
-            started = time.monotonic()
-            process = subprocess.Popen(line, stdout=log, stderr=subprocess.STDOUT)
-            # The child's own CPU time: on a shared machine it is what the
-            # run costs, where the wall time also counts the others.
-            _, wait_status, usage = os.wait4(process.pid, 0)
-            wall = time.monotonic() - started
-            status = os.waitstatus_to_exitcode(wait_status)
-        record = {"name": name, "kind": kind, "group": group, "value": value, "command": line,
-                  "exit_status": status, "wall_seconds": wall,
-                  "cpu_seconds": usage.ru_utime + usage.ru_stime,
-                  "cores": 1, "machine": os.uname().nodename,
-                  "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        temporary = record_file.with_suffix(".tmp")
-        temporary.write_text(json.dumps(record, indent=1) + "\n")
-        temporary.replace(record_file)
-        print(f"alpha {self.alpha} {name}: exit {status}, {record['wall_seconds']:.0f} s",
-              file=sys.stderr, flush=True)
+        record = run_once(line, self.folder / name,
+                          {"name": name, "kind": kind, "group": group, "value": value,
+                           "cores": 1, "machine": os.uname().nodename})
+        print(f"alpha {self.alpha} {name}: exit {record['exit_status']}, "
+              f"{record['wall_seconds']:.0f} s", file=sys.stderr, flush=True)
         return record
+
+
+def run_once(line, folder, fields=None):
+    """Runs @p line with its output in @p folder, unless the folder's
+    run.json records the same command (perhaps of another build of
+    run_case) and the run wrote its summary.json; returns that record:
+    @p fields, the command, exit status, wall and CPU seconds."""
+    record_file = folder / "run.json"
+    if record_file.exists():
+        record = json.loads(record_file.read_text())
+        if record["command"][1:] == line[1:] and (folder / "summary.json").exists():
+            return record
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "run.log", "w") as log:
+        started = time.monotonic()
+        process = subprocess.Popen(line, stdout=log, stderr=subprocess.STDOUT)
+        # The child's own CPU time: on a shared machine it is what the run
+        # costs, where the wall time also counts the others.
+        _, wait_status, usage = os.wait4(process.pid, 0)
+        wall = time.monotonic() - started
+    record = dict(fields or {}, command=line,
+                  exit_status=os.waitstatus_to_exitcode(wait_status), wall_seconds=wall,
+                  cpu_seconds=usage.ru_utime + usage.ru_stime,
+                  finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+    temporary = record_file.with_suffix(".tmp")
+    temporary.write_text(json.dumps(record, indent=1) + "\n")
+    temporary.replace(record_file)
+    return record
 
 
 def coefficients_of(fit_folder):

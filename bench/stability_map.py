@@ -26,11 +26,10 @@ error against the smallest step and Newton failures (exit 3).
 import argparse
 import json
 import math
-import os
 import pathlib
-import subprocess
 import sys
-import time
+
+from speed_accuracy import run_once
 
 DENSITY = 3500.0
 D_MIN = 1e-5
@@ -41,26 +40,6 @@ def pair_limit(scale):
     """2 sqrt(m*/k_n) of the smallest pair at the seed's stiffness times scale."""
     mass = DENSITY * math.pi / 6 * D_MIN ** 3
     return 2 * math.sqrt(0.5 * mass / (SEED_K_N * scale))
-
-
-def run(line, folder):
-    """Runs @p line into @p folder unless it holds the same finished run."""
-    record_file = folder / "run.json"
-    if record_file.exists():
-        record = json.loads(record_file.read_text())
-        # The same command but perhaps another build of run_case.
-        if record["command"][1:] == line[1:]:
-            return record
-    folder.mkdir(parents=True, exist_ok=True)
-    started = time.monotonic()
-    with open(folder / "run.log", "w") as log:
-        process = subprocess.Popen(line, stdout=log, stderr=subprocess.STDOUT)
-        _, status, usage = os.wait4(process.pid, 0)
-    record = {"command": line, "exit_status": os.waitstatus_to_exitcode(status),
-              "wall_seconds": time.monotonic() - started,
-              "cpu_seconds": usage.ru_utime + usage.ru_stime}
-    record_file.write_text(json.dumps(record, indent=1) + "\n")
-    return record
 
 
 def blow_up_kind(text):
@@ -96,7 +75,7 @@ def dem_map(a):
                                    f"Output/Interval={a.settle / 20:g}",
                                    "Output/Displacement lags=0"):
                     line += ["--set", assignment]
-                record = run(line, folder)
+                record = run_once(line, folder)
                 row = {"stiffness_scale": scale, "dashpots": dashpots, "dt_over_pair_limit": ratio,
                        "time_step_s": dt, "exit_status": record["exit_status"],
                        "cpu_seconds": record["cpu_seconds"]}
@@ -158,7 +137,7 @@ def peclet_map(a):
                                               f"Continuum/Discontinuity capturing={capturing}",
                                               f"Continuum/Diffusion coefficient={coefficient:g}",
                                               f"Continuum/Mesh refinements={a.refinements}"])
-            rows.append(continuum_row(folder, run(line, folder), scheme=name,
+            rows.append(continuum_row(folder, run_once(line, folder), scheme=name,
                                       diffusion_coefficient=coefficient))
     return rows
 
@@ -171,7 +150,7 @@ def time_step_map(a):
             line = continuum_line(a, folder, [f"Continuum/Time scheme={scheme}",
                                               f"Continuum/Time step={dt:g}",
                                               f"Continuum/Mesh refinements={a.refinements}"])
-            rows.append(continuum_row(folder, run(line, folder), scheme=scheme,
+            rows.append(continuum_row(folder, run_once(line, folder), scheme=scheme,
                                       time_step_periods=dt))
         finished = [r for r in rows if r["scheme"] == scheme and "zone_D_last" in r
                     and not r["convergence_failure"]]
@@ -191,6 +170,15 @@ def time_step_map(a):
 
 OUTCOME_COLOURS = {"bounded": "#4daf4a", "non-finite": "#e41a1c", "energy": "#ff7f00",
                    "lost particles": "#984ea3", "overlap": "#a65628", "other": "#999999"}
+
+
+def label_log_axes(axis, xlabel, ylabel, title):
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.set_title(title, fontsize=9)
+    axis.legend(fontsize=7)
 
 
 def draw(result, output):
@@ -240,12 +228,8 @@ def draw(result, output):
                         marker="x", color=line.get_color())
     axes[1].axhline(1e-3, color="k", lw=0.6, ls="--", label="tolerance 1e-3")
     axes[1].scatter([], [], marker="x", color="k", label="solver failed (exit 3), at 1")
-    axes[1].set_xscale("log")
-    axes[1].set_yscale("log")
-    axes[1].set_xlabel("largest cell Peclet number in the flowing layer")
-    axes[1].set_ylabel("largest over- or undershoot of c_k")
-    axes[1].set_title("continuum: Peclet sweep (through A)", fontsize=9)
-    axes[1].legend(fontsize=7)
+    label_log_axes(axes[1], "largest cell Peclet number in the flowing layer",
+                   "largest over- or undershoot of c_k", "continuum: Peclet sweep (through A)")
 
     for scheme in ("crank-nicolson", "bdf2"):
         rows = [r for r in result["time_step"] if r["scheme"] == scheme
@@ -262,12 +246,8 @@ def draw(result, output):
             axes[2].axvline(r["time_step_periods"], color="r", lw=0.6)
     axes[2].scatter([], [], s=90, facecolor="none", edgecolor="r",
                     label="c_k left [0, 1] by more than 1e-3")
-    axes[2].set_xscale("log")
-    axes[2].set_yscale("log")
-    axes[2].set_xlabel("time step [drum periods]")
-    axes[2].set_ylabel("zone D share vs the smallest step [pp]")
-    axes[2].set_title("continuum: time-step sweep (red line: Newton failed)", fontsize=9)
-    axes[2].legend(fontsize=7)
+    label_log_axes(axes[2], "time step [drum periods]", "zone D share vs the smallest step [pp]",
+                   "continuum: time-step sweep (red line: Newton failed)")
     figure.tight_layout()
     figure.savefig(output, dpi=130)
 
