@@ -49,6 +49,23 @@ namespace continuum
       return h / (2 * speed) * upwinding;
     }
 
+    /// The cell's width over the element degree, the h of the stabilisation:
+    /// the diameter over sqrt 2 in 2-D, that of the smallest face in 3-D.
+    /// Both are the side of a square or a cube. On the drum's mesh of cells
+    /// long along the axis, where the extruded kinematics do not vary, the
+    /// smallest face is the cross-section's cell: h is the length over which
+    /// the flow varies, not the cell's length along the axis, and a run with
+    /// nothing varying along the axis is the 2-D one.
+    template <int dim, class CellIterator>
+    double cell_width(const CellIterator &cell, unsigned int degree)
+    {
+      double diameter = cell->diameter();
+      if constexpr (dim == 3)
+        for (const unsigned int face : cell->face_indices())
+          diameter = std::min(diameter, cell->face(face)->diameter());
+      return diameter / std::sqrt(2.0) / degree;
+    }
+
     /// u = e_y x grad psi: (d psi/dy, -d psi/dx) in deal.II's 2-D x-y (the
     /// lab's x-z), (d psi/dz, 0, -d psi/dx) in 3-D.
     template <int dim>
@@ -519,7 +536,7 @@ namespace continuum
         now.evaluate(fe_values, cell, solution, crank_nicolson && second_derivatives);
         if (bdf2)
           before.evaluate(fe_values, cell, old_solution, false);
-        const double h = cell->diameter() / std::sqrt(double(dim)) / fe.degree;
+        const double h = cell_width<dim>(cell, fe.degree);
         const double nu = artificial_viscosity(cell->active_cell_index());
 
         cell_matrix = 0;
@@ -707,7 +724,7 @@ namespace continuum
                 residual = std::max(residual, std::abs(r));
               }
           }
-        const double h = cell->diameter() / std::sqrt(double(dim)) / fe.degree;
+        const double h = cell_width<dim>(cell, fe.degree);
         artificial_viscosity(cell->active_cell_index()) =
             std::min(parameters.maximum_viscosity_coefficient * h * speed,
                      parameters.residual_viscosity_coefficient * h * h * residual);
@@ -715,9 +732,14 @@ namespace continuum
   }
 
   /// GMRES with block-Jacobi ILU(0) (one block per rank), started from the
-  /// Newton iterate, whose residual is the nonlinear one. (ILU(1) and (2)
-  /// take fewer iterations but more time; a Cuthill-McKee numbering does
-  /// not help: docs/performance.md.)
+  /// Newton iterate, whose residual is the nonlinear one. Preconditioned on
+  /// the right, so that the residual GMRES minimises and tests is the true
+  /// one, b - A x, in the units of the tolerance below; on the left it would
+  /// be the preconditioned residual, in the units of c, which the tolerance
+  /// (in those of A, which scale with the cell's measure) would hold far
+  /// too tight in 3-D (107 iterations per Newton step instead of 15).
+  /// (ILU(1) and (2) take fewer iterations but more time; a Cuthill-McKee
+  /// numbering does not help: docs/performance.md.)
   template <int dim>
   double SegregationProblem<dim>::solve_linear_system(bool linear)
   {
@@ -735,7 +757,7 @@ namespace continuum
         2000, std::max({parameters.linear_tolerance * system_rhs.l2_norm(), rounding, forcing}));
     PETScWrappers::PreconditionBlockJacobi preconditioner(system_matrix);
     PETScWrappers::SolverGMRES solver(control, communicator,
-                                      PETScWrappers::SolverGMRES::AdditionalData(100));
+                                      PETScWrappers::SolverGMRES::AdditionalData(100, true));
     try
       {
         solver.solve(system_matrix, next, system_rhs, preconditioner);

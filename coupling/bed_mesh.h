@@ -63,12 +63,12 @@ namespace coupling
                      dealii::Triangulation<2> &mesh);
 
   /// The 3-D bed over the drum's length, -L <= y <= L: the 2-D mesh of
-  /// make_bed_mesh extruded along y into layers of cells about as thick as
-  /// the cross-section's cells are wide; the drum wall (manifold 0, a
-  /// CylindricalManifold about the y axis) and the surface keep their ids,
-  /// the end walls get lateral_walls.
+  /// make_bed_mesh extruded along y into @p axial_layers layers of cells,
+  /// or, with 0, into layers about as thick as the cross-section's cells are
+  /// wide; the drum wall (manifold 0, a CylindricalManifold about the y
+  /// axis) and the surface keep their ids, the end walls get lateral_walls.
   void make_bed_mesh(const BedRegion &bed, unsigned int refinements, double half_length,
-                     dealii::Triangulation<3> &mesh);
+                     unsigned int axial_layers, dealii::Triangulation<3> &mesh);
 
   /// A field of a regular grid, the cross-section's in 2-D (x, z) or the
   /// volume's in 3-D (x, y, z), stored as CoarseGrainedFields stores it

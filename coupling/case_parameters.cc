@@ -298,6 +298,10 @@ namespace coupling
     add("Layer refinements", continuum.layer_refinements, continuum.layer_refinements_range,
         "Further refinements of the cells in the flowing layer (where the shear rate exceeds a "
         "tenth of its largest value): the layer is thin, the bed below turns as a solid body.");
+    add("Axial layers", continuum.axial_layers, continuum.axial_layers_range,
+        "In 3-D, the layers of cells along the drum's length; 0: cells about as long as the "
+        "cross-section's are wide. The extruded kinematics do not vary along the axis, so a few "
+        "layers (a multiple of 5, to keep the zones A, B, C whole) resolve what does.");
     add("Element degree", continuum.element_degree, continuum.element_degree_range,
         "Degree of the continuous Lagrange elements of the concentrations.");
     add("Stabilisation", continuum.stabilisation, stabilisation_names,
@@ -325,7 +329,9 @@ namespace coupling
         "Between the VTU outputs and the rows of continuum/zone_shares.csv.");
     add("Initial mixture", continuum.initial_mixture, initial_mixture_names,
         "first snapshot: the coarse-grained concentrations of the DEM's first snapshot after "
-        "settling; uniform: the sample's mean composition.");
+        "settling (in 3-D those of fields/volume.h5 where the DEM wrote it, with Coarse "
+        "graining/Volume grid = true, else the cross-section's along the whole length); "
+        "uniform: the sample's mean composition.");
     leave();
 
     enter("LAMMPS dump");

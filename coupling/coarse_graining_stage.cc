@@ -270,7 +270,8 @@ namespace coupling
                                     const CoarseGrainedFields &mean, const fs::path &file)
     {
       dealii::Triangulation<3> mesh;
-      make_bed_mesh(bed, static_cast<unsigned int>(parameters.mesh_refinements), half_length, mesh);
+      make_bed_mesh(bed, static_cast<unsigned int>(parameters.mesh_refinements), half_length, 0,
+                    mesh);
       const BedProjection<3> projection(mesh, static_cast<unsigned int>(parameters.element_degree));
       const std::size_t n = mean.grid.n_nodes();
       std::map<std::string, dealii::Vector<double>> projected;

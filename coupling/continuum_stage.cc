@@ -39,6 +39,7 @@ namespace coupling
     dem::require_in_range("Continuum/Mesh refinements", mesh_refinements, mesh_refinements_range);
     dem::require_in_range("Continuum/Layer refinements", layer_refinements,
                           layer_refinements_range);
+    dem::require_in_range("Continuum/Axial layers", axial_layers, axial_layers_range);
     dem::require_in_range("Continuum/Element degree", element_degree, element_degree_range);
     dem::require_in_range("Continuum/Time step", time_step, time_step_range);
     dem::require_in_range("Continuum/Rotations", rotations, rotations_range);
@@ -271,6 +272,8 @@ namespace coupling
       dealii::Vector<double> psi;
       std::unique_ptr<FieldFunction> dem_stream;
       std::unique_ptr<GridFunction<2>> dem_shear, dem_pressure, initial;
+      /// In 3-D, the first snapshot over the drum's length, end walls and all.
+      std::unique_ptr<GridFunction<3>> initial_in_volume;
       std::string initial_source = "uniform";
 
       const dealii::Function<2> &stream() const
@@ -345,6 +348,15 @@ namespace coupling
           fields.initial = std::make_unique<GridFunction<2>>(first.grid, concentrations_of(first),
                                                              first.n_classes);
           fields.initial_source = "fields/cross_section.h5, snapshot_0";
+          if (parameters.dimension == 3 && !inputs.volume.empty())
+            {
+              const CoarseGrainedFields first_in_volume =
+                  read_coarse_grained_fields(inputs.volume, "snapshot_0");
+              fields.initial_in_volume = std::make_unique<GridFunction<3>>(
+                  first_in_volume.grid, concentrations_of(first_in_volume),
+                  first_in_volume.n_classes);
+              fields.initial_source = "fields/volume.h5, snapshot_0";
+            }
         }
       return fields;
     }
@@ -385,6 +397,7 @@ namespace coupling
     {
       const auto refinements = static_cast<unsigned int>(parameters.mesh_refinements);
       const auto layer_levels = static_cast<unsigned int>(parameters.layer_refinements);
+      const auto axial_layers = static_cast<unsigned int>(parameters.axial_layers);
       const BedRegion bed = fields.bed;
       const double half_length = inputs.half_length;
       const dealii::Function<2> &section_shear = fields.shear();
@@ -393,7 +406,7 @@ namespace coupling
             if constexpr (dim == 2)
               make_bed_mesh(bed, refinements, mesh);
             else
-              make_bed_mesh(bed, refinements, half_length, mesh);
+              make_bed_mesh(bed, refinements, half_length, axial_layers, mesh);
             refine_the_layer(mesh, section_shear, layer_levels);
           });
 
@@ -413,6 +426,12 @@ namespace coupling
         }
       problem->set_kinematics(kinematics);
       const dealii::Functions::ConstantFunction<2> uniform(inputs.volume_shares);
+      if constexpr (dim == 3)
+        if (fields.initial_in_volume)
+          {
+            problem->set_initial_concentrations(*fields.initial_in_volume);
+            return problem;
+          }
       problem->set_initial_concentrations(OfTheCrossSection<dim>(
           fields.initial ? static_cast<const dealii::Function<2> &>(*fields.initial) : uniform));
       return problem;

@@ -75,6 +75,7 @@ namespace coupling
     static constexpr dem::Range dimension_range{2, 3};
     static constexpr dem::Range mesh_refinements_range{0, 8};
     static constexpr dem::Range layer_refinements_range{0, 4};
+    static constexpr dem::Range axial_layers_range{0, 4096};
     static constexpr dem::Range element_degree_range{1, 4};
     static constexpr dem::Range time_step_range{0, 1, true};
     static constexpr dem::Range rotations_range{0, 1e4};
@@ -94,6 +95,7 @@ namespace coupling
     std::int64_t dimension = 2;
     std::int64_t mesh_refinements = 4;
     std::int64_t layer_refinements = 0; ///< more, in the flowing layer
+    std::int64_t axial_layers = 0;      ///< of cells along the drum in 3-D; 0: as long as wide
     std::int64_t element_degree = 1;
     continuum::Stabilisation stabilisation = continuum::Stabilisation::supg;
     bool discontinuity_capturing = true;
@@ -124,6 +126,7 @@ namespace coupling
     std::vector<double> volume_shares;   ///< the sample's volume fraction per class
     double rotations = 0;                ///< the DEM's, used when Continuum/Rotations = 0
     std::filesystem::path cross_section; ///< fields/cross_section.h5; empty: none
+    std::filesystem::path volume;        ///< fields/volume.h5; empty: none
     /// S [m] and A from the fit stage; NaN: none ran (A: only the inverse
     /// fit gives it), and which fit gave them.
     double fitted_segregation_length = std::numeric_limits<double>::quiet_NaN();

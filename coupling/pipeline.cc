@@ -255,7 +255,11 @@ namespace coupling
       // This run's fields (full and fit modes), else --from's (continuum mode).
       for (const fs::path &folder : {output, run})
         if (inputs.cross_section.empty() && fs::exists(folder / "fields" / "cross_section.h5"))
-          inputs.cross_section = folder / "fields" / "cross_section.h5";
+          {
+            inputs.cross_section = folder / "fields" / "cross_section.h5";
+            if (fs::exists(folder / "fields" / "volume.h5"))
+              inputs.volume = folder / "fields" / "volume.h5";
+          }
       return inputs;
     }
 
@@ -477,6 +481,10 @@ namespace coupling
       const auto progress = dem::ProgressReporter::style_for_stderr(line.quiet);
       for (const auto &stage : stages_of(line.mode))
         {
+          // The stages done so far, on disk before the next begins: they stay
+          // usable (--from) if it is cut off.
+          if (summary.contains("stages"))
+            write_summary();
           if (stage == "dem")
             {
               dem::DrumRunControl control;

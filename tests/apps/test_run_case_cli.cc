@@ -231,6 +231,29 @@ TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
   for (const char *zone : {"zone_A_share", "zone_B_share", "zone_C_share"})
     slabs += in_3d["last"][zone].get<double>() * (zone[5] == 'A' ? 1 : 2);
   EXPECT_NEAR(slabs, 1.0, 1e-9) << "the five slabs hold every particle";
+
+  // With nothing varying along the axis, the 3-D run on two layers of
+  // cells, each much longer than wide, is the 2-D run: the stabilisation
+  // takes the width of the cross-section's cells, not their length.
+  const std::string half_disk = c + " --set 'Continuum/Kinematics=flowing layer'"
+                                    " --set 'Continuum/Initial mixture=uniform'"
+                                    " --set 'Continuum/Mesh refinements=2'"
+                                    " --set 'Continuum/Rotations=0.1'";
+  ASSERT_EQ(run_case(half_disk + " --output d", work).status, 0);
+  ASSERT_EQ(run_case(half_disk + " --output e --set 'Continuum/Dimension=3'"
+                                 " --set 'Continuum/Axial layers=2'",
+                     work)
+                .status,
+            0);
+  const auto in_2d = nlohmann::json::parse(read_file(work / "d" / "summary.json"))["continuum"];
+  const auto layered = nlohmann::json::parse(read_file(work / "e" / "summary.json"))["continuum"];
+  EXPECT_EQ(layered["cells"].get<int>(), 2 * in_2d["cells"].get<int>());
+  for (const char *observable : {"zone_D_share", "radial_segregation_index"})
+    EXPECT_NEAR(layered["last"][observable].get<double>(), in_2d["last"][observable].get<double>(),
+                1e-9)
+        << observable;
+  EXPECT_GT(in_2d["last"]["radial_segregation_index"].get<double>(), 0.01)
+      << "the mixture has segregated, so that the comparison can fail";
 }
 
 TEST(RunCaseContinuum, PlainGalerkinFarAboveCellPecletNumberOneFailsWithExitStatusThree)

@@ -7,6 +7,7 @@
 
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/fe/fe_values.h>
+#include <deal.II/grid/grid_tools.h>
 
 #include <gtest/gtest.h>
 
@@ -278,7 +279,7 @@ namespace
     const coupling::BedRegion bed = tilted_bed(35, -0.3 * radius);
     const double half_length = 0.4 * radius;
     dealii::Triangulation<3> mesh;
-    coupling::make_bed_mesh(bed, 2, half_length, mesh);
+    coupling::make_bed_mesh(bed, 2, half_length, 0, mesh);
     const dealii::MappingQ<3> mapping(3);
     const dealii::FE_Q<3> fe(1);
     dealii::DoFHandler<3> dofs(mesh);
@@ -311,6 +312,32 @@ namespace
                 1e-12);
     EXPECT_NEAR(area[coupling::lateral_walls] / (2 * bed.area()), 1.0, 1e-6);
   }
+  // Asked for layers, the bed is the same segment over the length in that
+  // many layers of cells, each the section's cell times 2L / layers.
+  TEST(BedMesh, ThreeDimensionalBedTakesTheAxialLayersAsked)
+  {
+    const coupling::BedRegion bed = tilted_bed(35, -0.3 * radius);
+    const double half_length = 0.4 * radius;
+    dealii::Triangulation<2> section;
+    coupling::make_bed_mesh(bed, 2, section);
+    dealii::Triangulation<3> as_wide, layered;
+    coupling::make_bed_mesh(bed, 2, half_length, 0, as_wide);
+    coupling::make_bed_mesh(bed, 2, half_length, 5, layered);
+    EXPECT_EQ(layered.n_active_cells(), 5 * section.n_active_cells());
+    EXPECT_GT(as_wide.n_active_cells(), layered.n_active_cells());
+    const double volume = dealii::GridTools::volume(as_wide);
+    EXPECT_NEAR(dealii::GridTools::volume(layered) / volume, 1.0, 1e-12);
+    for (const auto &cell : layered.active_cell_iterators())
+      {
+        double low = INFINITY, high = -INFINITY;
+        for (const unsigned int v : cell->vertex_indices())
+          {
+            low = std::min(low, cell->vertex(v)[1]);
+            high = std::max(high, cell->vertex(v)[1]);
+          }
+        EXPECT_NEAR(high - low, 2 * half_length / 5, 1e-12 * half_length);
+      }
+  }
   class SmoothField3d : public dealii::Function<3>
   {
   public:
@@ -331,7 +358,7 @@ namespace
     for (const unsigned int refinements : {1u, 2u, 3u})
       {
         dealii::Triangulation<3> mesh;
-        coupling::make_bed_mesh(bed, refinements, 0.4 * radius, mesh);
+        coupling::make_bed_mesh(bed, refinements, 0.4 * radius, 0, mesh);
         const coupling::BedProjection<3> projection(mesh, 1);
         errors.push_back(projection.l2_error(field, projection.project(field)));
       }
@@ -400,7 +427,7 @@ namespace
     for (const unsigned int refinements : {2u, 3u})
       {
         dealii::Triangulation<3> mesh;
-        coupling::make_bed_mesh(field.bed, refinements, 0.4 * radius, mesh);
+        coupling::make_bed_mesh(field.bed, refinements, 0.4 * radius, 0, mesh);
         const coupling::WeakLerayProjection<3> leray(mesh, 1);
         const auto phi = leray.potential(q);
         EXPECT_LT(leray.weak_divergence(q, phi), 1e-10);
