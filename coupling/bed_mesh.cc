@@ -120,17 +120,22 @@ namespace coupling
     mesh.set_manifold(0, dealii::SphericalManifold<2>(dealii::Point<2>()));
   }
 
+  unsigned int axial_layers_of(const BedRegion &bed, unsigned int refinements, double half_length,
+                               unsigned int axial_layers)
+  {
+    if (axial_layers > 0)
+      return axial_layers;
+    const double cell_width = bed.radius / std::pow(2.0, refinements + 1);
+    return std::max(1U, static_cast<unsigned int>(std::lround(2 * half_length / cell_width)));
+  }
+
   void make_bed_mesh(const BedRegion &bed, unsigned int refinements, double half_length,
                      unsigned int axial_layers, dealii::Triangulation<3> &mesh)
   {
     dealii::Triangulation<2> section, coarse;
     make_bed_mesh(bed, refinements, section);
     dealii::GridGenerator::flatten_triangulation(section, coarse);
-    const double cell_width = bed.radius / std::pow(2.0, refinements + 1);
-    const auto layers =
-        axial_layers > 0
-            ? axial_layers
-            : std::max(1U, static_cast<unsigned int>(std::lround(2 * half_length / cell_width)));
+    const unsigned int layers = axial_layers_of(bed, refinements, half_length, axial_layers);
     // deal.II extrudes along its z from 0 to 2L, with n_slices planes of
     // vertices; the map (X, Y, Z) -> (X, L - Z, Y) turns that into the lab's
     // y from L to -L, with the cross-section's (X, Y) the lab's (x, z), and

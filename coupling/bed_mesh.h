@@ -70,6 +70,11 @@ namespace coupling
   void make_bed_mesh(const BedRegion &bed, unsigned int refinements, double half_length,
                      unsigned int axial_layers, dealii::Triangulation<3> &mesh);
 
+  /// The layers of cells along the drum of that mesh: @p axial_layers, or
+  /// with 0 as many as make the cells about as long as wide.
+  unsigned int axial_layers_of(const BedRegion &bed, unsigned int refinements, double half_length,
+                               unsigned int axial_layers);
+
   /// A field of a regular grid, the cross-section's in 2-D (x, z) or the
   /// volume's in 3-D (x, y, z), stored as CoarseGrainedFields stores it
   /// (first grid axis slowest, @p components values per node), interpolated

@@ -301,7 +301,8 @@ namespace coupling
     add("Axial layers", continuum.axial_layers, continuum.axial_layers_range,
         "In 3-D, the layers of cells along the drum's length; 0: cells about as long as the "
         "cross-section's are wide. The extruded kinematics do not vary along the axis, so a few "
-        "layers (a multiple of 5, to keep the zones A, B, C whole) resolve what does.");
+        "layers (a multiple of 5, to keep the zones A, B, C whole) resolve what does, the initial "
+        "mixture (docs/performance.md).");
     add("Element degree", continuum.element_degree, continuum.element_degree_range,
         "Degree of the continuous Lagrange elements of the concentrations.");
     add("Stabilisation", continuum.stabilisation, stabilisation_names,
@@ -330,7 +331,8 @@ namespace coupling
     add("Initial mixture", continuum.initial_mixture, initial_mixture_names,
         "first snapshot: the coarse-grained concentrations of the DEM's first snapshot after "
         "settling (in 3-D those of fields/volume.h5 where the DEM wrote it, with Coarse "
-        "graining/Volume grid = true, else the cross-section's along the whole length); "
+        "graining/Volume grid = true, averaged over each node's axial layers; else the "
+        "cross-section's along the whole length); "
         "uniform: the sample's mean composition.");
     leave();
 

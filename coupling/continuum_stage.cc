@@ -105,6 +105,46 @@ namespace coupling
       const dealii::Function<2> &section;
     };
 
+    /// The mean of a 3-D field over y about each plane of nodes, weighted by
+    /// the hat of a node of the layers of thickness @p layer and cut at the
+    /// end walls: the lumped L2 projection along the axis. It keeps each
+    /// layer's amount of every class, where interpolation at the planes
+    /// would sample a field that varies on the coarse-graining width, which
+    /// coarse layers do not resolve; a mixture summing to 1 still does.
+    class AxialHatMean : public dealii::Function<3>
+    {
+    public:
+      AxialHatMean(const dealii::Function<3> &field, double layer, double half_length)
+          : dealii::Function<3>(field.n_components)
+          , field(field)
+          , layer(layer)
+          , half_length(half_length)
+      {
+      }
+      double value(const Point<3> &p, unsigned int component = 0) const override
+      {
+        // The midpoint rule on 64 points, finer than the volume grid for
+        // any layer of a few grid spacings.
+        constexpr int points = 64;
+        double sum = 0, weights = 0;
+        for (int i = 0; i < points; ++i)
+          {
+            const double s = layer * (2.0 * (i + 0.5) / points - 1);
+            const double y = p[1] + s;
+            if (std::abs(y) > half_length * (1 + 1e-12))
+              continue;
+            const double weight = 1 - std::abs(s) / layer;
+            sum += weight * field.value(Point<3>(p[0], y, p[2]), component);
+            weights += weight;
+          }
+        return sum / weights;
+      }
+
+    private:
+      const dealii::Function<3> &field;
+      double layer, half_length;
+    };
+
     /// Shares and indices of the continuum's fields, computed as the DEM's
     /// observables are but by number from the volume concentrations:
     /// the number density of class k is c_k / v_k, v_k = pi d_k^3 / 6
@@ -355,7 +395,7 @@ namespace coupling
               fields.initial_in_volume = std::make_unique<GridFunction<3>>(
                   first_in_volume.grid, concentrations_of(first_in_volume),
                   first_in_volume.n_classes);
-              fields.initial_source = "fields/volume.h5, snapshot_0";
+              fields.initial_source = "fields/volume.h5, snapshot_0, averaged over the layers";
             }
         }
       return fields;
@@ -429,7 +469,10 @@ namespace coupling
       if constexpr (dim == 3)
         if (fields.initial_in_volume)
           {
-            problem->set_initial_concentrations(*fields.initial_in_volume);
+            const double layer =
+                2 * half_length / axial_layers_of(bed, refinements, half_length, axial_layers);
+            problem->set_initial_concentrations(
+                AxialHatMean(*fields.initial_in_volume, layer, half_length));
             return problem;
           }
       problem->set_initial_concentrations(OfTheCrossSection<dim>(

@@ -659,6 +659,33 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
         "fields/bed.pvd", "fields/bed_snapshot_0.vtu", "fields/bed_snapshot_4.vtu",
         "plots/fields_cross_section.png", "plots/fields_profiles.png"})
     EXPECT_GT(fs::file_size(work / "fit" / file), 100u) << file;
+
+  // With the volume grid, the 3-D continuum starts from the DEM's mixture
+  // over the drum's length, averaged over each node's layers: it varies
+  // along the axis (the extruded cross-section's gives 0.2 in each of the
+  // five slabs), it sums to 1, and the axial zones are compared.
+  const Result volume = run_case("'" + case_alpha5.string() +
+                                     "' --mode fit --preset ci --quiet --from run --output fit3"
+                                     " --set 'Coarse graining/Volume grid=true'"
+                                     " --set 'Coarse graining/Mesh refinements=2'"
+                                     " --set 'Continuum/Model coefficients=case'"
+                                     " --set 'Continuum/Dimension=3'"
+                                     " --set 'Continuum/Axial layers=5'"
+                                     " --set 'Continuum/Rotations=0.05'",
+                                 work);
+  ASSERT_EQ(volume.status, 0) << volume.output;
+  const auto in_3d = nlohmann::json::parse(read_file(work / "fit3" / "summary.json"));
+  EXPECT_EQ(in_3d["continuum"]["initial_mixture"],
+            "fields/volume.h5, snapshot_0, averaged over the layers");
+  EXPECT_LT(in_3d["continuum"]["largest_sum_defect"].get<double>(), 1e-10);
+  const auto &start = in_3d["continuum"]["first"];
+  EXPECT_NEAR(start["zone_A_share"].get<double>() + 2 * start["zone_B_share"].get<double>() +
+                  2 * start["zone_C_share"].get<double>(),
+              1.0, 1e-9);
+  EXPECT_GT(std::abs(start["zone_C_share"].get<double>() - 0.2), 1e-4);
+  EXPECT_TRUE(in_3d["comparison"]["continuum"]["axial_zones"].is_object())
+      << in_3d["comparison"].dump();
+
   // The bed's mesh lies below the free surface and holds most of the solid
   // (the rest is the kernels' fringe above the surface and beyond the wall).
   const auto &bed = fields["bed_mesh"];
