@@ -737,7 +737,7 @@ namespace continuum
   /// one, b - A x, in the units of the tolerance below; on the left it would
   /// be the preconditioned residual, in the units of c, which the tolerance
   /// (in those of A, which scale with the cell's measure) would hold far
-  /// too tight in 3-D (107 iterations per Newton step instead of 15).
+  /// too tight in 3-D (110 iterations per Newton step instead of 15).
   /// (ILU(1) and (2) take fewer iterations but more time; a Cuthill-McKee
   /// numbering does not help: docs/performance.md.)
   template <int dim>

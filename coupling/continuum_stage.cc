@@ -105,12 +105,12 @@ namespace coupling
       const dealii::Function<2> &section;
     };
 
-    /// The mean of a 3-D field over y about each plane of nodes, weighted by
-    /// the hat of a node of the layers of thickness @p layer and cut at the
-    /// end walls: the lumped L2 projection along the axis. It keeps each
-    /// layer's amount of every class, where interpolation at the planes
+    /// The mean of a 3-D field over y about a plane of nodes, weighted by the
+    /// node's hat over layers of thickness @p layer and cut at the end walls:
+    /// the lumped L2 projection along the axis. Interpolation at the planes
     /// would sample a field that varies on the coarse-graining width, which
-    /// coarse layers do not resolve; a mixture summing to 1 still does.
+    /// coarse layers do not resolve; the means keep each class's amount over
+    /// the length (the hats sum to 1), and a mixture that sums to 1 still does.
     class AxialHatMean : public dealii::Function<3>
     {
     public:
