@@ -381,23 +381,21 @@ namespace coupling
         }
       if (parameters.direction == SegregationDirection::pressure_gradient)
         fields.dem_pressure = std::make_unique<GridFunction<2>>(mean.grid, mean.pressure);
-      if (parameters.initial_mixture == InitialMixture::first_snapshot)
+      if (parameters.initial_mixture != InitialMixture::first_snapshot)
+        return fields;
+      if (parameters.dimension == 3 && !inputs.volume.empty())
         {
-          const CoarseGrainedFields first =
-              read_coarse_grained_fields(inputs.cross_section, "snapshot_0");
-          fields.initial = std::make_unique<GridFunction<2>>(first.grid, concentrations_of(first),
-                                                             first.n_classes);
-          fields.initial_source = "fields/cross_section.h5, snapshot_0";
-          if (parameters.dimension == 3 && !inputs.volume.empty())
-            {
-              const CoarseGrainedFields first_in_volume =
-                  read_coarse_grained_fields(inputs.volume, "snapshot_0");
-              fields.initial_in_volume = std::make_unique<GridFunction<3>>(
-                  first_in_volume.grid, concentrations_of(first_in_volume),
-                  first_in_volume.n_classes);
-              fields.initial_source = "fields/volume.h5, snapshot_0, averaged over the layers";
-            }
+          const CoarseGrainedFields first = read_coarse_grained_fields(inputs.volume, "snapshot_0");
+          fields.initial_in_volume = std::make_unique<GridFunction<3>>(
+              first.grid, concentrations_of(first), first.n_classes);
+          fields.initial_source = "fields/volume.h5, snapshot_0, averaged over the layers";
+          return fields;
         }
+      const CoarseGrainedFields first =
+          read_coarse_grained_fields(inputs.cross_section, "snapshot_0");
+      fields.initial =
+          std::make_unique<GridFunction<2>>(first.grid, concentrations_of(first), first.n_classes);
+      fields.initial_source = "fields/cross_section.h5, snapshot_0";
       return fields;
     }
 
