@@ -27,7 +27,11 @@ number of particles, which changes the drum, against the largest N):
   them) as means over the quarter rotation before each of --at rotations, in
   percentage points, the largest over zones and rotations (the chart's
   error); the radial segregation index's curve, rms difference over the
-  span both cover, relative to the reference's rms.
+  span both cover, relative to the reference's rms; the concentration
+  fields' error, the rms over the bed of c_k - c_k(reference) at the
+  snapshot nearest each of --at, the largest over classes and rotations
+  (each DEM run's fields from a fit run on its snapshots, fields_<name>;
+  a continuum run's from its continuum/fields_on_grid.h5).
 """
 
 import argparse
@@ -40,6 +44,8 @@ import pathlib
 import subprocess
 import sys
 import time
+
+import numpy
 
 # The ci preset's contact law and dt (cases/*/presets/ci.prm) and its
 # scaling: k = k_seed s, gamma = gamma_seed sqrt(s), dt = dt_ci / sqrt(s / 0.01).
@@ -106,6 +112,14 @@ def fit_matrix(widths, rotations):
             for w in widths]
 
 
+def fields_run_of(name, rotations):
+    """The fit run that coarse-grains DEM run @p name (the fit stage's
+    fields/cross_section.h5; its coarse mesh keeps the continuum cheap)."""
+    return (f"fields_{name}", "fields of a DEM run", name,
+            [f"Drum/Rotations={rotations}", "Continuum/Model coefficients=kinematic fit",
+             "Continuum/Mesh refinements=2"])
+
+
 def continuum_matrix():
     """The continuum runs from the baseline fit: (name, group, value, sets)."""
     runs = []
@@ -152,6 +166,32 @@ class Study:
         print(f"alpha {self.alpha} {name}: exit {record['exit_status']}, "
               f"{record['wall_seconds']:.0f} s", file=sys.stderr, flush=True)
         return record
+
+    def run_dem(self, name, group, value, line):
+        """The DEM run, then (but for the baseline, whose fits coarse-grain
+        it, and the other drums of the particle numbers) its fields run."""
+        record = self.run("dem", name, group, value, line)
+        if record["exit_status"] == 0 and group != "particles" and name != self.baseline:
+            fields, fields_group, source, sets = fields_run_of(name, self.arguments.rotations)
+            self.run("fields", fields, fields_group, source,
+                     self.command("fit", fields, sets, name))
+        return record
+
+    @property
+    def baseline(self):
+        return f"seed_{self.arguments.seeds[0]}"
+
+    def fields_file(self, record):
+        """The concentration fields of a run: a DEM run's from its fields run
+        (the baseline's from its first fit), a fit or continuum run's from
+        its continuum; None for the particle numbers' other drums."""
+        if record["kind"] == "dem":
+            if record["group"] == "particles":
+                return None
+            fields = (f"fit_width_{self.arguments.widths[0]:g}" if record["name"] == self.baseline
+                      else fields_run_of(record["name"], 0)[0])
+            return self.folder / fields / "fields" / "cross_section.h5"
+        return self.folder / record["name"] / "continuum" / "fields_on_grid.h5"
 
 
 def run_once(line, folder, fields=None):
@@ -293,6 +333,70 @@ def errors_against(series, reference, at):
             "radial_index_relative_rms": rms(difference) / rms(scale)}
 
 
+def read_concentrations(path):
+    """The snapshots of a fields file (fields/cross_section.h5 or
+    continuum/fields_on_grid.h5) in time order, each as (rotations, c_k at
+    the nodes [classes x nodes], volume fraction at the nodes or None)."""
+    import h5py
+
+    snapshots = []
+    with h5py.File(path, "r") as fields:
+        for name, group in fields.items():
+            if not name.startswith("snapshot_"):
+                continue
+            classes = sorted((k for k in group if k.startswith("concentration_class_")),
+                             key=lambda k: int(k.rsplit("_", 1)[1]))
+            fraction = group["volume_fraction"][...].ravel() if "volume_fraction" in group else None
+            snapshots.append((float(group.attrs["rotations"]),
+                              numpy.array([group[k][...].ravel() for k in classes]), fraction))
+    return sorted(snapshots, key=lambda snapshot: snapshot[0])
+
+
+def field_error(fields, reference, at, bed_fraction=0.3, tolerance=0.125):
+    """The largest, over classes and the reference's snapshots nearest the
+    rotations @p at, of the rms over the bed of c_k - c_k(reference), the
+    other's snapshot being the one nearest in time. The bed is where the
+    reference's volume fraction (and the other's, where it has one) is at
+    least @p bed_fraction, and the other's c_k are finite. None where the
+    grids differ or no snapshot lies within @p tolerance rotations."""
+    def nearest(snapshots, rotations):
+        best = min(snapshots, key=lambda snapshot: abs(snapshot[0] - rotations))
+        return best if abs(best[0] - rotations) <= tolerance else None
+
+    largest = None
+    for rotations in at:
+        ours = nearest(reference, rotations)
+        theirs = nearest(fields, ours[0]) if ours else None
+        if theirs is None or theirs[1].shape != ours[1].shape:
+            return None
+        bed = (ours[2] >= bed_fraction) & numpy.isfinite(theirs[1]).all(axis=0)
+        if theirs[2] is not None:
+            bed &= theirs[2] >= bed_fraction
+        difference = theirs[1][:, bed] - ours[1][:, bed]
+        rms = float(numpy.sqrt((difference ** 2).mean(axis=1)).max())
+        largest = rms if largest is None else max(largest, rms)
+    return largest
+
+
+def field_errors(study, at):
+    """field_error(record, reference) of two runs of @p study, from their
+    fields files (each read once); None where either has none."""
+    cache = {}
+
+    def fields_of(record):
+        path = study.fields_file(record)
+        if path is None or not path.exists():
+            return None
+        if path not in cache:
+            cache[path] = read_concentrations(path)
+        return cache[path]
+
+    def between(record, reference):
+        fields, reference_fields = fields_of(record), fields_of(reference)
+        return field_error(fields, reference_fields, at) if fields and reference_fields else None
+    return between
+
+
 def analyse(study):
     """One row per finished run, with its errors against the reference."""
     a = study.arguments
@@ -300,6 +404,8 @@ def analyse(study):
     for record_file in sorted(study.folder.glob("*/run.json")):
         record = json.loads(record_file.read_text())
         folder = record_file.parent
+        if record["kind"] == "fields":
+            continue
         if record["exit_status"] != 0:
             record["failed"] = True
             records.append(record)
@@ -334,12 +440,14 @@ def analyse(study):
     finest = max((r for r in records if r["kind"] == "continuum" and "series" in r
                   and "three_d" not in r["name"] and r["group"] != "continuum kinematics"),
                  key=lambda r: r["continuum_cells_times_degree"], default=None)
+    fields_between = field_errors(study, a.at)
     for record in records:
         if record.get("failed"):
             continue
         reference = largest if record["group"] == "particles" else by_name[reference_name]
         record["reference"] = reference["name"]
         record.update(errors_against(record["series"], reference["series"], a.at))
+        record["field_error"] = fields_between(record, reference)
         if finest and record["kind"] == "continuum" and "three_d" not in record["name"]:
             record["continuum_reference"] = finest["name"]
             record["discretisation_error_pp"] = errors_against(record["series"],
@@ -347,7 +455,8 @@ def analyse(study):
                                                                a.at)["zone_errors_pp"]["zone_D"]
     # The run-to-run spread: the same errors between every two seeds.
     seeds = [r for r in records if r["group"] == "random seed" and "series" in r]
-    spread = [errors_against(x["series"], y["series"], a.at)
+    spread = [dict(errors_against(x["series"], y["series"], a.at),
+                   field_error=fields_between(x, y))
               for i, x in enumerate(seeds) for y in seeds[i + 1:]]
     return records, reference_name, spread
 
@@ -363,7 +472,7 @@ def pareto(points):
 
 def spread_of(spread, key="zone_error_pp"):
     """The largest and the median of a measure over the pairs of seeds."""
-    values = sorted(pair[key] for pair in spread)
+    values = sorted(pair[key] for pair in spread if pair.get(key) is not None)
     if not values:
         return float("nan"), float("nan")
     return values[-1], values[len(values) // 2]
@@ -375,10 +484,12 @@ def table_rows(records, spreads):
         zones = r.get("zone_errors_pp", {})
         axial = [zones[z] for z in ("zone_A", "zone_B", "zone_C") if z in zones]
         largest, _ = spread_of(spreads[r["alpha"]])
-        rounded = lambda value: round(value, 3) if value is not None else ""
+        largest_field, _ = spread_of(spreads[r["alpha"]], "field_error")
+        rounded = lambda value, digits=3: round(value, digits) if value is not None else ""
         rows.append({"alpha": r["alpha"], "name": r["name"], "kind": r["kind"],
                      "group": r["group"], "value": r["value"], "exit_status": r["exit_status"],
-                     "cores": r["cores"], "cpu_seconds": round(r["cost_seconds"], 1),
+                     "cores": r["cores"],
+                     "cpu_seconds": round(r.get("cpu_seconds", r["wall_seconds"]), 1),
                      "wall_seconds": round(r["wall_seconds"], 1),
                      "reference": r.get("reference", ""),
                      "zone_error_pp": rounded(r.get("zone_error_pp")),
@@ -387,7 +498,11 @@ def table_rows(records, spreads):
                      "radial_index_relative_rms": rounded(r.get("radial_index_relative_rms")),
                      "zone_D_vs_finest_continuum_pp": rounded(r.get("discretisation_error_pp")),
                      "beyond_spread": ("" if "zone_error_pp" not in r or math.isnan(largest)
-                                       else r["zone_error_pp"] > largest)})
+                                       else r["zone_error_pp"] > largest),
+                     "field_rms_error": rounded(r.get("field_error"), 4),
+                     "field_beyond_spread": ("" if r.get("field_error") is None or
+                                             math.isnan(largest_field)
+                                             else r["field_error"] > largest_field)})
     return rows
 
 
@@ -428,8 +543,8 @@ def write_tables(records, spreads, output, models=None):
     with open(output.with_suffix(".md"), "w") as table:
         table.write("| alpha | run | group | value | CPU [s] | vs | zone error [pp] | "
                     "zone D [pp] | zones A-C [pp] | radial index rel. rms | beyond spread | "
-                    "zone D vs finest continuum [pp] |\n")
-        table.write("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
+                    "zone D vs finest continuum [pp] | c_k rms | beyond spread |\n")
+        table.write("|" + " --- |" * 14 + "\n")
         for row in rows:
             status = "" if row["exit_status"] == 0 else f" (exit {row['exit_status']})"
             table.write(f"| {row['alpha']} | {row['name']}{status} | {row['group']} | "
@@ -437,14 +552,17 @@ def write_tables(records, spreads, output, models=None):
                         f"{row['zone_error_pp']} | {row['zone_D_error_pp']} | "
                         f"{row['axial_zone_error_pp']} | {row['radial_index_relative_rms']} | "
                         f"{'yes' if row['beyond_spread'] is True else ''} | "
-                        f"{row['zone_D_vs_finest_continuum_pp']} |\n")
+                        f"{row['zone_D_vs_finest_continuum_pp']} | {row['field_rms_error']} | "
+                        f"{'yes' if row['field_beyond_spread'] is True else ''} |\n")
         table.write("\n| alpha | seed pairs | zone error: largest / median [pp] | "
-                    "radial index rel. rms: largest / median |\n| --- | --- | --- | --- |\n")
+                    "radial index rel. rms: largest / median | c_k rms: largest / median |\n"
+                    "| --- | --- | --- | --- | --- |\n")
         for alpha, spread in spreads.items():
             zone = spread_of(spread)
             index = spread_of(spread, "radial_index_relative_rms")
+            field = spread_of(spread, "field_error")
             table.write(f"| {alpha} | {len(spread)} | {zone[0]:.2f} / {zone[1]:.2f} | "
-                        f"{index[0]:.2f} / {index[1]:.2f} |\n")
+                        f"{index[0]:.2f} / {index[1]:.2f} | {field[0]:.4f} / {field[1]:.4f} |\n")
         table.write("\n| alpha | DEM CPU per rotation ~ N^p: p | at N = 1,000 [s] | "
                     "seed's stiffness / baseline's | 50,000 particles, 20 rotations: baseline "
                     "law / seed's law [core-hours] |\n| --- | --- | --- | --- | --- |\n")
@@ -458,47 +576,66 @@ def write_tables(records, spreads, output, models=None):
     return rows
 
 
+# The chart's rows: the measure, its axis label, and the floor that errors
+# below it (the references' zeros among them) are drawn at.
+CHART_MEASURES = (("zone_error_pp", "largest zone-share error [pp]", 0.2),
+                  ("field_error", "concentration fields: largest rms of c_k - c_k(ref) [1]", 1e-3))
+
+
+def draw_panel(axis, records, spread, measure, label, floor):
+    """One measure against CPU time for one drum: a marker per run, the
+    Pareto front, the run-to-run spread, the references as lines."""
+    import matplotlib.pyplot as plt
+
+    markers = {"dem": "o", "fit": "s", "continuum": "^"}
+    # The references (error 0 by definition) are lines, not points.
+    shown = [r for r in records if r.get(measure) is not None and r["reference"] != r["name"]]
+    for r in records:
+        if r.get("reference") == r["name"]:
+            axis.axvline(r["cost_seconds"], color="0.3", lw=0.8, ls="-.")
+            axis.annotate(f"reference {r['name']}", (r["cost_seconds"], 1.5 * floor), rotation=90,
+                          fontsize=6, ha="right", va="bottom", color="0.3")
+    groups = sorted({r["group"] for r in records})
+    colours = {g: plt.cm.tab20(i % 20) for i, g in enumerate(groups)}
+    points = [(r["cost_seconds"], max(r[measure], floor)) for r in shown]
+    for r, (t, e) in zip(shown, points):
+        axis.scatter(t, e, marker=markers[r["kind"]], color=colours[r["group"]],
+                     edgecolor="k", linewidth=0.4, s=40, label=r["group"])
+        axis.annotate(str(r["value"]), (t, e), fontsize=6, xytext=(3, 2),
+                      textcoords="offset points")
+    front = pareto(points)
+    axis.plot([points[i][0] for i in front], [points[i][1] for i in front], "k--", lw=0.8,
+              label="Pareto front")
+    largest, median = spread_of(spread, measure)
+    if not math.isnan(largest):
+        axis.axhspan(floor, largest, color="0.88", zorder=0,
+                     label="run-to-run spread (largest over seed pairs)")
+        axis.axhline(median, color="0.5", lw=0.6, ls=":", label="its median")
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    axis.set_xlabel("CPU time, one core [s] (continuum: its own, without the DEM it reads)")
+    axis.set_ylabel(label)
+    handles, labels = axis.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    axis.legend(unique.values(), unique.keys(), fontsize=6, loc="best")
+
+
 def draw_chart(records_by_alpha, spreads, output):
+    """The chart: a column per drum, a row per measure of CHART_MEASURES
+    that some run of the study has."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    markers = {"dem": "o", "fit": "s", "continuum": "^"}
-    figure, axes = plt.subplots(1, len(records_by_alpha), figsize=(6.5 * len(records_by_alpha), 5),
+    measures = [m for m in CHART_MEASURES
+                if any(r.get(m[0]) is not None for rs in records_by_alpha.values() for r in rs)]
+    figure, axes = plt.subplots(len(measures), len(records_by_alpha),
+                                figsize=(6.5 * len(records_by_alpha), 5 * len(measures)),
                                 squeeze=False)
-    for axis, (alpha, records) in zip(axes[0], records_by_alpha.items()):
-        # The references (error 0 by definition) are lines, not points.
-        shown = [r for r in records if "zone_error_pp" in r and r["reference"] != r["name"]]
-        for r in records:
-            if r.get("reference") == r["name"]:
-                axis.axvline(r["cost_seconds"], color="0.3", lw=0.8, ls="-.")
-                axis.annotate(f"reference {r['name']}", (r["cost_seconds"], 0.3), rotation=90,
-                              fontsize=6, ha="right", va="bottom", color="0.3")
-        groups = sorted({r["group"] for r in shown})
-        colours = {g: plt.cm.tab20(i % 20) for i, g in enumerate(groups)}
-        floor = 0.2
-        points = [(r["cost_seconds"], max(r["zone_error_pp"], floor)) for r in shown]
-        for r, (t, e) in zip(shown, points):
-            axis.scatter(t, e, marker=markers[r["kind"]], color=colours[r["group"]],
-                         edgecolor="k", linewidth=0.4, s=40, label=r["group"])
-            axis.annotate(str(r["value"]), (t, e), fontsize=6, xytext=(3, 2),
-                          textcoords="offset points")
-        front = pareto(points)
-        axis.plot([points[i][0] for i in front], [points[i][1] for i in front], "k--", lw=0.8,
-                  label="Pareto front")
-        largest, median = spread_of(spreads[alpha])
-        if not math.isnan(largest):
-            axis.axhspan(floor, largest, color="0.88", zorder=0,
-                         label="run-to-run spread (largest over seed pairs)")
-            axis.axhline(median, color="0.5", lw=0.6, ls=":", label="its median")
-        axis.set_xscale("log")
-        axis.set_yscale("log")
-        axis.set_xlabel("CPU time, one core [s] (continuum: its own, without the DEM it reads)")
-        axis.set_ylabel("largest zone-share error [pp]")
-        axis.set_title(f"alpha = {alpha} (o DEM, s fit, ^ continuum)")
-        handles, labels = axis.get_legend_handles_labels()
-        unique = dict(zip(labels, handles))
-        axis.legend(unique.values(), unique.keys(), fontsize=6, loc="best")
+    for row, (measure, label, floor) in zip(axes, measures):
+        for axis, (alpha, records) in zip(row, records_by_alpha.items()):
+            draw_panel(axis, records, spreads[alpha], measure, label, floor)
+            axis.set_title(f"alpha = {alpha} (o DEM, s fit, ^ continuum)")
     figure.tight_layout()
     figure.savefig(output, dpi=130)
 
@@ -511,7 +648,7 @@ def run_all(studies, jobs):
         pending = []
         for study in studies:
             runs = dem_runs(study)
-            future = pool.submit(study.run, "dem", *runs[0])
+            future = pool.submit(study.run_dem, *runs[0])
             if not study.arguments.spread_only:
                 future.add_done_callback(
                     lambda _, s=study: after_the_baseline(s, pool, pending))
@@ -520,7 +657,7 @@ def run_all(studies, jobs):
         for i in range(max(len(r) for r in rest)):
             for study, runs in zip(studies, rest):
                 if i < len(runs):
-                    pending.append(pool.submit(study.run, "dem", *runs[i]))
+                    pending.append(pool.submit(study.run_dem, *runs[i]))
         while pending:
             pending.pop(0).result()
 

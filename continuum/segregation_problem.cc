@@ -88,9 +88,19 @@ namespace continuum
           s[0][1] = -p.segregation_length;
           return s;
         }
+      std::vector<double> profile(n);
+      for (unsigned int k = 0; k < n; ++k)
+        profile[k] = std::log(p.diameters[k]);
+      if (p.closure == SegregationClosure::per_class)
+        {
+          const double scale = (profile[n - 1] - profile[0]) /
+                               (p.class_profile[n - 1] - p.class_profile[0]);
+          for (unsigned int k = 0; k < n; ++k)
+            profile[k] = scale * p.class_profile[k];
+        }
       for (unsigned int k = 0; k < n; ++k)
         for (unsigned int j = 0; j < n; ++j)
-          s[k][j] = p.segregation_length * std::log(p.diameters[k] / p.diameters[j]);
+          s[k][j] = p.segregation_length * (profile[k] - profile[j]);
       return s;
     }
 
@@ -153,6 +163,18 @@ namespace continuum
                 "[2, 2] for the bidisperse closure");
         require(diameters[1] > diameters[0], "Continuum/Diameters (large, second)", diameters[1],
                 "(d_small, inf) for the bidisperse closure");
+      }
+    if (closure == SegregationClosure::per_class)
+      {
+        require(class_profile.size() == diameters.size(), "Continuum/Class segregation profile",
+                class_profile.size(), "one value per size class");
+        for (const double p : class_profile)
+          require(std::isfinite(p), "Continuum/Class segregation profile", p, "finite values");
+        require(diameters.size() >= 2 && class_profile.back() != class_profile.front() &&
+                    diameters.back() != diameters.front(),
+                "Continuum/Class segregation profile (last - first)",
+                class_profile.back() - class_profile.front(),
+                "nonzero, with two classes of different diameters at least");
       }
     require(segregation_length >= 0, "Continuum/Segregation length", segregation_length,
             "[0, inf) m");

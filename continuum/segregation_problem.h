@@ -43,7 +43,10 @@ namespace continuum
   enum class SegregationClosure
   {
     polydisperse, ///< w_k = S gammadot ln(d_k / dbar), Schlick et al. 2016
-    bidisperse    ///< w_l = S gammadot (1 - c_l), two classes, the larger last
+    bidisperse,   ///< w_l = S gammadot (1 - c_l), two classes, the larger last
+    /// w_k = S gammadot (p_k - sum_j c_j p_j): ln d_k of the polydisperse
+    /// closure replaced by a profile p_k fitted class by class
+    per_class
   };
 
   /// The parameters of the advection-segregation-diffusion model and of its
@@ -52,6 +55,10 @@ namespace continuum
   {
     std::vector<double> diameters; ///< d_k of each size class [m]
     SegregationClosure closure = SegregationClosure::polydisperse;
+    /// p_k of the per-class closure, one per class, in any units: it is
+    /// rescaled so that p_last - p_first = ln(d_last / d_first), so that S
+    /// keeps its polydisperse meaning between the extreme classes.
+    std::vector<double> class_profile;
     double segregation_length = 0;        ///< S [m]
     double diffusion_coefficient = 0.042; ///< A in D = A gammadot dbar^2 [-]
     double minimum_diffusivity = 1e-9;    ///< D_min, added where gammadot vanishes [m^2/s]
@@ -123,8 +130,10 @@ namespace continuum
   /// segregation flux is written with the antisymmetric matrix s_kj:
   /// s_kj = S ln(d_k / d_j) for the polydisperse closure, which for sum c = 1
   /// is c_k w_k with w_k = S gammadot (ln(d_k/dbar) - sum_j c_j ln(d_j/dbar)),
-  /// the closure corrected so that sum_k c_k w_k = 0; and s_ls = -s_sl = S for
-  /// the bidisperse one, F_l = S gammadot c_l (1 - c_l) e. The antisymmetry
+  /// the closure corrected so that sum_k c_k w_k = 0; s_kj = S (p_k - p_j)
+  /// for the per-class one, the same with a fitted profile p_k for ln d_k;
+  /// and s_ls = -s_sl = S for the bidisperse one, F_l = S gammadot c_l (1 -
+  /// c_l) e. The antisymmetry
   /// makes sum_k F_k = 0 for any c, so the fluxes cannot change sum_k c_k.
   /// D = A gammadot dbar^2 + D_min, dbar = sum_j c_j d_j.
   ///

@@ -273,7 +273,14 @@ namespace coupling
         "particles') times g: where |grad p| is far below it, e is the surface's normal.");
     add("Closure", continuum.closure, closure_names,
         "polydisperse: w_k = S gammadot ln(d_k / dbar) (Schlick et al. 2016), corrected so "
-        "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes.");
+        "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes; per "
+        "class: w_k = S gammadot (p_k - sum_j c_j p_j), ln d_k replaced by a profile p_k, the "
+        "kinematic fit's class by class (with Model coefficients = case, Class segregation "
+        "profile), scaled so that p_last - p_first = ln(d_last / d_first).");
+    add("Class segregation profile", continuum.class_profile, "any",
+        "p_k of the per-class closure, one per size class from the smallest, with Model "
+        "coefficients = case (for example the kinematic fit's "
+        "fit.kinematic.class_segregation_lengths_m of an earlier run); only its shape counts.");
     add("Model coefficients", continuum.coefficients, coefficient_source_names,
         "inverse fit: the fit stage (full and fit modes) fits S and A to the coarse-grained "
         "snapshots with the continuum in the loop, from the kinematic S and A, and the "
@@ -437,6 +444,18 @@ namespace coupling
             [&value](const std::string &text) { value = text; });
   }
 
+  void CaseParameters::add(const std::string &name, std::vector<double> &values,
+                           const std::string &unit, const std::string &description)
+  {
+    declare(name, "", dealii::Patterns::List(dealii::Patterns::Double()),
+            Entry{{}, name, description, unit, "a comma-separated list of numbers", "",
+                  Kind::text},
+            [&values](const std::string &text) {
+              values = dealii::Utilities::string_to_double(
+                  dealii::Utilities::split_string_list(text));
+            });
+  }
+
   template <typename Enum, std::size_t n>
   void CaseParameters::add(const std::string &name, Enum &value,
                            const dem::EnumNames<Enum, n> &names, const std::string &description)
@@ -510,6 +529,15 @@ namespace coupling
     coarse_graining.validate();
     continuum.validate();
     lammps_dump.validate();
+    const auto profile_values = static_cast<std::int64_t>(continuum.class_profile.size());
+    if (continuum.closure == continuum::SegregationClosure::per_class &&
+        continuum.coefficients == CoefficientSource::case_values &&
+        profile_values != sample.n_size_classes)
+      throw dem::InputError(
+          "Continuum/Class segregation profile: " + std::to_string(profile_values) +
+          " values; the per-class closure with Model coefficients = case needs one per size "
+          "class (Sample/Number of size classes = " + std::to_string(sample.n_size_classes) +
+          ")");
   }
 
   void CaseParameters::print_prm(std::ostream &out) const

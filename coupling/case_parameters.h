@@ -109,6 +109,8 @@ namespace coupling
              const std::string &description);
     void add(const std::string &name, bool &value, const std::string &description);
     void add(const std::string &name, std::string &value, const std::string &description);
+    void add(const std::string &name, std::vector<double> &values, const std::string &unit,
+             const std::string &description);
     template <typename Enum, std::size_t n>
     void add(const std::string &name, Enum &value, const dem::EnumNames<Enum, n> &names,
              const std::string &description);

@@ -412,6 +412,15 @@ namespace coupling
       continuum::SegregationParameters model;
       model.diameters = inputs.diameters;
       model.closure = parameters.closure;
+      // The kinematic fit's profile goes with its S, the case's with the case's.
+      model.class_profile = parameters.coefficients != CoefficientSource::case_values &&
+                                    !inputs.fitted_class_profile.empty()
+                                ? inputs.fitted_class_profile
+                                : parameters.class_profile;
+      if (model.closure == continuum::SegregationClosure::per_class && model.class_profile.empty())
+        throw dem::InputError("Continuum/Closure = per class: no class profile, neither a "
+                              "kinematic fit's (run the fit stage) nor Continuum/Class "
+                              "segregation profile");
       model.segregation_length = segregation_length;
       model.diffusion_coefficient = diffusion_coefficient;
       model.minimum_diffusivity = parameters.minimum_diffusivity * diffusion_coefficient *
@@ -574,6 +583,8 @@ namespace coupling
             {"surface_offset_m", bed.offset},
             {"area_m2", bed.area()}}},
           {"segregation_length_m", model.segregation_length},
+          {"closure", dem::to_string(closure_names, model.closure)},
+          {"class_profile", model.class_profile},
           {"coefficients_source", fitted ? inputs.fitted_by : "case"},
           {"diffusion_coefficient_source",
            fitted && std::isfinite(inputs.fitted_diffusion_coefficient) ? inputs.fitted_by

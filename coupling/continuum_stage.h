@@ -59,9 +59,10 @@ namespace coupling
   inline constexpr dem::EnumNames<continuum::TimeScheme, 2> time_scheme_names{
       {{continuum::TimeScheme::crank_nicolson, "crank-nicolson"},
        {continuum::TimeScheme::bdf2, "bdf2"}}};
-  inline constexpr dem::EnumNames<continuum::SegregationClosure, 2> closure_names{
+  inline constexpr dem::EnumNames<continuum::SegregationClosure, 3> closure_names{
       {{continuum::SegregationClosure::polydisperse, "polydisperse"},
-       {continuum::SegregationClosure::bidisperse, "bidisperse"}}};
+       {continuum::SegregationClosure::bidisperse, "bidisperse"},
+       {continuum::SegregationClosure::per_class, "per class"}}};
 
   /// The `Continuum` section of a case (docs/continuum.md).
   struct ContinuumParameters
@@ -88,6 +89,7 @@ namespace coupling
     SegregationDirection direction = SegregationDirection::surface_normal;
     double pressure_gradient_scale = 0.1; ///< g_0 in units of rho_bulk |g|
     continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
+    std::vector<double> class_profile; ///< p_k of the per-class closure with case coefficients
     CoefficientSource coefficients = CoefficientSource::inverse_fit;
     double segregation_coefficient = 0.26; ///< C in S = C d_min
     double diffusion_coefficient = 0.042;  ///< A
@@ -131,6 +133,8 @@ namespace coupling
     /// fit gives it), and which fit gave them.
     double fitted_segregation_length = std::numeric_limits<double>::quiet_NaN();
     double fitted_diffusion_coefficient = std::numeric_limits<double>::quiet_NaN();
+    /// The per-class closure's profile from the kinematic fit [m]; empty: none.
+    std::vector<double> fitted_class_profile;
     std::string fitted_by;
   };
 

@@ -141,6 +141,41 @@ namespace coupling
                      "the rate over these lags rather than a diffusion coefficient"
                    : "the displacements' variance grows about linearly over the lags"}};
     }
+    /// The per-class closure's profile, beside the polydisperse closure's
+    /// S ln(d_k / d_first); with the per-class closure, its S becomes the
+    /// fit's S (the polydisperse one is kept as segregation_length_polydisperse_m).
+    nlohmann::json class_profile_of(const FitInputs &inputs, const CoarseGrainedFields &average,
+                                    const std::vector<CoarseGrainedFields> &snapshots,
+                                    const std::array<double, 2> &e, const FlowingLayerMask &mask,
+                                    const SlopeFit &polydisperse)
+    {
+      const ProfileFit profile = fit_class_profile(average, snapshots, inputs.diameters, e, mask);
+      nlohmann::json lengths = nlohmann::json::array(), intervals = nlohmann::json::array(),
+                     logarithmic = nlohmann::json::array();
+      for (std::size_t k = 0; k < inputs.diameters.size(); ++k)
+        {
+          lengths.push_back(profile.lengths[k].slope);
+          intervals.push_back({profile.lengths[k].low, profile.lengths[k].high});
+          logarithmic.push_back(polydisperse.slope *
+                                std::log(inputs.diameters[k] / inputs.diameters.front()));
+        }
+      nlohmann::json result = {{"class_segregation_lengths_m", lengths},
+                               {"class_segregation_length_intervals_m", intervals},
+                               {"polydisperse_class_segregation_lengths_m", logarithmic}};
+      if (inputs.closure == continuum::SegregationClosure::per_class)
+        {
+          const double d_min =
+              *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
+          const SlopeFit &s = profile.segregation_length;
+          result.update({{"segregation_length_polydisperse_m", polydisperse.slope},
+                         {"segregation_length_m", s.slope},
+                         {"segregation_length_interval_m", {s.low, s.high}},
+                         {"segregation_coefficient", s.slope / d_min},
+                         {"segregation_coefficient_interval", {s.low / d_min, s.high / d_min}},
+                         {"snapshot_slopes_m", s.replicas}});
+        }
+      return result;
+    }
   } // namespace
 
   nlohmann::json run_fit_stage(const FitInputs &inputs, const fs::path &output)
@@ -187,6 +222,8 @@ namespace coupling
         {"flowing_layer",
          {{"shear_fraction_of_p99", mask.shear_fraction},
           {"volume_fraction_fraction_of_p95", mask.volume_fraction_fraction}}}};
+    if (inputs.closure != continuum::SegregationClosure::bidisperse)
+      kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, fit));
     kinematic.update(diffusion_fit_of(inputs, average, snapshots, rotations, e, mask, output));
     // The plot reads it before summary.json is written.
     dem::write_text_file_atomically(output / "fit" / "kinematic_fit.json",

@@ -1,5 +1,8 @@
 #include <coupling/kinematic_fit.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -33,6 +36,41 @@ namespace coupling
     return in_layer;
   }
 
+  std::vector<LayerNode> layer_nodes(const CoarseGrainedFields &fields,
+                                     const std::vector<bool> &in_layer,
+                                     const std::array<double, 2> &direction)
+  {
+    if (fields.class_volume_flux.empty())
+      throw std::runtime_error("the coarse-grained fields have no class velocities "
+                               "(velocity_class_k): coarse-grain the snapshots again");
+    const int n_classes = fields.n_classes;
+    // The cross-section's velocity components are the lab's x and z.
+    auto along_e = [&](auto velocity) {
+      return direction[0] * velocity(0) + direction[1] * velocity(2);
+    };
+    std::vector<LayerNode> nodes;
+    for (std::size_t node = 0; node < fields.grid.n_nodes(); ++node)
+      {
+        if (!in_layer[node])
+          continue;
+        LayerNode layer{fields.shear_rate[node], {}, {}, {}};
+        const double mixture =
+            along_e([&](int a) { return fields.volume_averaged_velocity(node, a); });
+        for (int k = 0; k < n_classes; ++k)
+          {
+            const double nu_k = fields.class_volume_fraction[node * n_classes + k];
+            layer.concentration.push_back(fields.concentration(node, k));
+            layer.volume_fraction.push_back(nu_k);
+            layer.segregation_velocity.push_back(
+                nu_k > 0 ? along_e([&](int a) { return fields.class_velocity(node, k, a); }) -
+                               mixture
+                         : 0.0);
+          }
+        nodes.push_back(std::move(layer));
+      }
+    return nodes;
+  }
+
   std::vector<SegregationSample> segregation_samples(const CoarseGrainedFields &fields,
                                                      const std::vector<bool> &in_layer,
                                                      const std::vector<double> &diameters,
@@ -40,43 +78,25 @@ namespace coupling
                                                      const std::array<double, 2> &direction)
   {
     const int n_classes = fields.n_classes;
-    if (fields.class_volume_flux.empty())
-      throw std::runtime_error("the coarse-grained fields have no class velocities "
-                               "(velocity_class_k): coarse-grain the snapshots again");
     if (static_cast<int>(diameters.size()) != n_classes)
       throw std::invalid_argument("one diameter per size class");
     if (closure == continuum::SegregationClosure::bidisperse && n_classes != 2)
       throw std::invalid_argument("the bidisperse closure needs two classes");
     std::vector<SegregationSample> samples;
-    std::vector<double> c(n_classes);
-    for (std::size_t node = 0; node < fields.grid.n_nodes(); ++node)
+    for (const LayerNode &node : layer_nodes(fields, in_layer, direction))
       {
-        if (!in_layer[node])
-          continue;
         double mean_log_diameter = 0;
         for (int k = 0; k < n_classes; ++k)
-          {
-            c[k] = fields.concentration(node, k);
-            mean_log_diameter += c[k] * std::log(diameters[k]);
-          }
-        const double gamma = fields.shear_rate[node];
-        // The cross-section's velocity components are the lab's x and z.
-        auto along_e = [&](auto velocity) {
-          return direction[0] * velocity(0) + direction[1] * velocity(2);
-        };
-        const double mixture =
-            along_e([&](int a) { return fields.volume_averaged_velocity(node, a); });
+          mean_log_diameter += node.concentration[k] * std::log(diameters[k]);
         for (int k = 0; k < n_classes; ++k)
           {
-            const double nu_k = fields.class_volume_fraction[node * n_classes + k];
-            if (!(nu_k > 0))
+            if (!(node.volume_fraction[k] > 0))
               continue;
             const double closure_term = closure == continuum::SegregationClosure::bidisperse
-                                            ? (k == 1 ? 1.0 : -1.0) * (1 - c[k])
+                                            ? (k == 1 ? 1.0 : -1.0) * (1 - node.concentration[k])
                                             : std::log(diameters[k]) - mean_log_diameter;
-            const double w =
-                along_e([&](int a) { return fields.class_velocity(node, k, a); }) - mixture;
-            samples.push_back({k, gamma * closure_term, w, nu_k});
+            samples.push_back({k, node.shear_rate * closure_term, node.segregation_velocity[k],
+                               node.volume_fraction[k]});
           }
       }
     return samples;
@@ -111,6 +131,70 @@ namespace coupling
       fit.replicas.push_back(slope_through_origin(
           segregation_samples(snapshot, in_layer, diameters, closure, direction)));
     set_interval_from_replicas(fit);
+    return fit;
+  }
+
+  std::vector<double> class_segregation_lengths(const std::vector<LayerNode> &nodes)
+  {
+    if (nodes.empty())
+      throw std::runtime_error("no nodes in the flowing layer to fit the class profile to");
+    // w_k = gammadot (sigma_k - sum_j c_j sigma_j) is linear in sigma_1 ...
+    // sigma_{n-1} (sigma_0 = 0): the row of w_k is gammadot (delta_km - c_m).
+    const int n = static_cast<int>(nodes.front().concentration.size());
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n - 1, n - 1);
+    Eigen::VectorXd right = Eigen::VectorXd::Zero(n - 1);
+    Eigen::VectorXd row(n - 1);
+    for (const LayerNode &node : nodes)
+      for (int k = 0; k < n; ++k)
+        {
+          const double weight = node.volume_fraction[k];
+          if (!(weight > 0))
+            continue;
+          for (int m = 1; m < n; ++m)
+            row[m - 1] = node.shear_rate * ((k == m ? 1.0 : 0.0) - node.concentration[m]);
+          normal += weight * row * row.transpose();
+          right += weight * node.segregation_velocity[k] * row;
+        }
+    const Eigen::LDLT<Eigen::MatrixXd> factors(normal);
+    if (factors.info() != Eigen::Success || !(factors.vectorD().minCoeff() > 0))
+      throw std::runtime_error("the flowing layer does not fix every class's segregation "
+                               "length (a class absent, or no shear)");
+    const Eigen::VectorXd sigma = factors.solve(right);
+    std::vector<double> lengths{0.0};
+    for (int m = 0; m < n - 1; ++m)
+      lengths.push_back(sigma[m]);
+    return lengths;
+  }
+
+  ProfileFit fit_class_profile(const CoarseGrainedFields &average,
+                               const std::vector<CoarseGrainedFields> &snapshots,
+                               const std::vector<double> &diameters,
+                               const std::array<double, 2> &direction,
+                               const FlowingLayerMask &mask)
+  {
+    const std::size_t n = diameters.size();
+    if (n < 2 || static_cast<std::size_t>(average.n_classes) != n)
+      throw std::invalid_argument("one diameter per size class, two classes at least");
+    const double log_span = std::log(diameters.back() / diameters.front());
+    const std::vector<bool> in_layer = mask.nodes(average);
+    const auto nodes = layer_nodes(average, in_layer, direction);
+    ProfileFit fit;
+    fit.lengths.resize(n);
+    const auto set_slopes = [&](const std::vector<double> &sigma, auto &&set) {
+      for (std::size_t k = 0; k < n; ++k)
+        set(fit.lengths[k], sigma[k]);
+      set(fit.segregation_length, (sigma.back() - sigma.front()) / log_span);
+    };
+    set_slopes(class_segregation_lengths(nodes), [&](SlopeFit &f, double value) {
+      f.slope = value;
+      f.points = nodes.size();
+    });
+    for (const CoarseGrainedFields &snapshot : snapshots)
+      set_slopes(class_segregation_lengths(layer_nodes(snapshot, in_layer, direction)),
+                 [](SlopeFit &f, double value) { f.replicas.push_back(value); });
+    for (SlopeFit &f : fit.lengths)
+      set_interval_from_replicas(f);
+    set_interval_from_replicas(fit.segregation_length);
     return fit;
   }
 

@@ -52,6 +52,20 @@ namespace coupling
     std::vector<bool> nodes(const CoarseGrainedFields &average) const;
   };
 
+  /// A node of the flowing layer: gammadot, and per class c_k, nu_k and the
+  /// velocity relative to the volume-averaged one along e, w_k = (u_k - u) . e.
+  struct LayerNode
+  {
+    double shear_rate = 0;
+    std::vector<double> concentration, volume_fraction, segregation_velocity;
+  };
+
+  /// The nodes @p in_layer of @p fields, e = @p direction in the
+  /// cross-section's (x, z); w_k is 0 where class k is absent (nu_k = 0).
+  std::vector<LayerNode> layer_nodes(const CoarseGrainedFields &fields,
+                                     const std::vector<bool> &in_layer,
+                                     const std::array<double, 2> &direction);
+
   /// The samples of @p fields at the nodes @p in_layer, e = @p direction in
   /// the cross-section's (x, z).
   std::vector<SegregationSample> segregation_samples(const CoarseGrainedFields &fields,
@@ -71,6 +85,29 @@ namespace coupling
                                   continuum::SegregationClosure closure,
                                   const std::array<double, 2> &direction,
                                   const FlowingLayerMask &mask = {});
+
+  /// The per-class closure's profile, w_k = gammadot (sigma_k - sum_j c_j
+  /// sigma_j), fitted class by class: sigma_k [m], the smallest class's 0
+  /// (only differences count), each with its 95 % interval from the
+  /// snapshots; and S = (sigma_last - sigma_first) / ln(d_last / d_first),
+  /// the S the per-class closure takes, with its interval.
+  struct ProfileFit
+  {
+    std::vector<SlopeFit> lengths; ///< sigma_k and its interval
+    SlopeFit segregation_length;   ///< S
+  };
+
+  /// The least-squares sigma_k (weights nu_k, as the slope fit's) at
+  /// @p nodes; throws where the layer holds too few classes to fix them.
+  std::vector<double> class_segregation_lengths(const std::vector<LayerNode> &nodes);
+
+  /// The profile of the time-averaged cross-section's layer, and of each
+  /// snapshot in the same layer for the intervals.
+  ProfileFit fit_class_profile(const CoarseGrainedFields &average,
+                               const std::vector<CoarseGrainedFields> &snapshots,
+                               const std::vector<double> &diameters,
+                               const std::array<double, 2> &direction,
+                               const FlowingLayerMask &mask = {});
 
   /// The two-sided 95 % quantile of Student's t with @p degrees degrees of
   /// freedom: tabulated to 10, the Cornish-Fisher expansion about the

@@ -283,13 +283,22 @@ namespace coupling
       static const dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
     }
 
+    /// The per-class closure's profile in the kinematic fit @p kinematic
+    /// (fit.kinematic); empty where it was not fitted.
+    std::vector<double> class_profile_in(const nlohmann::json &kinematic)
+    {
+      if (!kinematic.contains("class_segregation_lengths_m"))
+        return {};
+      return kinematic["class_segregation_lengths_m"].get<std::vector<double>>();
+    }
+
     /// The kinematic fit, then (with Continuum/Model coefficients = inverse
     /// fit) the inverse fit from its S and A (the case's A where there is
     /// no positive kinematic one).
     nlohmann::json run_fit(const CommandLine &line, const CaseParameters &parameters,
                            const nlohmann::json &summary, const fs::path &output)
     {
-      const ContinuumInputs known = continuum_inputs(line, parameters, summary, output);
+      ContinuumInputs known = continuum_inputs(line, parameters, summary, output);
       FitInputs inputs;
       inputs.cross_section = known.cross_section;
       inputs.drum_radius = known.drum_radius;
@@ -304,6 +313,7 @@ namespace coupling
           start_mpi_and_petsc();
           // From the kinematic A where there is one.
           const nlohmann::json &a = fit["kinematic"]["diffusion_coefficient"];
+          known.fitted_class_profile = class_profile_in(fit["kinematic"]);
           fit["inverse"] = run_inverse_fit(
               parameters.continuum, known, fit["kinematic"]["segregation_length_m"].get<double>(),
               a.is_number() && a.get<double>() > 0 ? a.get<double>()
@@ -325,12 +335,14 @@ namespace coupling
         {
           inputs.fitted_segregation_length = (*inverse)["segregation_length_m"].get<double>();
           inputs.fitted_diffusion_coefficient = (*inverse)["diffusion_coefficient"].get<double>();
+          inputs.fitted_class_profile = class_profile_in(summary["fit"]["kinematic"]);
           inputs.fitted_by = "inverse fit";
         }
       else if (summary.contains("fit"))
         {
           const nlohmann::json &kinematic = summary["fit"]["kinematic"];
           inputs.fitted_segregation_length = kinematic["segregation_length_m"].get<double>();
+          inputs.fitted_class_profile = class_profile_in(kinematic);
           // A from a noisy line fit can come out negative: then the case's.
           const nlohmann::json &a = kinematic["diffusion_coefficient"];
           if (a.is_number() && a.get<double>() > 0)
@@ -370,6 +382,8 @@ namespace coupling
       ContinuumParameters without = parameters.continuum;
       without.coefficients = CoefficientSource::case_values;
       without.segregation_coefficient = 0;
+      // With S = 0 every closure is the same; this one needs no profile.
+      without.closure = continuum::SegregationClosure::polydisperse;
       if (const nlohmann::json *inverse = inverse_fit_in(summary))
         without.diffusion_coefficient = (*inverse)["diffusion_coefficient"].get<double>();
       const nlohmann::json reference =

@@ -1,12 +1,17 @@
 #!/usr/bin/python3
 """The speed-accuracy study's measures on series with known answers
 (bench/speed_accuracy.py): window means, zone-share errors, the radial
-index's relative rms, the Pareto front and the cost model."""
+index's relative rms, the concentration fields' error, the Pareto front
+and the cost model."""
 
 import math
 import pathlib
 import sys
+import tempfile
 import unittest
+
+import h5py
+import numpy
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "bench"))
 import speed_accuracy as study  # noqa: E402
@@ -63,6 +68,60 @@ class Measures(unittest.TestCase):
         self.assertEqual(float(sets["DEM/Normal stiffness"]), 100)
         self.assertAlmostEqual(float(sets["DEM/Time step"]), 4e-8)
         self.assertAlmostEqual(float(sets["DEM/Normal damping"]), 5e-5)
+
+
+def snapshot(rotations, concentrations, fraction=None):
+    """A fields snapshot as read_concentrations returns it."""
+    c = numpy.array(concentrations, dtype=float)
+    return (rotations, c, None if fraction is None else numpy.array(fraction, dtype=float))
+
+
+class FieldError(unittest.TestCase):
+    # Two classes at four nodes; the last node lies outside the bed.
+    bed = [0.6, 0.6, 0.6, 0.0]
+    mixed = [[0.5, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 0.0]]
+
+    def test_is_the_largest_rms_over_the_bed_of_the_classes_and_rotations(self):
+        reference = [snapshot(1.0, self.mixed, self.bed), snapshot(2.0, self.mixed, self.bed)]
+        # At rotation 2 class 0 is off by 0.3 at one of the three bed nodes (rms 0.3 / sqrt 3);
+        # the node outside the bed differs by 1 and must not count.
+        later = [[0.8, 0.5, 0.5, 1.0], [0.2, 0.5, 0.5, 0.0]]
+        other = [snapshot(1.01, self.mixed, self.bed), snapshot(1.99, later, self.bed)]
+        self.assertAlmostEqual(study.field_error(other, reference, [1.0, 2.0]), 0.3 / math.sqrt(3))
+        self.assertAlmostEqual(study.field_error(other, reference, [1.0]), 0.0)
+
+    def test_takes_the_bed_of_both_and_skips_what_the_other_lacks(self):
+        reference = [snapshot(1.0, self.mixed, self.bed)]
+        # The other's bed ends one node sooner; without a volume fraction
+        # (the continuum's fields) only its non-finite values are skipped.
+        other = [[0.5, 0.5, 0.9, 0.0], [0.5, 0.5, 0.1, 0.0]]
+        self.assertAlmostEqual(study.field_error([snapshot(1.0, other, [0.6, 0.6, 0.1, 0])],
+                                                 reference, [1.0]), 0.0)
+        continuum = [[0.5, 0.5, math.nan, 0.0], [0.5, 0.6, math.nan, 0.0]]
+        self.assertAlmostEqual(study.field_error([snapshot(1.0, continuum)], reference, [1.0]),
+                               0.1 / math.sqrt(2))
+
+    def test_refuses_other_grids_and_distant_snapshots(self):
+        reference = [snapshot(1.0, self.mixed, self.bed)]
+        self.assertIsNone(study.field_error([snapshot(1.0, [[0.5] * 3] * 2, [0.6] * 3)],
+                                            reference, [1.0]))
+        self.assertIsNone(study.field_error([snapshot(1.5, self.mixed, self.bed)], reference, [1.0]))
+
+    def test_reads_the_snapshots_of_a_fields_file_in_time_order(self):
+        with tempfile.TemporaryDirectory() as folder:
+            path = pathlib.Path(folder) / "cross_section.h5"
+            with h5py.File(path, "w") as fields:
+                for name, rotations in (("snapshot_1", 2.0), ("snapshot_0", 1.0), ("average", 9)):
+                    group = fields.create_group(name)
+                    group.attrs["rotations"] = rotations
+                    for k in (10, 2):  # classes sorted by number, not by name
+                        group[f"concentration_class_{k}"] = numpy.full((2, 1, 3), k + rotations)
+                    group["volume_fraction"] = numpy.full((2, 1, 3), 0.6)
+            snapshots = study.read_concentrations(path)
+        self.assertEqual([s[0] for s in snapshots], [1.0, 2.0])
+        self.assertEqual(snapshots[0][1].shape, (2, 6))
+        self.assertEqual(list(snapshots[1][1][:, 0]), [4.0, 12.0])
+        self.assertEqual(snapshots[0][2].shape, (6,))
 
 
 if __name__ == "__main__":

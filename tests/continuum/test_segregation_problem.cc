@@ -153,6 +153,66 @@ namespace
     expect_conservation_in_the_drum(1);
   }
 
+  /// The radial moments of each class, int |x - x_0| c_k / int c_k about
+  /// the middle of the surface, after a quarter rotation from the mixture.
+  std::vector<double> radial_moments_after_a_quarter_rotation(const SegregationParameters &p)
+  {
+    const DrumBed drum;
+    SegregationProblem<2> problem(p, drum.mesh(2, 0));
+    problem.set_kinematics(drum.kinematics());
+    problem.set_initial_concentrations(UniformMixture<2>(5));
+    while (problem.time() < 0.5 * M_PI / DrumBed::omega)
+      problem.solve_time_step();
+    const Point<2> middle_of_surface = drum.bed.offset * drum.bed.normal;
+    const auto moments =
+        problem.integrate([&](const Point<2> &x) { return x.distance(middle_of_surface); });
+    const auto amounts = problem.integrate([](const Point<2> &) { return 1.0; });
+    std::vector<double> mean(5);
+    for (unsigned int k = 0; k < 5; ++k)
+      mean[k] = moments[k] / amounts[k];
+    return mean;
+  }
+
+  /// The per-class closure with the profile a ln d_k + b is the polydisperse
+  /// one (the profile is rescaled to the span of ln d), to round-off; with
+  /// the middle classes' profile lowered to the smallest's they segregate
+  /// as the small class does.
+  TEST(SegregationProblem, PerClassClosureOfTheLogarithmicProfileIsThePolydisperseOne)
+  {
+    SegregationParameters polydisperse = DrumBed::five_classes();
+    polydisperse.nonlinear_tolerance = 1e-12;
+    SegregationParameters per_class = polydisperse;
+    per_class.closure = SegregationClosure::per_class;
+    for (const double d : per_class.diameters)
+      per_class.class_profile.push_back(3 * std::log(d) + 7);
+    const auto expected = radial_moments_after_a_quarter_rotation(polydisperse);
+    const auto same = radial_moments_after_a_quarter_rotation(per_class);
+    for (unsigned int k = 0; k < 5; ++k)
+      EXPECT_NEAR(same[k], expected[k], 1e-12 * expected[k]) << "class " << k;
+
+    // Classes of one profile value move as one; the two above the mean of
+    // ln d, which the polydisperse closure sends outwards, now go inwards.
+    per_class.class_profile = {0, 0, 0, 0, 1};
+    const auto lowered = radial_moments_after_a_quarter_rotation(per_class);
+    for (unsigned int k = 1; k < 4; ++k)
+      EXPECT_NEAR(lowered[k], lowered[0], 1e-12 * lowered[0]) << "class " << k;
+    for (unsigned int k = 2; k < 4; ++k)
+      EXPECT_LT(lowered[k], expected[k] - 0.1 * (expected[4] - expected[0])) << "class " << k;
+    EXPECT_GT(lowered[4], lowered[0]);
+  }
+
+  TEST(SegregationProblem, PerClassClosureNeedsAProfileOfOneValuePerClass)
+  {
+    SegregationParameters p = DrumBed::five_classes();
+    p.closure = SegregationClosure::per_class;
+    p.class_profile = {0, 1, 2};
+    EXPECT_THROW(p.validate(), std::invalid_argument);
+    p.class_profile = {1, 0, 0, 0, 1};
+    EXPECT_THROW(p.validate(), std::invalid_argument);
+    p.class_profile = {0, 0, 0, 0, 1};
+    EXPECT_NO_THROW(p.validate());
+  }
+
   /// Two classes, no flow, gammadot = 1, D constant: the steady balance
   /// S c (1 - c) = D dc/dz of the bidisperse closure is the logistic profile
   /// c_l = 1 / (1 + exp(-(z - 1/2) S / D)) in 0 <= z <= 1.

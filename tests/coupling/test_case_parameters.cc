@@ -91,6 +91,30 @@ TEST(CaseParameters, ErrorsNameFileLineParameterAndRange)
   EXPECT_NE(input_error_of([&] { parameters.parse_file("/nonexistent/case.prm"); }), "");
 }
 
+TEST(CaseParameters, PerClassClosureWithCaseValuesNeedsAProfileValuePerClass)
+{
+  coupling::CaseParameters parameters;
+  parameters.parse_override("Continuum/Closure=per class");
+  parameters.parse_override("Continuum/Model coefficients=case");
+  parameters.parse_override("Continuum/Class segregation profile=0, 1, 2");
+  EXPECT_EQ(parameters.continuum.class_profile, (std::vector<double>{0, 1, 2}));
+  const std::string missing = input_error_of([&] { parameters.validate(); });
+  EXPECT_NE(missing.find("Continuum/Class segregation profile: 3 values"), std::string::npos)
+      << missing;
+  EXPECT_NE(missing.find("Number of size classes = 5"), std::string::npos) << missing;
+  parameters.parse_override("Continuum/Class segregation profile=0, 5.3e-6, 6.1e-6, 7.6e-6, 1.5e-5");
+  EXPECT_NO_THROW(parameters.validate());
+  // A fitted profile needs none from the case.
+  parameters.parse_override("Continuum/Class segregation profile=");
+  parameters.parse_override("Continuum/Model coefficients=kinematic fit");
+  EXPECT_TRUE(parameters.continuum.class_profile.empty());
+  EXPECT_NO_THROW(parameters.validate());
+  EXPECT_NE(input_error_of([&] {
+              parameters.parse_override("Continuum/Class segregation profile=0, one");
+            }),
+            "");
+}
+
 TEST(CaseParameters, MarkdownListsEveryParameterWithUnitAndRange)
 {
   coupling::CaseParameters parameters;

@@ -1,5 +1,6 @@
 // The kinematic fit of the segregation length S recovers the S0 that made
-// its fields, through 5 % noise, for both closures (issue 8).
+// its fields, through 5 % noise, for both closures, and the per-class
+// closure's profile that made them (issue 8).
 
 #include <coupling/kinematic_fit.h>
 
@@ -18,10 +19,12 @@ namespace
   /// upper half (gammadot = 50/s there, 0 below; the mask takes it), the
   /// classes stratified along z, the mixture moving along x, and each class
   /// at the model's velocity w_k = S0 x_k along e = (sin 0.3, cos 0.3) plus
-  /// Gaussian noise of 5 % of the rms of w.
+  /// Gaussian noise of 5 % of the rms of w; with a @p profile sigma_k [m],
+  /// at w_k = gammadot (sigma_k - sum_j c_j sigma_j) instead.
   CoarseGrainedFields synthetic_fields(const std::vector<double> &diameters,
                                        SegregationClosure closure, double s0,
-                                       const std::array<double, 2> &e, std::uint64_t seed)
+                                       const std::array<double, 2> &e, std::uint64_t seed,
+                                       const std::vector<double> &profile = {})
   {
     const int n = static_cast<int>(diameters.size());
     CoarseGrainedFields fields;
@@ -44,13 +47,17 @@ namespace
         double total = 0;
         for (int k = 0; k < n; ++k)
           total += c[k] = std::exp((k - 0.5 * (n - 1)) * (z - 0.5) + 0.3 * std::sin(7 * x + k));
-        double mean_log = 0;
+        double mean_log = 0, mean_profile = 0;
         for (int k = 0; k < n; ++k)
-          mean_log += (c[k] /= total) * std::log(diameters[k]);
+          {
+            mean_log += (c[k] /= total) * std::log(diameters[k]);
+            mean_profile += profile.empty() ? 0.0 : c[k] * profile[k];
+          }
         for (int k = 0; k < n; ++k)
           {
             fields.class_volume_fraction[node * n + k] = 0.6 * c[k];
-            const double term = closure == SegregationClosure::bidisperse
+            const double term = !profile.empty() ? (profile[k] - mean_profile) / s0
+                                : closure == SegregationClosure::bidisperse
                                     ? (k == 1 ? 1.0 : -1.0) * (1 - c[k])
                                     : std::log(diameters[k]) - mean_log;
             velocity[node][k] = s0 * fields.shear_rate[node] * term;
@@ -118,6 +125,49 @@ namespace
     expect_recovered({10e-6, 20e-6, 30e-6, 40e-6, 50e-6}, SegregationClosure::polydisperse,
                      "polydisperse, five classes");
     expect_recovered({10e-6, 50e-6}, SegregationClosure::bidisperse, "bidisperse");
+  }
+
+  /// A profile far from ln d_k (the middle classes with the smallest, as
+  /// the alpha = 5 drum's DEM has them, issue 8), through the same noise:
+  /// every sigma_k within 10 % of the largest, in twenty fits, and the S of
+  /// the per-class closure within 10 %. Fitted to the polydisperse closure,
+  /// the same fields give a profile S ln(d_k / d_first) that misses the
+  /// middle classes by far more.
+  TEST(KinematicFit, RecoversThePerClassProfileThroughFivePercentNoise)
+  {
+    const std::vector<double> diameters{10e-6, 20e-6, 30e-6, 40e-6, 50e-6};
+    const std::vector<double> profile{0, 1e-6, 1.5e-6, 2e-6, 8e-6};
+    const std::array<double, 2> e{{std::sin(0.3), std::cos(0.3)}};
+    const double s0 = profile.back() / std::log(5.0);
+    double worst = 0, worst_s = 0, polydisperse_miss = 0;
+    for (std::uint64_t fit_number = 0; fit_number < 20; ++fit_number)
+      {
+        std::vector<CoarseGrainedFields> snapshots;
+        for (std::uint64_t seed = 10 * fit_number; seed < 10 * fit_number + 10; ++seed)
+          snapshots.push_back(synthetic_fields(diameters, SegregationClosure::polydisperse, s0, e,
+                                               seed, profile));
+        const auto fit = coupling::fit_class_profile(snapshots[0], snapshots, diameters, e);
+        ASSERT_EQ(fit.lengths.size(), 5u);
+        EXPECT_EQ(fit.lengths[0].slope, 0);
+        for (std::size_t k = 1; k < 5; ++k)
+          {
+            worst = std::max(worst, std::abs(fit.lengths[k].slope - profile[k]) / profile.back());
+            EXPECT_LE(fit.lengths[k].low, fit.lengths[k].high);
+          }
+        worst_s = std::max(worst_s, std::abs(fit.segregation_length.slope / s0 - 1));
+        const double s = coupling::fit_segregation_length(snapshots[0], snapshots, diameters,
+                                                          SegregationClosure::polydisperse, e)
+                             .slope;
+        polydisperse_miss = std::max(
+            polydisperse_miss, std::abs(s * std::log(3.0) - profile[2]) / profile.back());
+      }
+    std::cout << "per-class profile: largest error " << 100 * worst
+              << " % of the span, S of the per-class closure " << 100 * worst_s
+              << " %; the polydisperse closure's profile misses the middle class by "
+              << 100 * polydisperse_miss << " %\n";
+    EXPECT_LT(worst, 0.10);
+    EXPECT_LT(worst_s, 0.10);
+    EXPECT_GT(polydisperse_miss, 0.2);
   }
 
   TEST(KinematicFit, StudentQuantiles)
