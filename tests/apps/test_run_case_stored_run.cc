@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <vector>
 
 namespace
 {
@@ -48,5 +49,37 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
   EXPECT_EQ(kinematic["diffusion_records"], 3);
   EXPECT_EQ(summary["continuum"]["coefficients_source"], "kinematic fit");
   EXPECT_EQ(summary["continuum"]["diffusion_coefficient"].get<double>(), a);
+  fs::remove_all(work);
+}
+
+// The per-class closure on the same stored output: the continuum takes the
+// kinematic fit's class profile and the S of its extreme classes, and the
+// comparison runs with it.
+TEST(RunCaseStoredRun, RunsThePerClassClosureOnTheFittedProfile)
+{
+  const fs::path work = test_support::fresh_directory("drum_stored_run_per_class");
+  const auto result = test_support::run_case(
+      "'" + case_alpha5.string() + "' --mode fit --preset ci --quiet --from '" +
+          stored_run.string() +
+          "' --output fit --set 'Continuum/Model coefficients=kinematic fit'"
+          " --set 'Continuum/Closure=per class'",
+      work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = test_support::read_json(work / "fit" / "summary.json");
+  const auto &kinematic = summary["fit"]["kinematic"];
+  const auto profile = kinematic["class_segregation_lengths_m"].get<std::vector<double>>();
+  ASSERT_EQ(profile.size(), 5u);
+  EXPECT_EQ(profile.front(), 0);
+  EXPECT_EQ(kinematic["class_segregation_length_intervals_m"].size(), 5u);
+  const double s = (profile.back() - profile.front()) / std::log(5.0);
+  EXPECT_NEAR(kinematic["segregation_length_m"].get<double>(), s, 1e-12 * std::abs(s));
+  // The polydisperse S is kept beside it, as recorded above.
+  EXPECT_NEAR(kinematic["segregation_length_polydisperse_m"].get<double>(), 5.794e-6, 2.69e-6);
+  const auto &continuum = summary["continuum"];
+  EXPECT_EQ(continuum["closure"], "per class");
+  EXPECT_EQ(continuum["class_profile"].get<std::vector<double>>(), profile);
+  EXPECT_NEAR(continuum["segregation_length_m"].get<double>(), s, 1e-12 * std::abs(s));
+  EXPECT_TRUE(std::isfinite(
+      summary["comparison"]["continuum"]["radial_index_relative_l2_difference"].get<double>()));
   fs::remove_all(work);
 }
