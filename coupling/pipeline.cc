@@ -224,6 +224,19 @@ namespace coupling
     /// What the DEM side gives the fit and the continuum: this run's or
     /// --from's DEM summary and coarse-grained fields when there are some,
     /// the case's drum and sample otherwise.
+    /// The drum and the size classes of the DEM behind a run's @p summary:
+    /// its own DEM stage's, or those a run --from it recorded (dem_run), so
+    /// that a run --from a fit run has the DEM's drum, not the case's
+    /// (which may be of another number of particles); null where neither.
+    nlohmann::json dem_drum_of(const nlohmann::json &summary)
+    {
+      for (const char *key : {"dem", "dem_run"})
+        if (summary.contains(key) && summary[key].contains("drum") &&
+            summary[key].contains("size_classes"))
+          return {{"drum", summary[key]["drum"]}, {"size_classes", summary[key]["size_classes"]}};
+      return nullptr;
+    }
+
     ContinuumInputs continuum_inputs(const CommandLine &line, const CaseParameters &parameters,
                                      const nlohmann::json &summary, const fs::path &output)
     {
@@ -241,15 +254,14 @@ namespace coupling
       inputs.rotations = parameters.drum.rotations;
 
       const fs::path run = line.from_directory.empty() ? output : fs::path(line.from_directory);
-      const nlohmann::json dem_run = dem_run_of(line, summary);
-      if (dem_run.contains("dem") && dem_run["dem"].contains("drum"))
+      const nlohmann::json dem = dem_drum_of(dem_run_of(line, summary));
+      if (!dem.is_null())
         {
-          const nlohmann::json &drum = dem_run["dem"]["drum"];
+          const nlohmann::json &drum = dem["drum"];
           inputs.drum_radius = 0.5 * drum.at("diameter_m").get<double>();
           inputs.half_length = 0.5 * drum.at("length_m").get<double>();
           inputs.angular_velocity = drum.at("angular_velocity_rad_per_s").get<double>();
-          inputs.diameters =
-              dem_run["dem"]["size_classes"]["diameter_m"].get<std::vector<double>>();
+          inputs.diameters = dem["size_classes"]["diameter_m"].get<std::vector<double>>();
           inputs.volume_shares.assign(inputs.diameters.size(), 1.0 / inputs.diameters.size());
         }
       // This run's fields (full and fit modes), else --from's (continuum mode).
@@ -483,6 +495,15 @@ namespace coupling
           summary["imported_dem"] = import_lammps_dumps(
               parameters.lammps_dump, summary["parameters"], line.from_directory, imported);
           line.from_directory = imported.string();
+        }
+      if (!line.from_directory.empty())
+        {
+          nlohmann::json dem = dem_drum_of(dem_run_of(line, summary));
+          if (!dem.is_null())
+            {
+              dem["directory"] = fs::absolute(line.from_directory).string();
+              summary["dem_run"] = dem;
+            }
         }
 
       auto write_summary = [&] {

@@ -686,6 +686,25 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_TRUE(in_3d["comparison"]["continuum"]["axial_zones"].is_object())
       << in_3d["comparison"].dump();
 
+  // The fit run records the DEM's drum, and a continuum run --from it takes
+  // that drum, not the case's: with the case at 4,000 particles the drum
+  // would be larger, its period longer, and so the time step in seconds.
+  EXPECT_EQ(fitted["dem_run"]["drum"], dem["drum"]);
+  const Result from_fit = run_case("'" + case_alpha5.string() +
+                                       "' --mode continuum --preset ci --quiet --from fit"
+                                       " --output from_fit"
+                                       " --set 'Sample/Number of particles=4000'"
+                                       " --set 'Continuum/Model coefficients=case'"
+                                       " --set 'Continuum/Rotations=0.05'",
+                                   work);
+  ASSERT_EQ(from_fit.status, 0) << from_fit.output;
+  const auto continued = nlohmann::json::parse(read_file(work / "from_fit" / "summary.json"));
+  EXPECT_EQ(continued["dem_run"]["drum"], dem["drum"]);
+  EXPECT_NEAR(continued["continuum"]["time_step_s"].get<double>(),
+              continuum["time_step_s"].get<double>(),
+              1e-12 * continuum["time_step_s"].get<double>());
+  EXPECT_EQ(continued["continuum"]["bed"], continuum["bed"]);
+
   // The bed's mesh lies below the free surface and holds most of the solid
   // (the rest is the kernels' fringe above the surface and beyond the wall).
   const auto &bed = fields["bed_mesh"];
