@@ -579,7 +579,7 @@ def write_tables(records, spreads, output, models=None):
 # The chart's rows: the measure, its axis label, and the floor that errors
 # below it (the references' zeros among them) are drawn at.
 CHART_MEASURES = (("zone_error_pp", "largest zone-share error [pp]", 0.2),
-                  ("field_error", "concentration fields: largest rms of c_k - c_k(ref) [1]", 1e-3))
+                  ("field_error", "concentration fields: largest rms of c_k - c_k(ref) [1]", 0.03))
 
 
 def draw_panel(axis, records, spread, measure, label, floor):
