@@ -141,6 +141,7 @@ namespace coupling
                      "the rate over these lags rather than a diffusion coefficient"
                    : "the displacements' variance grows about linearly over the lags"}};
     }
+
     /// The per-class closure's profile, beside the polydisperse closure's
     /// S ln(d_k / d_first); with the per-class closure, its S becomes the
     /// fit's S (the polydisperse one is kept as segregation_length_polydisperse_m).
@@ -222,8 +223,18 @@ namespace coupling
         {"flowing_layer",
          {{"shear_fraction_of_p99", mask.shear_fraction},
           {"volume_fraction_fraction_of_p95", mask.volume_fraction_fraction}}}};
-    if (inputs.closure != continuum::SegregationClosure::bidisperse)
+    if (inputs.closure == continuum::SegregationClosure::per_class)
       kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, fit));
+    else if (inputs.closure == continuum::SegregationClosure::polydisperse)
+      try
+        {
+          kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, fit));
+        }
+      catch (const std::exception &error)
+        {
+          // Only the per-class closure needs it: the others go on without.
+          kinematic["class_profile_note"] = error.what();
+        }
     kinematic.update(diffusion_fit_of(inputs, average, snapshots, rotations, e, mask, output));
     // The plot reads it before summary.json is written.
     dem::write_text_file_atomically(output / "fit" / "kinematic_fit.json",

@@ -221,9 +221,6 @@ namespace coupling
                                        dem_run["parameters"], dem_directory, output);
     }
 
-    /// What the DEM side gives the fit and the continuum: this run's or
-    /// --from's DEM summary and coarse-grained fields when there are some,
-    /// the case's drum and sample otherwise.
     /// The drum and the size classes of the DEM behind a run's @p summary:
     /// its own DEM stage's, or those a run --from it recorded (dem_run), so
     /// that a run --from a fit run has the DEM's drum, not the case's
@@ -237,6 +234,9 @@ namespace coupling
       return nullptr;
     }
 
+    /// What the DEM side gives the fit and the continuum: this run's or
+    /// --from's DEM summary and coarse-grained fields when there are some,
+    /// the case's drum and sample otherwise.
     ContinuumInputs continuum_inputs(const CommandLine &line, const CaseParameters &parameters,
                                      const nlohmann::json &summary, const fs::path &output)
     {
