@@ -112,10 +112,15 @@ def fit_matrix(widths, rotations):
             for w in widths]
 
 
+def fields_name(name):
+    """The folder of the fit run that coarse-grains DEM run @p name."""
+    return f"fields_{name}"
+
+
 def fields_run_of(name, rotations):
     """The fit run that coarse-grains DEM run @p name (the fit stage's
     fields/cross_section.h5; its coarse mesh keeps the continuum cheap)."""
-    return (f"fields_{name}", "fields of a DEM run", name,
+    return (fields_name(name), "fields of a DEM run", name,
             [f"Drum/Rotations={rotations}", "Continuum/Model coefficients=kinematic fit",
              "Continuum/Mesh refinements=2"])
 
@@ -181,6 +186,11 @@ class Study:
     def baseline(self):
         return f"seed_{self.arguments.seeds[0]}"
 
+    @property
+    def base_fit(self):
+        """The fit on the baseline's snapshots that the continuum runs start from."""
+        return f"fit_width_{self.arguments.widths[0]:g}"
+
     def fields_file(self, record):
         """The concentration fields of a run: a DEM run's from its fields run
         (the baseline's from its first fit), a fit or continuum run's from
@@ -188,8 +198,7 @@ class Study:
         if record["kind"] == "dem":
             if record["group"] == "particles":
                 return None
-            fields = (f"fit_width_{self.arguments.widths[0]:g}" if record["name"] == self.baseline
-                      else fields_run_of(record["name"], 0)[0])
+            fields = self.base_fit if record["name"] == self.baseline else fields_name(record["name"])
             return self.folder / fields / "fields" / "cross_section.h5"
         return self.folder / record["name"] / "continuum" / "fields_on_grid.h5"
 
@@ -246,8 +255,7 @@ def after_the_baseline(study, pool, pending):
     first fit (with its kinematic S and A), each submitted once what it
     reads exists."""
     a = study.arguments
-    baseline = f"seed_{a.seeds[0]}"
-    base_fit = f"fit_width_{a.widths[0]:g}"
+    baseline, base_fit = study.baseline, study.base_fit
 
     def continuum_runs(_):
         coefficients = coefficients_of(study.folder / base_fit)
