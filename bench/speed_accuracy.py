@@ -198,7 +198,8 @@ class Study:
         if record["kind"] == "dem":
             if record["group"] == "particles":
                 return None
-            fields = self.base_fit if record["name"] == self.baseline else fields_name(record["name"])
+            name = record["name"]
+            fields = self.base_fit if name == self.baseline else fields_name(name)
             return self.folder / fields / "fields" / "cross_section.h5"
         return self.folder / record["name"] / "continuum" / "fields_on_grid.h5"
 
