@@ -32,6 +32,32 @@ namespace coupling
           return rotations[i];
       return rotations.back();
     }
+
+    /// The rms of @p values about their least-squares line over the samples
+    /// in [@p from, @p to]: the part of a series no smooth curve follows.
+    double fluctuation_about_trend(const std::vector<double> &rotations,
+                                   const std::vector<double> &values, double from, double to)
+    {
+      double n = 0, t = 0, v = 0, tt = 0, tv = 0;
+      for (std::size_t i = 0; i < rotations.size(); ++i)
+        if (rotations[i] >= from - 1e-9 && rotations[i] <= to + 1e-9)
+          {
+            n += 1;
+            t += rotations[i];
+            v += values[i];
+            tt += rotations[i] * rotations[i];
+            tv += rotations[i] * values[i];
+          }
+      if (n < 3)
+        return NAN;
+      const double slope = (n * tv - t * v) / (n * tt - t * t), intercept = (v - slope * t) / n;
+      double squares = 0;
+      for (std::size_t i = 0; i < rotations.size(); ++i)
+        if (rotations[i] >= from - 1e-9 && rotations[i] <= to + 1e-9)
+          squares += std::pow(values[i] - intercept - slope * rotations[i], 2);
+      // n - 2 degrees of freedom: the line took two.
+      return std::sqrt(squares / (n - 2));
+    }
   } // namespace
 
   namespace
@@ -229,6 +255,13 @@ namespace coupling
     };
     const double dem_windowed = windowed_gain(dem), continuum_windowed = windowed_gain(continuum);
     const double dem_final_mean = final_mean(dem.rotations, dem.radial_index);
+    // A curve that follows the DEM's trend in the window exactly is still
+    // this far from its samples: the floor of the L2 difference that the
+    // size of the DEM sample sets.
+    const double index_fluctuation =
+        fluctuation_about_trend(dem.rotations, dem.radial_index, window, last);
+    const double zone_d_fluctuation =
+        fluctuation_about_trend(dem.rotations, dem.zone_d, window, last);
     nlohmann::json axial = "not compared: the continuum's zone shares have no zones A, B, C "
                            "(a 2-D continuum)";
     if (!dem.axial_zones.empty() && !continuum.axial_zones.empty())
@@ -277,6 +310,9 @@ namespace coupling
              final_mean(continuum.rotations, continuum.radial_index)},
             {"radial_index_relative_l2_difference_to_final_mean",
              count > 0 ? std::sqrt(squares / count) / std::abs(dem_final_mean) : NAN},
+            {"radial_index_fluctuation_dem", index_fluctuation},
+            {"radial_index_relative_l2_floor", index_fluctuation / std::abs(dem_final_mean)},
+            {"zone_D_fluctuation_dem", zone_d_fluctuation},
             {"axial_zones", axial},
             {"radial_index_time_to_90_percent_dem",
              time_to_90_percent(dem.rotations, dem.radial_index)},

@@ -53,6 +53,10 @@ namespace coupling
   /// mean over the last quarter of the span (the "windowed" and
   /// "final_mean" entries), which a fluctuating DEM series needs. Where both
   /// series have zones A, B and C, "axial_zones" gives each one's gains the
-  /// same two ways and its final means.
+  /// same two ways and its final means. The DEM's rms fluctuation of the
+  /// index and of zone D about their straight-line trend over that last
+  /// quarter, and the first relative to the DEM's final mean index (the
+  /// "relative_l2_floor": the L2 difference to expect of a curve that
+  /// follows the trend exactly, the best a deterministic model can do).
   nlohmann::json compare_share_series(const ShareSeries &dem, const ShareSeries &continuum);
 } // namespace coupling

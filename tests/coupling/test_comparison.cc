@@ -62,6 +62,42 @@ namespace
                 0.05 / (0.25 * 1.8), 1e-12);
     EXPECT_NEAR(result["radial_index_time_to_90_percent_dem"].get<double>(), 1.9, 1e-12);
     EXPECT_NEAR(result["radial_index_time_to_90_percent_continuum"].get<double>(), 2.0, 1e-12);
+    // Straight lines: nothing fluctuates about their trend.
+    EXPECT_NEAR(result["radial_index_fluctuation_dem"].get<double>(), 0, 1e-12);
+    EXPECT_NEAR(result["zone_D_fluctuation_dem"].get<double>(), 0, 1e-12);
+  }
+
+  // A DEM index that rises linearly and fluctuates by +-0.02 about that
+  // line: a continuum that follows the line exactly is 0.02 away in L2,
+  // which the floor gives, relative to the final mean index.
+  TEST(Comparison, FloorOfTheIndexDifferenceIsTheDemsFluctuation)
+  {
+    coupling::ShareSeries dem, continuum;
+    const auto trend = [](double rotations) { return 0.3 + 0.01 * rotations; };
+    for (int i = 0; i <= 400; ++i)
+      {
+        const double rotations = 0.05 * i;
+        dem.rotations.push_back(rotations);
+        dem.radial_index.push_back(trend(rotations) + (i % 2 == 0 ? 0.02 : -0.02));
+        dem.zone_d.push_back(0.5 + (i % 2 == 0 ? 0.01 : -0.01));
+        continuum.rotations.push_back(rotations);
+        continuum.radial_index.push_back(trend(rotations));
+        continuum.zone_d.push_back(0.5);
+      }
+    const auto result = coupling::compare_share_series(dem, continuum);
+    // The window is N_r 15 to 20: 101 samples, 51 above the line and 50
+    // below, so the fitted line is off the trend by O(1e-4); the rms about
+    // it over n - 2 = 99 degrees of freedom is 0.02 sqrt(101 / 99).
+    const double inflation = std::sqrt(101.0 / 99.0);
+    EXPECT_NEAR(result["radial_index_fluctuation_dem"].get<double>(), 0.02 * inflation, 1e-5);
+    EXPECT_NEAR(result["zone_D_fluctuation_dem"].get<double>(), 0.01 * inflation, 1e-5);
+    const double final_mean = result["radial_index_final_mean_dem"].get<double>();
+    EXPECT_NEAR(final_mean, trend(17.5), 1e-3);
+    EXPECT_NEAR(result["radial_index_relative_l2_floor"].get<double>(),
+                0.02 * inflation / final_mean, 1e-4);
+    // The continuum on the trend is at the floor, to the same 1 %.
+    EXPECT_NEAR(result["radial_index_relative_l2_difference_to_final_mean"].get<double>(),
+                0.02 / final_mean, 1e-9);
   }
 
   // Zones A, B and C are compared where both series have them (the DEM's
