@@ -75,6 +75,12 @@ target_compile_definitions(test_run_case_stored_runs PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_stored_runs run_case)
 
+# compare_runs: the comparison stage's measures between two runs' series.
+add_test(NAME compare_runs_measures
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/test_compare_runs.py"
+    $<TARGET_FILE:compare_runs> "${CMAKE_CURRENT_SOURCE_DIR}/data/dem_alpha5_n1000_seed1")
+set_tests_properties(compare_runs_measures PROPERTIES LABELS unit TIMEOUT 60)
+
 # The LIGGGHTS comparison in brief, our engine only: the pieces fit (bench/README.md).
 add_test(NAME dem_vs_liggghts_smoke
   COMMAND "${CMAKE_SOURCE_DIR}/bench/dem_vs_liggghts.py" --smoke --build-dir "${CMAKE_BINARY_DIR}"
