@@ -287,6 +287,11 @@ namespace coupling
         "continuum runs with them; kinematic fit: the kinematic S and A; case: the two values "
         "below. Where there are no lagged snapshots for the kinematic A, and without a fit "
         "(--mode continuum), the values below.");
+    add("Inverse fit target", continuum.inverse_fit_target, inverse_fit_target_names,
+        "fields: the inverse fit minimises the rms of c_k - c_k(DEM) over the bed, the classes "
+        "and the snapshots; shares: the rms over the snapshots of zone D's share and the radial "
+        "segregation index against the coarse-grained DEM's, relative to the DEM's zone D gain "
+        "and final index (the comparison's measures, docs/fit.md).");
     add("Segregation coefficient", continuum.segregation_coefficient, "1",
         continuum.segregation_coefficient_range,
         "C in S = C d_min (0.26 from Fan et al. 2014 for S = C d_s ln R in the bidisperse "

@@ -1,5 +1,6 @@
 #include <coupling/bed_mesh.h>
 #include <coupling/coarse_graining_io.h>
+#include <coupling/comparison_stage.h>
 #include <coupling/continuum_stage.h>
 #include <coupling/field_comparison.h>
 #include <coupling/inverse_fit.h>
@@ -625,6 +626,44 @@ namespace coupling
                                      : run_in<2>(parameters, inputs, output);
   }
 
+  namespace
+  {
+    /// Makes @p problem's residuals zone D's share and the radial index of
+    /// the continuum against the coarse-grained snapshots' (the first one the
+    /// start, the later ones the targets), relative to the snapshots' zone D
+    /// gain and final index over the fitted span as the comparison measures
+    /// them; returns the misfit's definition.
+    std::string fit_the_shares(InverseFitProblem &problem,
+                               const std::vector<CoarseGrainedFields> &snapshots,
+                               const std::vector<double> &rotations, const ContinuumInputs &inputs)
+    {
+      const std::size_t n = problem.times.size() + 1;
+      const ShareSeries dem =
+          field_share_series({snapshots.begin(), snapshots.begin() + n},
+                             {rotations.begin(), rotations.begin() + n}, inputs.diameters);
+      const nlohmann::json own = compare_share_series(dem, dem);
+      const double gain = std::abs(own["zone_D_gain_windowed_dem"].get<double>());
+      const double index = std::abs(own["radial_index_final_mean_dem"].get<double>());
+      if (!(gain > 1e-3 && index > 1e-3))
+        throw dem::InputError(
+            "Continuum/Inverse fit target = shares: the coarse-grained DEM's zone D gain (" +
+            std::to_string(gain) + ") or final radial index (" + std::to_string(index) +
+            ") is below 0.001, too small to fit relative to; use Inverse fit target = fields");
+      problem.observer = [dem, gain, index, &inputs](const continuum::SegregationProblem<2> &c) {
+        auto zones = std::make_shared<ZoneShares<2>>(c, inputs.diameters, inputs.half_length);
+        return [dem, gain, index, zones](std::size_t i) {
+          const nlohmann::json row = zones->row();
+          return std::vector<double>{
+              (row["zone_D_share"].get<double>() - dem.zone_d[i + 1]) / gain,
+              (row["radial_segregation_index"].get<double>() - dem.radial_index[i + 1]) / index};
+        };
+      };
+      return "rms over the snapshots of zone D's share and the radial index, continuum - "
+             "coarse-grained DEM, relative to the DEM's zone D gain (" +
+             std::to_string(gain) + ") and final mean index (" + std::to_string(index) + ")";
+    }
+  } // namespace
+
   nlohmann::json run_inverse_fit(const ContinuumParameters &parameters,
                                  const ContinuumInputs &inputs, double segregation_length,
                                  double diffusion_coefficient)
@@ -656,6 +695,10 @@ namespace coupling
     problem.make = [&](double S, double A) {
       return prepared_problem<2>(section, inputs, fields, model_of(section, inputs, S, A));
     };
+    std::string misfit_definition = "rms over the bed, the classes and the snapshots of "
+                                    "c_k(continuum) - c_k(coarse-grained DEM)";
+    if (parameters.inverse_fit_target == InverseFitTarget::shares)
+      misfit_definition = fit_the_shares(problem, snapshots, rotations, inputs);
     const InverseFit fit = fit_inversely(problem, segregation_length, diffusion_coefficient);
     const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
     return {{"segregation_length_m", fit.segregation_length},
@@ -666,8 +709,7 @@ namespace coupling
               {"diffusion_coefficient", diffusion_coefficient}}},
             {"misfit_at_start", fit.misfit_at_start},
             {"misfit", fit.misfit},
-            {"misfit_definition", "rms over the bed, the classes and the snapshots of "
-                                  "c_k(continuum) - c_k(coarse-grained DEM)"},
+            {"misfit_definition", misfit_definition},
             {"snapshots", problem.times.size()},
             {"continuum_solves", fit.solves},
             {"status", fit.status},

@@ -51,6 +51,15 @@ namespace coupling
        {CoefficientSource::kinematic_fit, "kinematic fit"},
        {CoefficientSource::case_values, "case"}}};
 
+  /// What the inverse fit matches.
+  enum class InverseFitTarget
+  {
+    fields, ///< the coarse-grained concentrations c_k over the bed
+    shares  ///< zone D's share and the radial segregation index
+  };
+  inline constexpr dem::EnumNames<InverseFitTarget, 2> inverse_fit_target_names{
+      {{InverseFitTarget::fields, "fields"}, {InverseFitTarget::shares, "shares"}}};
+
   inline constexpr dem::EnumNames<InitialMixture, 2> initial_mixture_names{
       {{InitialMixture::first_snapshot, "first snapshot"}, {InitialMixture::uniform, "uniform"}}};
 
@@ -91,6 +100,7 @@ namespace coupling
     continuum::SegregationClosure closure = continuum::SegregationClosure::polydisperse;
     std::vector<double> class_profile; ///< p_k of the per-class closure with case coefficients
     CoefficientSource coefficients = CoefficientSource::inverse_fit;
+    InverseFitTarget inverse_fit_target = InverseFitTarget::fields;
     double segregation_coefficient = 0.26; ///< C in S = C d_min
     double diffusion_coefficient = 0.042;  ///< A
     double minimum_diffusivity = 0.01;     ///< D_min in units of A Omega dbar^2

@@ -13,22 +13,26 @@ namespace coupling
                    std::vector<double> *residuals)
   {
     const auto continuum = problem.make(S, A);
-    const unsigned int n_classes = problem.targets.front()->n_components;
+    const auto observe = problem.observer ? problem.observer(*continuum) : nullptr;
     double squares = 0;
     std::size_t count = 0;
     if (residuals)
       residuals->clear();
+    auto add = [&](double r) {
+      squares += r * r;
+      ++count;
+      if (residuals)
+        residuals->push_back(r);
+    };
     for (std::size_t s = 0; s < problem.times.size(); ++s)
       {
         continuum->run(problem.times[s], INFINITY, {});
-        for (unsigned int k = 0; k < n_classes; ++k)
-          {
-            const double r = continuum->l2_error(k, *problem.targets[s]) / std::sqrt(problem.area);
-            squares += r * r;
-            ++count;
-            if (residuals)
-              residuals->push_back(r);
-          }
+        if (observe)
+          for (const double r : observe(s))
+            add(r);
+        else
+          for (unsigned int k = 0; k < problem.targets[s]->n_components; ++k)
+            add(continuum->l2_error(k, *problem.targets[s]) / std::sqrt(problem.area));
       }
     return std::sqrt(squares / count);
   }
@@ -90,7 +94,8 @@ namespace coupling
   {
     if (!(s0 > 0 && a0 > 0))
       throw std::invalid_argument("the inverse fit starts from S > 0 and A > 0");
-    if (problem.times.empty() || problem.times.size() != problem.targets.size())
+    if (problem.times.empty() ||
+        (!problem.observer && problem.times.size() != problem.targets.size()))
       throw std::invalid_argument("the inverse fit needs one target per time");
     InverseFit fit;
     std::vector<double> start;

@@ -21,6 +21,12 @@ namespace coupling
     std::vector<double> times;                        ///< [s] from the start
     std::vector<const dealii::Function<2> *> targets; ///< the concentrations at those times
     double area = 1;                                  ///< of the bed, for the rms [m^2]
+    /// If set, the residuals are not the fields' but what the observer it
+    /// makes of each continuum (at its start) returns at the i-th time;
+    /// the targets are then unused.
+    std::function<std::function<std::vector<double>(std::size_t i)>(
+        const continuum::SegregationProblem<2> &)>
+        observer;
   };
 
   struct InverseFit
@@ -40,7 +46,8 @@ namespace coupling
   InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0);
 
   /// The rms misfit of the continuum with @p S and @p A; @p residuals, if
-  /// given, gets ||c_k - c_k^target||_L2 / sqrt(area) per time and class.
+  /// given, gets ||c_k - c_k^target||_L2 / sqrt(area) per time and class, or
+  /// the observer's residuals per time.
   double misfit_of(const InverseFitProblem &problem, double S, double A,
                    std::vector<double> *residuals = nullptr);
 } // namespace coupling

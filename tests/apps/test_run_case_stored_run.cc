@@ -55,6 +55,26 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
 // The per-class closure on the same stored output: the continuum takes the
 // kinematic fit's class profile and the S of its extreme classes, and the
 // comparison runs with it.
+// Inverse fit target = shares: the inverse fit matches zone D and the radial
+// index of the coarse-grained snapshots, and says so.
+TEST(RunCaseStoredRun, FitsZoneDAndTheIndexWithTheSharesTarget)
+{
+  const fs::path work = test_support::fresh_directory("drum_stored_run_shares");
+  const auto result = test_support::run_case(
+      "'" + case_alpha5.string() + "' --mode fit --preset ci --quiet --from '" +
+          stored_run.string() + "' --output fit --set 'Continuum/Inverse fit target=shares'",
+      work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = test_support::read_json(work / "fit" / "summary.json");
+  const auto &inverse = summary["fit"]["inverse"];
+  EXPECT_NE(inverse["misfit_definition"].get<std::string>().find("zone D"), std::string::npos);
+  EXPECT_LE(inverse["misfit"].get<double>(), inverse["misfit_at_start"].get<double>());
+  EXPECT_GT(inverse["segregation_length_m"].get<double>(), 0);
+  EXPECT_GT(inverse["diffusion_coefficient"].get<double>(), 0);
+  EXPECT_EQ(summary["continuum"]["segregation_length_m"], inverse["segregation_length_m"]);
+  fs::remove_all(work);
+}
+
 TEST(RunCaseStoredRun, RunsThePerClassClosureOnTheFittedProfile)
 {
   const fs::path work = test_support::fresh_directory("drum_stored_run_per_class");

@@ -77,4 +77,88 @@ namespace
     EXPECT_LT(fit.misfit, fit.misfit_at_start);
     EXPECT_EQ(fit.status.rfind("converged", 0), 0u) << fit.status;
   }
+
+  // The same through an observer (Inverse fit target = shares): the
+  // residuals are scalar observables of the continuum, here the centroids of
+  // the smallest and the largest class at every eighth of two rotations, each
+  // target with 5 % noise on its displacement from the bed's centroid.
+  TEST(InverseFit, RecoversSAndAThroughObservablesWithFivePercentNoise)
+  {
+    const DrumBed drum;
+    continuum::SegregationParameters p = DrumBed::five_classes();
+    const double period = 2 * M_PI / DrumBed::omega;
+    p.time_step = period / 20;
+    p.nonlinear_tolerance = 1e-6;
+    p.diffusion_coefficient = 0.2; // as above: D shows on this mesh
+    p.discontinuity_capturing = false;
+    const double s0 = p.segregation_length, a0 = p.diffusion_coefficient;
+    const UniformMixture<2> uniform(5);
+    auto make = [&](double S, double A) {
+      continuum::SegregationParameters q = p;
+      q.segregation_length = S;
+      q.diffusion_coefficient = A;
+      auto problem = std::make_unique<continuum::SegregationProblem<2>>(q, drum.mesh(2));
+      problem->set_kinematics(drum.kinematics());
+      problem->set_initial_concentrations(uniform);
+      return problem;
+    };
+    // x and z of the centroids of classes 0 and 4, less the bed's.
+    auto observables = [](const continuum::SegregationProblem<2> &c) {
+      const auto one = c.integrate([](const Point<2> &) { return 1.0; });
+      const auto x = c.integrate([](const Point<2> &q) { return q[0]; });
+      const auto z = c.integrate([](const Point<2> &q) { return q[1]; });
+      double total = 0, bed_x = 0, bed_z = 0;
+      for (std::size_t k = 0; k < one.size(); ++k)
+        {
+          total += one[k];
+          bed_x += x[k];
+          bed_z += z[k];
+        }
+      std::vector<double> o;
+      for (const std::size_t k : {std::size_t(0), one.size() - 1})
+        {
+          o.push_back(x[k] / one[k] - bed_x / total);
+          o.push_back(z[k] / one[k] - bed_z / total);
+        }
+      return o;
+    };
+
+    coupling::InverseFitProblem fit_problem;
+    fit_problem.make = make;
+    const auto truth = make(s0, a0);
+    std::mt19937_64 random(5);
+    std::normal_distribution<double> noise(0, 0.05);
+    std::vector<std::vector<double>> targets;
+    for (int eighth = 1; eighth <= 16; ++eighth)
+      {
+        fit_problem.times.push_back(eighth * period / 8);
+        truth->run(fit_problem.times.back(), INFINITY, {});
+        targets.push_back(observables(*truth));
+        for (double &value : targets.back())
+          value *= 1 + noise(random);
+      }
+    // Residuals relative to the largest displacement, as the shares' are
+    // relative to the DEM's gain and index.
+    double scale = 0;
+    for (const auto &t : targets)
+      for (const double value : t)
+        scale = std::max(scale, std::abs(value));
+    fit_problem.observer = [&](const continuum::SegregationProblem<2> &c) {
+      return [&c, &targets, &observables, scale](std::size_t i) {
+        std::vector<double> r = observables(c);
+        for (std::size_t j = 0; j < r.size(); ++j)
+          r[j] = (r[j] - targets[i][j]) / scale;
+        return r;
+      };
+    };
+
+    const coupling::InverseFit fit = coupling::fit_inversely(fit_problem, 1.5 * s0, 0.6 * a0);
+    std::cout << "observables, from S = 1.5 S0, A = 0.6 A0: S / S0 = "
+              << fit.segregation_length / s0 << ", A / A0 = " << fit.diffusion_coefficient / a0
+              << " after " << fit.solves << " continuum runs (" << fit.status << "); misfit "
+              << fit.misfit_at_start << " -> " << fit.misfit << '\n';
+    EXPECT_NEAR(fit.segregation_length / s0, 1, 0.10);
+    EXPECT_NEAR(fit.diffusion_coefficient / a0, 1, 0.10);
+    EXPECT_LT(fit.misfit, fit.misfit_at_start);
+  }
 } // namespace
