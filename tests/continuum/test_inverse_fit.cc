@@ -17,21 +17,23 @@ namespace
   using namespace dealii;
   using namespace segregation_test;
 
-  TEST(InverseFit, RecoversSAndAOfTheContinuumsOwnConcentrationsThroughFivePercentNoise)
+  /// The test drum's continuum from a uniform mixture, made afresh for each
+  /// (S, A), and its S0 = 0.26 mm and A0 = 0.2. D must show on this mesh:
+  /// with A = 0.2 the fronts of segregation are a few cells wide, and without
+  /// the residual viscosity no numerical diffusion hides D (on 64 cells the
+  /// viscosity is 100 times D at A = 0.042).
+  struct FitDrum
   {
-    const DrumBed drum;
-    continuum::SegregationParameters p = DrumBed::five_classes();
-    const double period = 2 * M_PI / DrumBed::omega;
-    p.time_step = period / 20;
-    p.nonlinear_tolerance = 1e-6;
-    // D must show on this mesh: with A = 0.2 the fronts of segregation are a
-    // few cells wide, and without the residual viscosity no numerical
-    // diffusion hides D (on 64 cells the viscosity is 100 times D at A = 0.042).
-    p.diffusion_coefficient = 0.2;
-    p.discontinuity_capturing = false;
-    const double s0 = p.segregation_length, a0 = p.diffusion_coefficient;
-    const UniformMixture<2> uniform(5);
-    auto make = [&](double S, double A) {
+    FitDrum()
+    {
+      p.time_step = period / 20;
+      p.nonlinear_tolerance = 1e-6;
+      p.diffusion_coefficient = 0.2;
+      p.discontinuity_capturing = false;
+    }
+
+    std::unique_ptr<continuum::SegregationProblem<2>> make(double S, double A) const
+    {
       continuum::SegregationParameters q = p;
       q.segregation_length = S;
       q.diffusion_coefficient = A;
@@ -39,13 +41,26 @@ namespace
       problem->set_kinematics(drum.kinematics());
       problem->set_initial_concentrations(uniform);
       return problem;
-    };
+    }
+
+    const DrumBed drum;
+    const double period = 2 * M_PI / DrumBed::omega;
+    continuum::SegregationParameters p = DrumBed::five_classes();
+    const UniformMixture<2> uniform{5};
+  };
+
+  TEST(InverseFit, RecoversSAndAOfTheContinuumsOwnConcentrationsThroughFivePercentNoise)
+  {
+    const FitDrum fit_drum;
+    const double period = fit_drum.period;
+    const double s0 = fit_drum.p.segregation_length, a0 = fit_drum.p.diffusion_coefficient;
+    auto make = [&](double S, double A) { return fit_drum.make(S, A); };
 
     // The "DEM": the continuum with S0 and A0 at a quarter, half, three
     // quarters and one rotation, each nodal value times 1 + 0.05 N(0, 1).
     coupling::InverseFitProblem fit_problem;
     fit_problem.make = make;
-    fit_problem.area = drum.bed.area();
+    fit_problem.area = fit_drum.drum.bed.area();
     const auto truth = make(s0, a0);
     std::mt19937_64 random(5);
     std::normal_distribution<double> noise(0, 0.05);
@@ -84,24 +99,10 @@ namespace
   // target with 5 % noise on its displacement from the bed's centroid.
   TEST(InverseFit, RecoversSAndAThroughObservablesWithFivePercentNoise)
   {
-    const DrumBed drum;
-    continuum::SegregationParameters p = DrumBed::five_classes();
-    const double period = 2 * M_PI / DrumBed::omega;
-    p.time_step = period / 20;
-    p.nonlinear_tolerance = 1e-6;
-    p.diffusion_coefficient = 0.2; // as above: D shows on this mesh
-    p.discontinuity_capturing = false;
-    const double s0 = p.segregation_length, a0 = p.diffusion_coefficient;
-    const UniformMixture<2> uniform(5);
-    auto make = [&](double S, double A) {
-      continuum::SegregationParameters q = p;
-      q.segregation_length = S;
-      q.diffusion_coefficient = A;
-      auto problem = std::make_unique<continuum::SegregationProblem<2>>(q, drum.mesh(2));
-      problem->set_kinematics(drum.kinematics());
-      problem->set_initial_concentrations(uniform);
-      return problem;
-    };
+    const FitDrum fit_drum;
+    const double period = fit_drum.period;
+    const double s0 = fit_drum.p.segregation_length, a0 = fit_drum.p.diffusion_coefficient;
+    auto make = [&](double S, double A) { return fit_drum.make(S, A); };
     // x and z of the centroids of classes 0 and 4, less the bed's.
     auto observables = [](const continuum::SegregationProblem<2> &c) {
       const auto one = c.integrate([](const Point<2> &) { return 1.0; });
