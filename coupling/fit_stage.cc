@@ -223,16 +223,16 @@ namespace coupling
         {"flowing_layer",
          {{"shear_fraction_of_p99", mask.shear_fraction},
           {"volume_fraction_fraction_of_p95", mask.volume_fraction_fraction}}}};
-    if (inputs.closure == continuum::SegregationClosure::per_class)
-      kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, fit));
-    else if (inputs.closure == continuum::SegregationClosure::polydisperse)
+    if (inputs.closure != continuum::SegregationClosure::bidisperse)
       try
         {
           kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, fit));
         }
       catch (const std::exception &error)
         {
-          // Only the per-class closure needs it: the others go on without.
+          // Only the per-class closure needs it: the polydisperse goes on without.
+          if (inputs.closure == continuum::SegregationClosure::per_class)
+            throw;
           kinematic["class_profile_note"] = error.what();
         }
     kinematic.update(diffusion_fit_of(inputs, average, snapshots, rotations, e, mask, output));
