@@ -292,6 +292,10 @@ namespace coupling
         "and the snapshots; shares: the rms over the snapshots of zone D's share and the radial "
         "segregation index against the coarse-grained DEM's, relative to the DEM's zone D gain "
         "and final index (the comparison's measures, docs/fit.md).");
+    add("Inverse fit maximum runs", continuum.inverse_fit_maximum_runs,
+        continuum.inverse_fit_maximum_runs_range,
+        "Continuum runs after which the inverse fit stops at the end of its step (a step "
+        "takes four); fit.inverse.status then says so.");
     add("Segregation coefficient", continuum.segregation_coefficient, "1",
         continuum.segregation_coefficient_range,
         "C in S = C d_min (0.26 from Fan et al. 2014 for S = C d_s ln R in the bidisperse "

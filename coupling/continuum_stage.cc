@@ -47,6 +47,8 @@ namespace coupling
     dem::require_in_range("Continuum/Output interval", output_interval, output_interval_range);
     dem::require_in_range("Continuum/Nonlinear tolerance", nonlinear_tolerance, tolerance_range);
     dem::require_in_range("Continuum/Newton forcing term", newton_forcing_term, tolerance_range);
+    dem::require_in_range("Continuum/Inverse fit maximum runs", inverse_fit_maximum_runs,
+                          inverse_fit_maximum_runs_range);
   }
 
   namespace
@@ -699,7 +701,9 @@ namespace coupling
                                     "c_k(continuum) - c_k(coarse-grained DEM)";
     if (parameters.inverse_fit_target == InverseFitTarget::shares)
       misfit_definition = fit_the_shares(problem, snapshots, rotations, inputs);
-    const InverseFit fit = fit_inversely(problem, segregation_length, diffusion_coefficient);
+    const InverseFit fit =
+        fit_inversely(problem, segregation_length, diffusion_coefficient,
+                      static_cast<unsigned int>(parameters.inverse_fit_maximum_runs));
     const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
     return {{"segregation_length_m", fit.segregation_length},
             {"segregation_coefficient", fit.segregation_length / d_min},

@@ -91,6 +91,7 @@ namespace coupling
     static constexpr dem::Range rotations_range{0, 1e4};
     static constexpr dem::Range output_interval_range{0, 1e4, true};
     static constexpr dem::Range tolerance_range{0, 1, true, true};
+    static constexpr dem::Range inverse_fit_maximum_runs_range{1, 10000};
 
     KinematicsSource kinematics = KinematicsSource::dem_fields;
     double layer_thickness = 0.15; ///< delta_0 / L_f of the flowing layer
@@ -101,9 +102,10 @@ namespace coupling
     std::vector<double> class_profile; ///< p_k of the per-class closure with case coefficients
     CoefficientSource coefficients = CoefficientSource::inverse_fit;
     InverseFitTarget inverse_fit_target = InverseFitTarget::fields;
-    double segregation_coefficient = 0.26; ///< C in S = C d_min
-    double diffusion_coefficient = 0.042;  ///< A
-    double minimum_diffusivity = 0.01;     ///< D_min in units of A Omega dbar^2
+    std::int64_t inverse_fit_maximum_runs = 40; ///< continuum runs before the fit stops
+    double segregation_coefficient = 0.26;      ///< C in S = C d_min
+    double diffusion_coefficient = 0.042;       ///< A
+    double minimum_diffusivity = 0.01;          ///< D_min in units of A Omega dbar^2
     std::int64_t dimension = 2;
     std::int64_t mesh_refinements = 4;
     std::int64_t layer_refinements = 0; ///< more, in the flowing layer

@@ -90,10 +90,13 @@ namespace coupling
     }
   } // namespace
 
-  InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0)
+  InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0,
+                           unsigned int maximum_runs)
   {
     if (!(s0 > 0 && a0 > 0))
       throw std::invalid_argument("the inverse fit starts from S > 0 and A > 0");
+    if (maximum_runs == 0)
+      throw std::invalid_argument("the inverse fit needs at least one continuum run");
     if (problem.times.empty() ||
         (!problem.observer && problem.times.size() != problem.targets.size()))
       throw std::invalid_argument("the inverse fit needs one target per time");
@@ -106,7 +109,7 @@ namespace coupling
     Eigen::LevenbergMarquardt<Eigen::NumericalDiff<Residuals>> optimiser(differences);
     optimiser.setXtol(1e-3);
     optimiser.setFtol(1e-4);
-    optimiser.setMaxfev(40);
+    optimiser.setMaxfev(maximum_runs);
     Eigen::VectorXd x = Eigen::VectorXd::Ones(2);
     fit.status = status_name(optimiser.minimize(x));
     fit.segregation_length = s0 * std::abs(x[0]);

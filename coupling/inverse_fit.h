@@ -42,8 +42,11 @@ namespace coupling
   /// S and A that minimise the rms misfit, by Eigen's Levenberg-Marquardt
   /// (MINPACK's) on S/s0 and A/a0 with forward differences of 1 % (the
   /// solver's tolerances are far below the misfit's change over that),
-  /// starting from @p s0 and @p a0.
-  InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0);
+  /// starting from @p s0 and @p a0. It stops at the first step after
+  /// @p maximum_runs continuum runs of Eigen's (each step takes four: three
+  /// for the Jacobian's forward differences, one for the trial).
+  InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0,
+                           unsigned int maximum_runs = 40);
 
   /// The rms misfit of the continuum with @p S and @p A; @p residuals, if
   /// given, gets ||c_k - c_k^target||_L2 / sqrt(area) per time and class, or

@@ -162,4 +162,34 @@ namespace
     EXPECT_NEAR(fit.diffusion_coefficient / a0, 1, 0.10);
     EXPECT_LT(fit.misfit, fit.misfit_at_start);
   }
+
+  // Continuum/Inverse fit maximum runs: the fit stops at the first step
+  // after that many runs (a step takes four) and says so, far from the S0
+  // and A0 it would reach.
+  TEST(InverseFit, StopsAtItsStepAfterTheMaximumNumberOfContinuumRuns)
+  {
+    const FitDrum fit_drum;
+    const double s0 = fit_drum.p.segregation_length, a0 = fit_drum.p.diffusion_coefficient;
+    coupling::InverseFitProblem fit_problem;
+    fit_problem.make = [&](double S, double A) { return fit_drum.make(S, A); };
+    fit_problem.area = fit_drum.drum.bed.area();
+    const auto truth = fit_problem.make(s0, a0);
+    fit_problem.times.push_back(fit_drum.period / 2);
+    truth->run(fit_problem.times.back(), INFINITY, {});
+    const Vector<double> values(truth->concentrations());
+    const Functions::FEFieldFunction<2> target(truth->dofs(), values, truth->mapping_of_the_bed());
+    fit_problem.targets.push_back(&target);
+
+    const unsigned int maximum_runs = 4;
+    const coupling::InverseFit fit =
+        coupling::fit_inversely(fit_problem, 3 * s0, 0.3 * a0, maximum_runs);
+    std::cout << "at most " << maximum_runs << " runs: " << fit.solves << " in all (" << fit.status
+              << "), S / S0 = " << fit.segregation_length / s0 << '\n';
+    EXPECT_EQ(fit.status, "stopped: too many continuum runs");
+    // Eigen's runs, from the maximum to three past it (a step takes four),
+    // plus the fit's first and last.
+    EXPECT_GE(fit.solves, maximum_runs + 2);
+    EXPECT_LE(fit.solves, maximum_runs + 5);
+    EXPECT_THROW(coupling::fit_inversely(fit_problem, s0, a0, 0), std::invalid_argument);
+  }
 } // namespace
