@@ -163,9 +163,8 @@ namespace
     EXPECT_LT(fit.misfit, fit.misfit_at_start);
   }
 
-  // Continuum/Inverse fit maximum runs: the fit stops at the first step
-  // after that many runs (a step takes four) and says so, far from the S0
-  // and A0 it would reach.
+  // Continuum/Inverse fit maximum runs: from 3 S0 and 0.3 A0 the fit stops
+  // at the end of the step in which it passes that many runs, and says so.
   TEST(InverseFit, StopsAtItsStepAfterTheMaximumNumberOfContinuumRuns)
   {
     const FitDrum fit_drum;
