@@ -1,14 +1,20 @@
 // The accuracy that a number of steps per contact buys, against theory:
 // restitution of head-on collisions against the clipped spring-dashpot's
-// closed form (dem::clipped_restitution), and energy conservation of a
-// frictionless, undamped box of spheres.
+// closed form (dem::clipped_restitution), oblique impacts of pairs and on a
+// wall against a fine-step integration of the law, and energy conservation of
+// a frictionless, undamped box of spheres.
 //
 // usage: dem_accuracy OUTPUT_DIR
-// writes OUTPUT_DIR/restitution.csv and OUTPUT_DIR/energy.csv; plot them with
+// writes OUTPUT_DIR/restitution.csv, OUTPUT_DIR/impacts.csv and
+// OUTPUT_DIR/energy.csv; plot the first and the last with
 // bench/plot_dem_accuracy.py.
 
 #include <dem/atomic_file.h>
 #include <dem/test_scenes.h>
+#include <tests/support/impact_reference.h>
+
+#include <algorithm>
+#include <array>
 
 #include <cmath>
 #include <iostream>
@@ -49,6 +55,60 @@ int main(int argc, char **argv)
           }
   });
 
+  dem::write_text_file_atomically(output / "impacts.csv", [](std::ostream &out) {
+    out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
+           "then over 8 contact onsets within a step: smallest e_n, largest e_n, smallest e_t, "
+           "largest e_t, smallest spin, largest spin, largest |e_n - reference|, largest "
+           "|e_t - reference|, largest |spin - reference|\n";
+    const std::array<std::pair<const char *, double>, 3> pairs{
+        {{"10-10 um", 10e-6}, {"10-50 um", 50e-6}, {"10 um-wall", 0.0}}};
+    for (const auto &[pair, second] : pairs)
+      for (double zeta : {0.234, 2.6})
+        for (double degrees : {15.0, 30.0, 45.0, 60.0})
+          {
+            dem::Impact impact;
+            impact.second_diameter = second;
+            impact.damping_ratio = zeta;
+            impact.angle = degrees * M_PI / 180;
+            const dem::ImpactOutcome exact = reference::reference_impact(impact, 20000);
+            for (auto integration :
+                 {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+              for (double steps : {25.0, 50.0, 100.0, 200.0, 400.0, 800.0})
+                {
+                  std::array<double, 3> smallest{INFINITY, INFINITY, INFINITY};
+                  std::array<double, 3> largest{-INFINITY, -INFINITY, -INFINITY};
+                  std::array<double, 3> deviation{0, 0, 0};
+                  const std::array<double, 3> expected{exact.normal_restitution,
+                                                       exact.tangential_restitution, exact.spin};
+                  for (int phase = 0; phase < 8; ++phase)
+                    {
+                      impact.steps_per_contact = steps;
+                      impact.onset_phase = phase / 8.0;
+                      const auto outcome = dem::simulate_impact(integration, impact);
+                      const std::array<double, 3> values{outcome.normal_restitution,
+                                                         outcome.tangential_restitution,
+                                                         outcome.spin};
+                      for (int k = 0; k < 3; ++k)
+                        {
+                          smallest[k] = std::min(smallest[k], values[k]);
+                          largest[k] = std::max(largest[k], values[k]);
+                          deviation[k] = std::max(deviation[k], std::abs(values[k] - expected[k]));
+                        }
+                    }
+                  out << (integration == dem::DashpotIntegration::explicit_update ? "explicit"
+                                                                                  : "implicit")
+                      << ", " << pair << ", " << zeta << ", " << degrees << ", " << steps;
+                  for (double value : expected)
+                    out << ", " << value;
+                  for (int k = 0; k < 3; ++k)
+                    out << ", " << smallest[k] << ", " << largest[k];
+                  for (double value : deviation)
+                    out << ", " << value;
+                  out << '\n';
+                }
+          }
+  });
+
   dem::write_text_file_atomically(output / "energy.csv", [](std::ostream &out) {
     out << "# steps per contact, step, time [s], relative energy error\n";
     for (double steps : {20.0, 50.0, 100.0})
@@ -64,6 +124,7 @@ int main(int argc, char **argv)
           }
       }
   });
-  std::cout << "wrote " << (output / "restitution.csv").string() << " and "
-            << (output / "energy.csv").string() << '\n';
+  std::cout << "wrote " << (output / "restitution.csv").string() << ", "
+            << (output / "impacts.csv").string() << " and " << (output / "energy.csv").string()
+            << '\n';
 }

@@ -24,23 +24,34 @@ namespace dem
                                   : Vector::Zero();
     }
 
-    /// The share of its time step for which a dashpot force sample acts.
+    /// How a contact's first force sample accounts for the part of a step
+    /// before the contact formed.
     ///
-    /// The force at t_{n+1} stands for the interval t_{n+1} -+ dt/2. The
-    /// dashpot force jumps to gamma |u_n| as a contact forms, a time
-    /// tau = delta / |u_n| before the first sample that sees it; of the
-    /// intervals of that sample and of the one before (which saw no contact),
-    /// the contact has filled tau + dt/2. The first sample therefore acts for
-    /// that share of dt, and every later one for all of it. Without this the
-    /// impulse has an O(dt) error that depends on where in the step the
-    /// contact began: up to 15 % of the restitution at 50 steps per contact
-    /// for the seed's smallest, overdamped pair (zeta = 2.6).
-    [[gnu::always_inline]] inline double onset_fraction(bool new_contact, double overlap,
-                                                        double normal_velocity, double dt)
+    /// A contact seen for the first time formed tau = delta / |u_n| (at most
+    /// dt) before the sample. The springs hold the displacements since then:
+    /// the overlap delta = |u_n| tau, and the tangential history u_t tau, one
+    /// rule for both. The dashpot force jumps to gamma |u| as the contact
+    /// forms, and the sample at t_{n+1} stands for the interval t_{n+1} -+ dt/2,
+    /// of which the contact (with the interval before, which saw no contact)
+    /// has filled tau + dt/2: that sample's dashpot acts for that share of dt,
+    /// every later one for all of it. Without it the impulse has an O(dt) error
+    /// that depends on where in the step the contact began: up to 15 % of the
+    /// restitution at 50 steps per contact for the seed's smallest, overdamped
+    /// pair (zeta = 2.6).
+    struct Onset
     {
-      const double approach = -normal_velocity * dt;
-      return new_contact && approach > 0 ? std::min(overlap / approach, 1.0) + 0.5 : 1.0;
-    }
+      double history_time;     ///< [s] the time over which u_t adds to the history
+      double dashpot_fraction; ///< the share of dt for which the dashpots act
+
+      [[gnu::always_inline]] Onset(bool new_contact, double overlap, double normal_velocity,
+                                   double dt)
+      {
+        const double approach = -normal_velocity * dt;
+        const double formed = new_contact && approach > 0 ? std::min(overlap / approach, 1.0) : 1.0;
+        history_time = formed * dt;
+        dashpot_fraction = new_contact && approach > 0 ? formed + 0.5 : 1.0;
+      }
+    };
 
     /// Runs @p work on every thread of an OpenMP team, whose loops share
     /// their iterations through orphaned `omp for`, or alone when not
@@ -58,6 +69,17 @@ namespace dem
         work();
     }
 
+    /// gamma_n dt / m* at or below which a step resolves a contact's normal
+    /// dashpot (its velocity decays by at most exp(-0.5) a step; the
+    /// tangential one, whose effective mass is about 3.5 times smaller, then
+    /// stays inside the explicit limit 2): there the implicit stage gives the
+    /// law's Coulomb cap on the whole normal force; above, where the dashpot
+    /// stops the approach within a step or two, the cap holds the spring's
+    /// share alone, which keeps a packed cluster of the smallest grains at
+    /// rest at the seed's step (a dashpot force the step cannot resolve does
+    /// not enter the friction limit).
+    constexpr double resolved_dashpot = 0.5;
+
     struct ContactForces
     {
       double normal;     ///< along the normal, on the first body
@@ -67,36 +89,72 @@ namespace dem
 
     /// The force stage of one contact with relative velocity @p velocity of
     /// the first body's contact point against the second's: the normal spring
-    /// f_n = k_n delta (with explicit dashpots - gamma_n u_n, clipped at 0),
-    /// the tangential spring on the history xi += u_t dt (with explicit
-    /// dashpots - gamma_t u_t), capped at mu f_n; at the cap xi is reset to the
+    /// f_n = k_n delta and the tangential spring on the history xi += u_t dt.
+    /// With explicit dashpots also - gamma_n u_n (f_n clipped at 0) and
+    /// - gamma_t u_t, and the Coulomb cap mu f_n, at which xi is reset to the
     /// sliding value -f_t / k_t.
+    ///
+    /// With implicit dashpots the springs alone. Where the step resolves the
+    /// normal dashpot (resolved_dashpot), no Coulomb test: the law caps f_t
+    /// at mu times the whole f_n, dashpot included, which the dashpot stage
+    /// knows, and a cap on the springs' shares alone would be another law (at
+    /// the seed's smallest pair's damping, a tangential restitution of 0.008
+    /// instead of the law's 0.52 at 30 degrees from the normal). The
+    /// tangential spring that the half kicks apply is clipped at
+    /// c = mu (k_n delta + gamma_n |u_n|), a bound on the law's cap, where the
+    /// contact slid at the last step (the history's growth since is what the
+    /// cap takes away: a frictionless contact kicks with no tangential spring),
+    /// and at c + gamma_t |u_t|, above which the law's total slides, where it
+    /// stuck (a spring that its dashpot holds back as it unloads must kick
+    /// whole). The history is the dashpot stage's to reset. Where the
+    /// step does not resolve the dashpot, the spring is capped at
+    /// mu k_n delta and its history reset here.
     template <DashpotIntegration integration>
     [[gnu::always_inline]] inline ContactForces
-    contact_forces(const ContactLaw &law, double dt, double gamma_n, double gamma_t,
-                   bool new_contact, const Vector &normal, double overlap, const Vector &velocity,
-                   Vector &history)
+    contact_forces(const ContactLaw &law, double dt, double normal_mass, double gamma_n,
+                   double gamma_t, bool new_contact, bool was_sliding, const Vector &normal,
+                   double overlap, const Vector &velocity, Vector &history)
     {
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
 
-      const double onset = onset_fraction(new_contact, overlap, normal_velocity, dt);
+      const Onset onset(new_contact, overlap, normal_velocity, dt);
       double normal_force = law.normal_stiffness * overlap;
-      if constexpr (integration == DashpotIntegration::explicit_update)
-        normal_force = std::max(0.0, normal_force - onset * gamma_n * normal_velocity);
-
-      history = rotate_into_tangent_plane(history, normal) + dt * tangential_velocity;
+      history = rotate_into_tangent_plane(history, normal) + onset.history_time * tangential_velocity;
       Vector tangential_force = -law.tangential_stiffness * history;
-      if constexpr (integration == DashpotIntegration::explicit_update)
-        tangential_force -= onset * gamma_t * tangential_velocity;
-
-      const double cap = law.friction_coefficient * normal_force;
-      const bool sliding = tangential_force.squaredNorm() > cap * cap;
-      if (sliding)
+      if constexpr (integration == DashpotIntegration::implicit_update)
         {
-          tangential_force *= cap / tangential_force.norm();
-          history = -tangential_force / law.tangential_stiffness;
+          const bool resolved = gamma_n * dt <= resolved_dashpot * normal_mass;
+          const double cap =
+              law.friction_coefficient *
+              (normal_force + (resolved ? gamma_n * std::max(0.0, -normal_velocity) : 0.0));
+          const double bound =
+              resolved && !was_sliding ? cap + gamma_t * tangential_velocity.norm() : cap;
+          const bool capped = tangential_force.squaredNorm() > bound * bound;
+          if (capped)
+            {
+              tangential_force *= bound / tangential_force.norm();
+              if (!resolved)
+                history = -tangential_force / law.tangential_stiffness;
+            }
+          return {normal_force, tangential_force, capped && !resolved};
         }
+
+      // The law's forces at the sample decide whether the contact slides and
+      // what history a sliding contact keeps; the onset's weight of the first
+      // sample's dashpots is a share of the step's impulse, not of the force.
+      const double instant_normal = std::max(0.0, normal_force - gamma_n * normal_velocity);
+      const Vector instant_tangential = tangential_force - gamma_t * tangential_velocity;
+      normal_force = std::max(0.0, normal_force - onset.dashpot_fraction * gamma_n * normal_velocity);
+      tangential_force -= onset.dashpot_fraction * gamma_t * tangential_velocity;
+      const double instant_cap = law.friction_coefficient * instant_normal;
+      const bool sliding = instant_tangential.squaredNorm() > instant_cap * instant_cap;
+      if (sliding)
+        history = -instant_cap / (law.tangential_stiffness * instant_tangential.norm()) *
+                  instant_tangential;
+      const double cap = law.friction_coefficient * normal_force;
+      if (tangential_force.squaredNorm() > cap * cap)
+        tangential_force *= cap / tangential_force.norm();
       return {normal_force, tangential_force, sliding};
     }
 
@@ -104,34 +162,71 @@ namespace dem
     /// the relative normal and tangential velocities decay by
     /// exp(-gamma dt / m) (m the pair's effective mass for that direction),
     /// the step's total normal impulse stays non-negative, and the total
-    /// tangential force is capped by mu times the total normal force.
+    /// tangential force, the spring -k_t xi with its dashpot, is capped by
+    /// mu times the total normal force. The impulse makes up the difference
+    /// to the spring forces that the half kicks apply, @p normal_spring_force
+    /// and @p applied_tangential_spring_force.
+    ///
+    /// Whether a new contact starts sliding, where the step resolves its
+    /// dashpot (resolved_dashpot), is the law's call, on its forces
+    /// at the sample (springs and dashpots linear in u): the exact decay gives
+    /// the tangential dashpot, whose effective mass is about 3.5 times smaller
+    /// than the normal one's, a smaller share of its linear force than the
+    /// normal one keeps (87 % against 96 % at 200 steps per contact for
+    /// zeta = 2.6), and near mu = tan(angle) that alone turns a sliding impact
+    /// into a sticking one. A sliding contact keeps the history of the capped
+    /// total force of a whole step, without the onset's weight.
     Vector dashpot_impulse(const ContactLaw &law, double dt, double gamma_n, double gamma_t,
                            double normal_mass, double tangential_mass, bool new_contact,
                            const Vector &normal, double overlap, double normal_spring_force,
-                           const Vector &tangential_spring_force, const Vector &velocity,
+                           const Vector &applied_tangential_spring_force, const Vector &velocity,
                            Vector &history, bool &sliding)
     {
       const double normal_velocity = velocity.dot(normal);
-      const double damped_time = onset_fraction(new_contact, overlap, normal_velocity, dt) * dt;
-      const double normal_impulse =
-          std::max(normal_mass * std::expm1(-gamma_n * damped_time / normal_mass) * normal_velocity,
-                   -normal_spring_force * dt);
-      const double normal_force = normal_spring_force + normal_impulse / dt;
-
       const Vector tangential_velocity = velocity - normal_velocity * normal;
-      Vector tangential_impulse = tangential_mass *
-                                  std::expm1(-gamma_t * damped_time / tangential_mass) *
-                                  tangential_velocity;
-      Vector tangential_force = tangential_spring_force + tangential_impulse / dt;
-      const double cap = law.friction_coefficient * normal_force;
-      if (tangential_force.squaredNorm() > cap * cap)
-        {
+      const Vector tangential_spring_force = -law.tangential_stiffness * history;
+      // The capped total forces with the dashpots acting for @p damped_time.
+      auto total_forces = [&](double damped_time, double &normal_force, Vector &tangential_force) {
+        const double normal_impulse = std::max(
+            normal_mass * std::expm1(-gamma_n * damped_time / normal_mass) * normal_velocity,
+            -normal_spring_force * dt);
+        normal_force = normal_spring_force + normal_impulse / dt;
+        tangential_force = tangential_spring_force +
+                           tangential_mass * std::expm1(-gamma_t * damped_time / tangential_mass) /
+                               dt * tangential_velocity;
+        const double cap = law.friction_coefficient * normal_force;
+        const bool capped = tangential_force.squaredNorm() > cap * cap;
+        if (capped)
           tangential_force *= cap / tangential_force.norm();
-          tangential_impulse = (tangential_force - tangential_spring_force) * dt;
-          history = -tangential_force / law.tangential_stiffness;
+        return capped;
+      };
+      const Onset onset(new_contact, overlap, normal_velocity, dt);
+      double normal_force;
+      Vector tangential_force;
+      const bool capped = total_forces(onset.dashpot_fraction * dt, normal_force, tangential_force);
+
+      bool law_slides = false;
+      if (new_contact && gamma_n * dt <= resolved_dashpot * normal_mass)
+        {
+          const double law_cap = law.friction_coefficient *
+                                 std::max(0.0, normal_spring_force - gamma_n * normal_velocity);
+          law_slides = (tangential_spring_force - gamma_t * tangential_velocity).squaredNorm() >
+                       law_cap * law_cap;
+        }
+      if (capped || law_slides)
+        {
+          double whole_step_normal = normal_force;
+          Vector whole_step_tangential = tangential_force;
+          if (onset.dashpot_fraction != 1)
+            total_forces(dt, whole_step_normal, whole_step_tangential);
+          const double length = whole_step_tangential.norm();
+          history = length > 0 ? Vector(-law.friction_coefficient * whole_step_normal /
+                                        (law.tangential_stiffness * length) * whole_step_tangential)
+                               : Vector::Zero();
           sliding = true;
         }
-      return normal_impulse * normal + tangential_impulse;
+      return (normal_force - normal_spring_force) * dt * normal +
+             (tangential_force - applied_tangential_spring_force) * dt;
     }
   } // namespace
 
@@ -325,8 +420,9 @@ namespace dem
           const double normal_mass = 1.0 / inverse_mass;
           const bool new_contact = !(pair_flags[c] & touching_flag);
           const ContactForces forces = contact_forces<integration_>(
-              law, dt, law.normal_damping_of(normal_mass), law.tangential_damping_of(normal_mass),
-              new_contact, normal, overlap, velocity, pair_history[c]);
+              law, dt, normal_mass, law.normal_damping_of(normal_mass),
+              law.tangential_damping_of(normal_mass), new_contact,
+              (pair_flags[c] & sliding_flag) != 0, normal, overlap, velocity, pair_history[c]);
           pair_load[c] = {forces.normal * normal + forces.tangential,
                           -normal.cross(forces.tangential), lever_i, lever_j};
           pair_flags[c] = touching_flag | (forces.sliding ? sliding_flag : 0) |
@@ -379,12 +475,13 @@ namespace dem
               const WallContact &contact = contacts[k];
               // The same wall, a normal within about 25 degrees: the same
               // contact, which keeps its history as it slides across facets.
-              WallSlot slot{contact.wall, contact.normal, Vector::Zero()};
+              WallSlot slot{contact.wall, contact.normal, Vector::Zero(), false};
               bool new_contact = true;
               for (int s = 0; s < wall_slots; ++s)
                 if (slots[s].wall == contact.wall && slots[s].normal.dot(contact.normal) > 0.9)
                   {
                     slot.history = slots[s].history;
+                    slot.sliding = slots[s].sliding;
                     slots[s].wall = -1;
                     new_contact = false;
                     break;
@@ -399,9 +496,10 @@ namespace dem
                   boundary.velocity_at(set.position[i] - lever * contact.normal);
               const double normal_mass = set.mass[i];
               const ContactForces forces = contact_forces<integration_>(
-                  law, dt, law.normal_damping_of(normal_mass),
-                  law.tangential_damping_of(normal_mass), new_contact, contact.normal,
-                  contact.overlap, velocity, slot.history);
+                  law, dt, normal_mass, law.normal_damping_of(normal_mass),
+                  law.tangential_damping_of(normal_mass), new_contact, slot.sliding,
+                  contact.normal, contact.overlap, velocity, slot.history);
+              slot.sliding = forces.sliding;
 
               force += forces.normal * contact.normal + forces.tangential;
               torque -= lever * contact.normal.cross(forces.tangential);
@@ -445,13 +543,16 @@ namespace dem
     // order of order_impulses, then walls), each impulse acting on the
     // velocities the previous ones left. A contact brought to the Coulomb cap
     // here joins the sliding count.
+    // applied_force: the contact's spring forces that the half kicks apply
+    // (pair_load or the wall state).
     auto impulse_of = [&](const Vector &normal, double overlap, double normal_mass,
                           double tangential_mass, bool new_contact, const Vector &velocity,
-                          Vector &history, bool &sliding) {
+                          const Vector &applied_force, Vector &history, bool &sliding) {
       return dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
                              law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
                              new_contact, normal, overlap, law.normal_stiffness * overlap,
-                             -law.tangential_stiffness * history, velocity, history, sliding);
+                             applied_force - applied_force.dot(normal) * normal, velocity, history,
+                             sliding);
     };
     auto apply_to_pair = [&](std::uint32_t c) {
       const std::uint32_t i = pairs[c].first;
@@ -473,7 +574,8 @@ namespace dem
       const bool was_sliding = sliding;
       const Vector impulse =
           impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
-                     pair_flags[c] & new_contact_flag, velocity, pair_history[c], sliding);
+                     pair_flags[c] & new_contact_flag, velocity, load.force, pair_history[c],
+                     sliding);
       if (sliding)
         pair_flags[c] |= sliding_flag;
       if (recording)
@@ -498,8 +600,10 @@ namespace dem
           const bool was_sliding = state.sliding;
           const Vector impulse = impulse_of(
               state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
-              velocity, wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
+              velocity, state.force, wall_slot[i * std::size_t(wall_slots) + k].history,
+              state.sliding);
           new_sliding += state.sliding && !was_sliding;
+          wall_slot[i * std::size_t(wall_slots) + k].sliding = state.sliding;
           if (recording)
             wall_impulse[i * std::size_t(wall_slots) + k] = impulse;
           set.velocity[i] += set.inverse_mass[i] * impulse;

@@ -240,6 +240,7 @@ namespace dem
       int wall = -1;
       Vector normal = Vector::Zero();
       Vector history = Vector::Zero();
+      bool sliding = false; ///< at the Coulomb cap at the last step
     };
     std::vector<WallSlot> wall_slot;
     // The wall contacts of the last force evaluation: up to wall_slots per

@@ -85,15 +85,17 @@ namespace dem
     file.write(g + "pairs/image", as_integers(pair_image));
     file.write(g + "pairs/axial_period", std::vector<double>{axial_period});
 
-    std::vector<std::int64_t> slot_wall;
+    std::vector<std::int64_t> slot_wall, slot_sliding;
     std::vector<Vector> slot_normal, slot_history;
     for (const WallSlot &slot : wall_slot)
       {
         slot_wall.push_back(slot.wall);
         slot_normal.push_back(slot.normal);
         slot_history.push_back(slot.history);
+        slot_sliding.push_back(slot.sliding);
       }
     file.write(g + "wall_slots/wall", slot_wall);
+    file.write(g + "wall_slots/sliding", slot_sliding);
     file.write(g + "wall_slots/normal", flatten(slot_normal), {slot_normal.size(), 3});
     file.write(g + "wall_slots/history", flatten(slot_history), {slot_history.size(), 3});
 
@@ -181,8 +183,11 @@ namespace dem
         read_values<std::int64_t>(file, g + "wall_slots/wall", wall_slot.size());
     const auto slot_normals = vectors("wall_slots/normal", wall_slot.size());
     const auto slot_histories = vectors("wall_slots/history", wall_slot.size());
+    const auto slot_sliding =
+        read_values<std::int64_t>(file, g + "wall_slots/sliding", wall_slot.size());
     for (std::size_t s = 0; s < wall_slot.size(); ++s)
-      wall_slot[s] = {static_cast<int>(slot_walls[s]), slot_normals[s], slot_histories[s]};
+      wall_slot[s] = {static_cast<int>(slot_walls[s]), slot_normals[s], slot_histories[s],
+                      slot_sliding[s] != 0};
     // Slots are packed from each particle's first: its count of wall contacts.
     for (std::size_t i = 0; i < n; ++i)
       {

@@ -7,9 +7,9 @@ namespace dem
 {
   namespace
   {
-    constexpr double density = 3500;
+    constexpr double density = impact_law::density;
     constexpr double d_min = 10e-6;
-    constexpr double stiffness = 100;
+    constexpr double stiffness = impact_law::normal_stiffness;
   } // namespace
 
   HeadOnCollision simulate_head_on_collision(DashpotIntegration integration, double zeta,
@@ -56,6 +56,77 @@ namespace dem
       }
     result.restitution = separation_speed / speed;
     return result;
+  }
+
+  ImpactOutcome simulate_impact(DashpotIntegration integration, const Impact &impact)
+  {
+    using impact_law::friction_coefficient, impact_law::normal_stiffness, impact_law::speed,
+        impact_law::tangential_stiffness;
+    const bool on_wall = impact.second_diameter == 0;
+    const double r0 = 0.5 * impact.first_diameter, r1 = 0.5 * impact.second_diameter;
+    ParticleSet particles;
+    particles.add(Vector(-r0, 0, 0), r0, density);
+    if (!on_wall)
+      particles.add(Vector(r1, 0, 0), r1, density);
+    const double m0 = particles.mass[0];
+    const double m1 = on_wall ? INFINITY : particles.mass[1];
+    const double reduced_mass = on_wall ? m0 : m0 * m1 / (m0 + m1);
+
+    SimulationSettings settings;
+    settings.time_step =
+        M_PI * std::sqrt(reduced_mass / normal_stiffness) / impact.steps_per_contact;
+    settings.contact.normal_stiffness = normal_stiffness;
+    settings.contact.tangential_stiffness = tangential_stiffness;
+    settings.contact.friction_coefficient = friction_coefficient;
+    settings.contact.normal_damping =
+        2 * impact.damping_ratio * std::sqrt(reduced_mass * normal_stiffness);
+    settings.contact.tangential_damping = settings.contact.normal_damping;
+    settings.contact.dashpot_integration = integration;
+    settings.gravity = Vector::Zero();
+    settings.skin = 0.3 * d_min;
+
+    // The first sphere at lower x, the normal n = -x from the second (or the
+    // wall) to it; the approach velocity V at `angle` from -n, in the x-z plane.
+    const Vector normal(-1, 0, 0), tangent(0, 0, 1);
+    const Vector approach = speed * Vector(std::cos(impact.angle), 0, std::sin(impact.angle));
+    // The gap closes in 2 + (1 - onset_phase) steps.
+    const double gap = (3 - impact.onset_phase) * approach.x() * settings.time_step;
+    Walls walls;
+    if (on_wall)
+      {
+        particles.position[0].x() -= gap;
+        particles.velocity[0] = approach;
+        walls.planes.push_back({Vector::Zero(), normal});
+      }
+    else
+      {
+        particles.position[0].x() -= 0.5 * gap;
+        particles.position[1].x() += 0.5 * gap;
+        particles.velocity[0] = m1 / (m0 + m1) * approach;
+        particles.velocity[1] = -m0 / (m0 + m1) * approach;
+      }
+
+    Simulation simulation(std::move(particles), std::move(walls), settings);
+    // On until the contact has ended and stayed ended for a few steps.
+    bool touched = false;
+    int steps_apart = 0;
+    for (int step = 0; step < 50 * impact.steps_per_contact + 10 && steps_apart < 5; ++step)
+      {
+        simulation.step();
+        const auto &statistics = simulation.contact_statistics();
+        const bool touching = statistics.n_particle_contacts + statistics.n_wall_contacts > 0;
+        touched = touched || touching;
+        steps_apart = touched && !touching ? steps_apart + 1 : 0;
+      }
+
+    const ParticleSet &after = simulation.particles();
+    Vector velocity = after.velocity[0] - r0 * after.angular_velocity[0].cross(normal);
+    if (!on_wall)
+      velocity -= after.velocity[1] + r1 * after.angular_velocity[1].cross(normal);
+    const double tangential_before = approach.dot(tangent);
+    return {-velocity.dot(normal) / approach.dot(normal),
+            tangential_before != 0 ? -velocity.dot(tangent) / tangential_before : 0.0,
+            after.angular_velocity[0].norm() * r0 / speed};
   }
 
   Simulation frictionless_box(std::uint64_t seed, double steps_per_contact)

@@ -23,6 +23,50 @@ namespace dem
   HeadOnCollision simulate_head_on_collision(DashpotIntegration integration, double zeta,
                                              double steps_per_contact, double onset_phase = 0.5);
 
+  /// An impact of a sphere on another or on a flat wall, with the seed's law
+  /// (k_n = 100 N/m, k_t = 80 N/m, mu = 0.5, rho = 3500 kg/m^3) at 0.05 m/s.
+  struct Impact
+  {
+    double first_diameter = 10e-6;  ///< [m]
+    double second_diameter = 10e-6; ///< [m]; 0: a flat wall
+    /// zeta = gamma_n / (2 sqrt(m* k_n)) of this pair (m* = m for a wall);
+    /// gamma_t = gamma_n, as in the seed.
+    double damping_ratio = 0.234;
+    double angle = 0; ///< between the approach velocity and the line of centres [rad]
+    /// Steps per contact time t_c = pi sqrt(m*/k_n) of this pair.
+    double steps_per_contact = 200;
+    /// The share of a step by which the contact begins before the first
+    /// force evaluation that sees it.
+    double onset_phase = 0.5;
+  };
+
+  /// The rebound, measured along the line of centres n and the tangent t of
+  /// the approach (t the direction of the approach velocity's part normal to n).
+  struct ImpactOutcome
+  {
+    /// -u_n(after) / u_n(before), u the velocity of the first sphere's contact
+    /// point relative to the second's (or to the wall).
+    double normal_restitution;
+    /// -u_t(after) / u_t(before), u_t = u . t, spin included.
+    double tangential_restitution;
+    /// |omega| r / v of the first sphere after the impact, v the approach speed.
+    double spin;
+  };
+
+  /// The law's constants of the impacts, shared with the tests' reference
+  /// integration.
+  namespace impact_law
+  {
+    constexpr double density = 3500;
+    constexpr double normal_stiffness = 100;
+    constexpr double tangential_stiffness = 80;
+    constexpr double friction_coefficient = 0.5;
+    constexpr double speed = 0.05;
+  } // namespace impact_law
+
+  /// The engine's outcome of @p impact.
+  ImpactOutcome simulate_impact(DashpotIntegration integration, const Impact &impact);
+
   /// 27 polydisperse spheres (d_min, 1.5 d_min, 2 d_min) in a closed box with
   /// random velocities of up to 0.2 m/s, under gravity, without damping or
   /// friction, at @p steps_per_contact steps per contact time of the

@@ -33,7 +33,7 @@ drum_add_test(test_dem_io LABEL unit LIBRARIES dem SOURCES
   dem/test_progress_reporter.cc)
 
 drum_add_test(test_dem_physics LABEL physics LIBRARIES dem SOURCES
-  dem/test_collision.cc dem/test_motion.cc dem/test_contact_detection.cc
+  dem/test_collision.cc dem/test_impact.cc dem/test_motion.cc dem/test_contact_detection.cc
   dem/test_drum_setup.cc dem/test_checkpoint.cc dem/test_contact_records.cc
   dem/test_drum_observables.cc)
 
@@ -87,6 +87,14 @@ add_test(NAME dem_vs_liggghts_smoke
           --workdir "${CMAKE_CURRENT_BINARY_DIR}/dem_vs_liggghts_smoke")
 set_tests_properties(dem_vs_liggghts_smoke PROPERTIES
   LABELS bench ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 60)
+
+# The speed guard in brief: it builds the engine at HEAD and at the working
+# tree and runs both a few steps on the flowing start (timings are no test).
+add_test(NAME perf_guard_smoke
+  COMMAND "${CMAKE_SOURCE_DIR}/bench/perf_guard.sh" --smoke
+          --workdir "${CMAKE_CURRENT_BINARY_DIR}/perf_guard_smoke" HEAD)
+set_tests_properties(perf_guard_smoke PROPERTIES
+  LABELS bench ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 900)
 
 # The speed-accuracy study's measures on series with known answers.
 add_test(NAME speed_accuracy_measures

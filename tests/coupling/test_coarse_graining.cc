@@ -395,7 +395,9 @@ namespace
           walls.planes.push_back({Vector3d::Zero(), Vector3d::Unit(a)});
           walls.planes.push_back({side * Vector3d::Ones(), -Vector3d::Unit(a)});
         }
-      return relaxed(std::move(particles), std::move(walls), Vector3d::Zero(), 4000);
+      // It comes to rest in about 11,000 steps (rms speed below 2e-4 m/s); at 4,000
+      // it still rearranges, at 2e-3 to 7e-3 m/s depending on the rounding.
+      return relaxed(std::move(particles), std::move(walls), Vector3d::Zero(), 12000);
     }();
     return packing;
   }
