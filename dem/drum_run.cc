@@ -119,8 +119,8 @@ namespace dem
     }
 
     /// Empty if the state is sound, else what failed.
-    std::string blow_up_of(const Simulation &simulation, double d_min, double maximum_overlap,
-                           double kinetic_energy_bound)
+    std::string blow_up_of(const Simulation &simulation, const Simulation::PeakOverlap &peak,
+                           double d_min, double maximum_overlap, double kinetic_energy_bound)
     {
       std::ostringstream text;
       const std::string non_finite = simulation.non_finite_state();
@@ -136,10 +136,10 @@ namespace dem
              << simulation.first_lost_particle() << " at ("
              << simulation.particles().position[simulation.first_lost_particle()].transpose()
              << ") m";
-      else if (simulation.contact_statistics().largest_overlap > maximum_overlap * d_min)
-        text << "overlap of particle " << simulation.contact_statistics().largest_overlap_particle
-             << " is " << simulation.contact_statistics().largest_overlap / d_min
-             << " d_min, above DEM/Maximum overlap = " << maximum_overlap;
+      else if (peak.overlap > maximum_overlap * d_min)
+        text << "overlap of particle " << peak.particle << " reached " << peak.overlap / d_min
+             << " d_min at step " << peak.step << ", above DEM/Maximum overlap = "
+             << maximum_overlap;
       else
         return "";
       text << ", at t = " << simulation.time() << " s (step " << simulation.step_count() << ")";
@@ -397,8 +397,8 @@ namespace dem
                                                   : 0.0;
         statistics.append(engine, static_cast<int>(state.phase), rotations, d_min,
                           result.geometry.angular_velocity, 0.5 * result.geometry.diameter);
-        state.largest_overlap_share = std::max(state.largest_overlap_share,
-                                               engine.contact_statistics().largest_overlap / d_min);
+        const Simulation::PeakOverlap peak = engine.take_peak_overlap();
+        state.largest_overlap_share = std::max(state.largest_overlap_share, peak.overlap / d_min);
         if (!phase_estimated)
           state.phase == 0
               ? estimate("DEM settling: at most ", settling_limit - engine.step_count())
@@ -413,7 +413,8 @@ namespace dem
         else
           turning_progress.update(engine.step_count() - state.rotation_start);
 
-        result.blow_up = blow_up_of(engine, d_min, simulation.maximum_overlap, kinetic_energy_bound);
+        result.blow_up =
+            blow_up_of(engine, peak, d_min, simulation.maximum_overlap, kinetic_energy_bound);
         if (!result.blow_up.empty())
           break;
         if (state.phase == 1)

@@ -534,6 +534,8 @@ namespace dem
     statistics.n_sliding = n_sliding;
     statistics.largest_overlap = largest.overlap;
     statistics.largest_overlap_particle = largest.particle;
+    if (largest.overlap > peak.overlap)
+      peak = {largest.overlap, largest.particle, n_steps};
   }
 
   template <DampingModel damping>

@@ -91,6 +91,23 @@ namespace dem
     Energy energy() const;
     const ContactStatistics &contact_statistics() const { return statistics; }
 
+    /// The largest overlap of any force evaluation since the last call, its
+    /// particle and step; the count starts again from zero. The blow-up check
+    /// and the run's report read it: an overlap sampled at output steps only
+    /// misses the deepest ones in between.
+    struct PeakOverlap
+    {
+      double overlap = 0; ///< [m]
+      std::int64_t particle = -1;
+      std::int64_t step = 0;
+    };
+    PeakOverlap take_peak_overlap()
+    {
+      const PeakOverlap result = peak;
+      peak = PeakOverlap{};
+      return result;
+    }
+
     /// Particle contacts of the last force evaluation between two particles
     /// for which @p in_region holds, and how many of them slide.
     struct RegionContacts
@@ -300,5 +317,6 @@ namespace dem
     std::vector<Vector> wall_impulse;
     void refresh_sphere(std::size_t i) { sphere[i] << set.position[i], set.radius[i]; }
     ContactStatistics statistics;
+    PeakOverlap peak;
   };
 } // namespace dem

@@ -197,6 +197,9 @@ namespace dem
         wall_contact_count[i] = static_cast<unsigned char>(count);
       }
 
+    // The peak overlap counts from the restored state, as it does in the
+    // run that wrote the checkpoint right after taking it.
+    peak = PeakOverlap{};
     position_at_rebuild = vectors("rebuild/position", n);
     drum_position_at_rebuild = vectors("rebuild/drum_position", boundary.mesh ? n : 0);
     order_impulses();

@@ -12,6 +12,7 @@
 
 namespace
 {
+  using dem::Vector;
   using reference::reference_impact;
 
   std::string describe(const dem::Impact &impact)
@@ -107,3 +108,91 @@ INSTANTIATE_TEST_SUITE_P(PairsAndWall, ObliqueImpact,
                          ::testing::Values(std::make_tuple(10e-6, 10e-6),
                                            std::make_tuple(10e-6, 50e-6),
                                            std::make_tuple(10e-6, 0.0)));
+
+namespace
+{
+  /// Total angular momentum about the origin, orbital and spin [kg m^2/s].
+  Vector angular_momentum(const dem::ParticleSet &particles)
+  {
+    Vector total = Vector::Zero();
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      if (particles.inverse_mass[i] > 0)
+        total += particles.mass[i] * particles.position[i].cross(particles.velocity[i]) +
+                 particles.angular_velocity[i] / particles.inverse_inertia[i];
+    return total;
+  }
+
+  /// A 10 um and a 30 um sphere meeting about 45 degrees off centre, at 200
+  /// steps per contact, with the seed's law.
+  dem::Simulation oblique_pair(dem::DashpotIntegration integration)
+  {
+    dem::ParticleSet particles;
+    particles.add(Vector(-5.005e-6, 0, 0), 5e-6, 3500);
+    particles.add(Vector(15.005e-6, 0.5e-6, 0), 15e-6, 3500);
+    particles.velocity[0] = Vector(0.04, 0, 0.03);
+    particles.velocity[1] = Vector(-0.01, 0, -0.02);
+    const double reduced_mass = 1 / (particles.inverse_mass[0] + particles.inverse_mass[1]);
+    dem::SimulationSettings settings;
+    settings.time_step = M_PI * std::sqrt(reduced_mass / 100) / 200;
+    settings.contact.dashpot_integration = integration;
+    settings.gravity = Vector::Zero();
+    settings.skin = 3e-6;
+    return dem::Simulation(std::move(particles), dem::Walls{}, settings);
+  }
+} // namespace
+
+TEST(ObliqueImpact, AngularMomentumIsConservedThroughTheContact)
+{
+  // Equal and opposite forces at the ends of the branch vector, and torques
+  // -a_i n x f_t with a_i + a_j = |x_i - x_j|: the total angular momentum
+  // about any point is conserved by every force evaluation and impulse.
+  for (auto integration :
+       {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+    {
+      dem::Simulation simulation = oblique_pair(integration);
+      const Vector before = angular_momentum(simulation.particles());
+      std::size_t contacts = 0;
+      double largest_spin = 0;
+      for (int step = 0; step < 2000; ++step)
+        {
+          simulation.step();
+          contacts += simulation.contact_statistics().n_particle_contacts;
+          largest_spin = std::max(largest_spin, simulation.particles().angular_velocity[0].norm());
+        }
+      EXPECT_GT(contacts, 50u);
+      EXPECT_GT(largest_spin * 5e-6, 0.01 * 0.05) << "the contact spun the spheres";
+      const Vector after = angular_momentum(simulation.particles());
+      EXPECT_LT((after - before).norm(), 1e-10 * before.norm())
+          << "before " << before.transpose() << ", after " << after.transpose();
+    }
+}
+
+TEST(PeakOverlap, IsTheDeepestOfEveryStepSinceItWasLastTaken)
+{
+  // An undamped head-on impact of two 10 um spheres at 0.05 m/s: the overlap
+  // peaks at v sqrt(m*/k_n) half a contact time in, and is zero again once
+  // they have parted; the peak taken then is the deepest, and the next one
+  // starts from zero.
+  dem::ParticleSet particles;
+  particles.add(Vector(-5.001e-6, 0, 0), 5e-6, 3500);
+  particles.add(Vector(5.001e-6, 0, 0), 5e-6, 3500);
+  particles.velocity[0] = Vector(0.025, 0, 0);
+  particles.velocity[1] = Vector(-0.025, 0, 0);
+  const double reduced_mass = 0.5 * particles.mass[0];
+  dem::SimulationSettings settings;
+  settings.time_step = M_PI * std::sqrt(reduced_mass / 100) / 200;
+  settings.contact.normal_damping = 0;
+  settings.contact.tangential_damping = 0;
+  settings.gravity = Vector::Zero();
+  settings.skin = 3e-6;
+  dem::Simulation simulation(std::move(particles), dem::Walls{}, settings);
+  for (int step = 0; step < 1000; ++step)
+    simulation.step();
+  ASSERT_EQ(simulation.contact_statistics().n_particle_contacts, 0u);
+  EXPECT_EQ(simulation.contact_statistics().largest_overlap, 0.0);
+  const auto peak = simulation.take_peak_overlap();
+  EXPECT_NEAR(peak.overlap, 0.05 * std::sqrt(reduced_mass / 100), 1e-3 * peak.overlap);
+  EXPECT_GE(peak.particle, 0);
+  EXPECT_GT(peak.step, 0);
+  EXPECT_EQ(simulation.take_peak_overlap().overlap, 0.0);
+}
