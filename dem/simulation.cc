@@ -75,9 +75,9 @@ namespace dem
     /// stays inside the explicit limit 2): there the implicit stage gives the
     /// law's Coulomb cap on the whole normal force; above, where the dashpot
     /// stops the approach within a step or two, the cap holds the spring's
-    /// share alone, which keeps a packed cluster of the smallest grains at
-    /// rest at the seed's step (a dashpot force the step cannot resolve does
-    /// not enter the friction limit).
+    /// share alone, with which a packed cluster of the smallest grains comes
+    /// to rest below its spring limit (a dashpot force the step cannot
+    /// resolve does not enter the friction limit).
     constexpr double resolved_dashpot = 0.5;
 
     struct ContactForces
