@@ -209,12 +209,14 @@ namespace
     return settings;
   }
 
-  /// Refuses a time step beyond the stability limits, and warns of those that only warn.
+  /// Refuses a time step beyond the stability limits of one pair, and warns
+  /// of the others (the benchmark's scenes accept the packed clusters' limits,
+  /// as LIGGGHTS runs them).
   void check_stability(const dem::SimulationSettings &settings, const Scene &scene)
   {
     const auto limits =
         dem::time_step_limits(settings.contact, scene.minimum_diameter(), scene.density);
-    for (const auto &warning : dem::check_time_step(limits, settings.time_step, false))
+    for (const auto &warning : dem::check_time_step(limits, settings.time_step, false, true))
       std::cerr << "warning: " << warning << '\n';
   }
 

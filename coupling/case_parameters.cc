@@ -145,6 +145,10 @@ namespace coupling
     add("Allow unstable time step", simulation.allow_unstable_time_step,
         "Run even when the time step exceeds a stability limit that would refuse it (to study "
         "the failure); the run reports the limits it exceeded.");
+    add("Allow time step beyond cluster limits", simulation.allow_beyond_cluster_limits,
+        "Run a time step beyond the spring limits of a packed cluster of the smallest class "
+        "(6 or 12 contacts; the seed's dt is), still refusing one beyond a single pair's; the "
+        "run warns on the console and in summary.json.");
     add("Neighbour skin", simulation.neighbor_skin, "d_min", simulation.neighbor_skin_range,
         "Verlet skin in units of d_min: pairs closer than this are tracked, and the lists are "
         "rebuilt once a particle has moved half of it.");

@@ -119,6 +119,8 @@ namespace coupling
                    {"period_s", run.geometry.period}};
     dem["time_step_s"] = dt;
     dem["stability"] = stability;
+    dem["steps_per_smallest_contact"] = {{"pair", run.steps_per_smallest_contact.pair},
+                                         {"wall", run.steps_per_smallest_contact.wall}};
     dem["warnings"] = run.warnings;
     dem["settling"] = {
         {"settled", run.settled}, {"time_s", run.settling_time}, {"steps", run.settling_steps}};

@@ -81,7 +81,8 @@ namespace coupling
       dem::check_time_step(
           dem::time_step_limits(parameters.simulation.contact, parameters.sample.minimum_diameter,
                                 parameters.simulation.density),
-          parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step);
+          parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step,
+          parameters.simulation.allow_beyond_cluster_limits);
     }
 
     std::string case_name(const CommandLine &line)

@@ -251,7 +251,10 @@ namespace dem
 
     result.limits = time_step_limits(simulation.contact, d_min, simulation.density);
     result.warnings =
-        check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step);
+        check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step,
+                        simulation.allow_beyond_cluster_limits);
+    result.steps_per_smallest_contact = dem::steps_per_smallest_contact(
+        simulation.contact, d_min, simulation.density, simulation.time_step);
     const bool periodic = simulation.axial_boundary == AxialBoundary::periodic;
     if (periodic && !(result.geometry.length >
                       2 * (sample.size_ratio * d_min + simulation.neighbor_skin * d_min)))
@@ -262,6 +265,9 @@ namespace dem
     if (!periodic && result.geometry.length < 10 * sample.size_ratio * d_min)
       result.warnings.push_back(
           "the drum is shorter than 10 d_max: the lateral walls hold the bed");
+    // On the console too, quiet or not: summary.json is read after the run.
+    for (const std::string &warning : result.warnings)
+      std::cerr << "warning: " << warning << '\n';
 
     std::mt19937_64 random(static_cast<std::uint64_t>(sample.random_seed));
     const SampleSizes sizes = sample_sizes(sample, random);
@@ -455,7 +461,10 @@ namespace dem
     result.settling_steps = state.phase == 1 ? state.settling_steps : engine.step_count();
     result.settling_time = state.phase == 1 ? state.settling_time : engine.time();
     if (state.phase == 1 && !state.settled)
-      result.warnings.push_back("the bed did not settle within Drum/Maximum settling time");
+      {
+        result.warnings.push_back("the bed did not settle within Drum/Maximum settling time");
+        std::cerr << "warning: " << result.warnings.back() << '\n';
+      }
     result.rotation_steps = state.phase == 1 ? engine.step_count() - state.rotation_start : 0;
     result.rotations_done = result.rotation_steps * dt / result.geometry.period;
     result.wall_seconds = elapsed();

@@ -22,6 +22,7 @@ namespace dem
     std::vector<SampleDistributionRow> sample; ///< the generated sample against eq. 4
     std::size_t n_particles = 0;
     std::vector<TimeStepLimit> limits;
+    ContactResolution steps_per_smallest_contact{0, 0};
     std::vector<std::string> warnings;
 
     bool settled = false;

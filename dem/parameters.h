@@ -165,6 +165,10 @@ namespace dem
     double time_step = 1e-7; ///< dt [s]
     double density = 3500;   ///< particle density [kg/m^3]
     bool allow_unstable_time_step = false;
+    /// Runs a time step beyond the packed-cluster spring limits of the
+    /// smallest class (warned on the console and in summary.json); beyond the
+    /// limits of one pair it is still refused.
+    bool allow_beyond_cluster_limits = false;
     double neighbor_skin = 0.3; ///< Verlet skin in units of d_min
     WallModel wall_model = WallModel::mesh;
     AxialBoundary axial_boundary = AxialBoundary::walls;

@@ -28,11 +28,11 @@ namespace dem
          2 * std::sqrt(2.0 / 7.0 * pair_mass / k_t), true},
         {"normal_spring_cluster_6",
          "normal springs of a packed cluster of the smallest class with 6 contacts, sqrt(m/k_n)",
-         std::sqrt(mass / k_n), false},
+         std::sqrt(mass / k_n), true, true, true},
         {"normal_spring_cluster_12",
          "normal springs of a packed cluster of the smallest class with 12 contacts, "
          "sqrt(m/(2 k_n))",
-         std::sqrt(mass / (2 * k_n)), false},
+         std::sqrt(mass / (2 * k_n)), true, true, true},
         // As the normal springs' largest eigenvalue grows from 2 k_n/m for a
         // pair to z/3 of it in a cluster with z contacts, so, by the same
         // count, does the tangential one from 7 k_t/m (translation and
@@ -40,11 +40,11 @@ namespace dem
         {"tangential_spring_cluster_6",
          "tangential springs of a packed cluster of the smallest class with 6 contacts, "
          "2 sqrt(m/(14 k_t))",
-         2 * std::sqrt(mass / (14 * k_t)), false},
+         2 * std::sqrt(mass / (14 * k_t)), true, true, true},
         {"tangential_spring_cluster_12",
          "tangential springs of a packed cluster of the smallest class with 12 contacts, "
          "2 sqrt(m/(28 k_t))",
-         2 * std::sqrt(mass / (28 * k_t)), false},
+         2 * std::sqrt(mass / (28 * k_t)), true, true, true},
     };
     const double gamma_n = law.normal_damping_of(pair_mass);
     const double gamma_t = law.tangential_damping_of(pair_mass);
@@ -59,7 +59,8 @@ namespace dem
   }
 
   std::vector<std::string> check_time_step(const std::vector<TimeStepLimit> &limits,
-                                           double time_step, bool allow_unstable)
+                                           double time_step, bool allow_unstable,
+                                           bool allow_beyond_cluster_limits)
   {
     std::vector<std::string> warnings;
     for (const auto &limit : limits)
@@ -69,10 +70,14 @@ namespace dem
         std::ostringstream text;
         text << "DEM/Time step = " << time_step << " s exceeds the " << limit.description << " = "
              << limit.value << " s (dt is " << time_step / limit.value << " of it)";
-        if (limit.refuses && !allow_unstable)
+        if (limit.refuses && !allow_unstable && !(limit.cluster && allow_beyond_cluster_limits))
           {
             text << ". Remedies: a time step below " << limit.value << " s";
-            if (limit.name.find("dashpot") != std::string::npos)
+            if (limit.cluster)
+              text << ", a smaller stiffness, or DEM/Allow time step beyond cluster limits = true "
+                      "(the seed's own dt is beyond them: where the smallest grains pack, their "
+                      "springs then turn unstable and the Coulomb cap bounds it as sliding noise)";
+            else if (limit.name.find("dashpot") != std::string::npos)
               text << ", or DEM/Dashpot integration = implicit (stable for any dt)";
             else
               text << ", or a smaller stiffness (the speed-accuracy study measures what that "
@@ -83,5 +88,16 @@ namespace dem
         warnings.push_back(text.str());
       }
     return warnings;
+  }
+
+  ContactResolution steps_per_smallest_contact(const ContactParameters &contact,
+                                               double smallest_diameter, double density,
+                                               double time_step)
+  {
+    const double mass = density * M_PI / 6 * std::pow(smallest_diameter, 3);
+    auto steps = [&](double reduced_mass) {
+      return M_PI * std::sqrt(reduced_mass / contact.normal_stiffness) / time_step;
+    };
+    return {steps(0.5 * mass), steps(mass)};
   }
 } // namespace dem

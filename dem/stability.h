@@ -16,6 +16,7 @@ namespace dem
     bool refuses;            ///< a dt above it is refused (unless allowed); else a warning
     bool applies =
         true; ///< false: reported only (the explicit dashpot limits with implicit dashpots)
+    bool cluster = false; ///< a packed cluster's limit, which allow_beyond_cluster_limits accepts
   };
 
   /// The stability limits of physics_notes section 2 for the smallest
@@ -32,7 +33,20 @@ namespace dem
 
   /// Throws InputError if dt exceeds a refusing limit: the message names the
   /// limit, its value, dt and the remedies. Returns the warnings for the
-  /// limits dt exceeds that only warn (or all, when @p allow_unstable).
+  /// limits dt exceeds that only warn, or that are allowed: all with
+  /// @p allow_unstable, the packed clusters' with @p allow_beyond_cluster_limits.
   std::vector<std::string> check_time_step(const std::vector<TimeStepLimit> &limits,
-                                           double time_step, bool allow_unstable);
+                                           double time_step, bool allow_unstable,
+                                           bool allow_beyond_cluster_limits);
+
+  /// Steps per contact time t_c = pi sqrt(m*/k_n) of the smallest pair and of
+  /// the smallest particle on a wall (the undamped linear spring's).
+  struct ContactResolution
+  {
+    double pair;
+    double wall;
+  };
+  ContactResolution steps_per_smallest_contact(const ContactParameters &contact,
+                                               double smallest_diameter, double density,
+                                               double time_step);
 } // namespace dem

@@ -356,6 +356,11 @@ TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)
                  {"normal spring of the smallest pair", "1.91447e-07", "2e-07"});
   expect_refused(run_case(c + " --set 'DEM/Time step=2e-7' --validate", work),
                  {"normal spring of the smallest pair"});
+  // The case's (the seed's) dt is beyond the packed clusters' spring limits,
+  // which the case accepts: without that, refused.
+  expect_refused(
+      run_case(c + " --set 'DEM/Allow time step beyond cluster limits=false' --validate", work),
+      {"packed cluster of the smallest class", "Allow time step beyond cluster limits = true"});
   EXPECT_FALSE(fs::exists(work / "a" / "summary.json"));
 }
 
@@ -372,18 +377,24 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
       work);
   EXPECT_EQ(result.status, 3) << result.output;
   EXPECT_NE(result.output.find("blow-up in the DEM stage"), std::string::npos);
+  // The limits it runs beyond, on the console as in summary.json.
+  EXPECT_NE(result.output.find("warning: DEM/Time step = 1e-07 s exceeds the explicit normal "
+                               "dashpot of the smallest pair"),
+            std::string::npos)
+      << result.output;
   const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
   EXPECT_EQ(summary["stages"]["dem"], "blow-up");
   EXPECT_TRUE(summary["dem"]["blow_up"].is_string());
   EXPECT_LE(summary["dem"]["steps"].get<double>(), 0.0005 / 1e-7 + 1); // within one interval
 }
 
-TEST(RunCaseDem, AKineticEnergyBeyondItsBoundIsABlowUpBeforeAnyOverlapOrLoss)
+TEST(RunCaseDem, AKineticEnergyBeyondItsBoundIsABlowUpBeforeAnyLoss)
 {
   // The seed's law with implicit dashpots at the normal-spring limit of the
   // smallest pair, 1.9e-7 s, allowed on purpose: the springs' instability
-  // pumps energy into the collapsing bed while the overlaps stay below
-  // DEM/Maximum overlap and no particle leaves (bench/stability_map.py).
+  // pumps energy into the collapsing bed before any particle leaves
+  // (bench/stability_map.py). The kinetic energy is checked first; the
+  // interval's deepest overlap, kept every step, is reported as well.
   const fs::path work = fresh_directory("dem_energy_blow_up");
   const Result result = run_case(
       "'" + case_alpha5.string() +
@@ -395,7 +406,7 @@ TEST(RunCaseDem, AKineticEnergyBeyondItsBoundIsABlowUpBeforeAnyOverlapOrLoss)
   const auto dem = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["dem"];
   EXPECT_NE(dem["blow_up"].get<std::string>().find("kinetic energy"), std::string::npos)
       << dem["blow_up"];
-  EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), 0.1);
+  EXPECT_GT(dem["largest_overlap_over_d_min"].get<double>(), 0.0);
   EXPECT_EQ(dem["lost_particles"].get<int>(), 0);
 }
 
@@ -416,6 +427,13 @@ TEST(RunCaseDem, APeriodicSliceTurnsWithoutLateralWallsAndKeepsEveryParticle)
   EXPECT_GT(dem["contacts"]["particle"].get<int>(), 0);
   for (const auto &warning : dem["warnings"])
     EXPECT_EQ(warning.get<std::string>().find("lateral walls"), std::string::npos) << warning;
+  // The ci preset's law (k_n = 1 N/m, dt = 4e-7 s): the smallest pair's
+  // contact, pi sqrt(m*/k_n), lasts 7.5 steps, on a wall sqrt(2) times that.
+  const double pair_mass = 0.5 * 3500 * M_PI / 6 * 1e-15;
+  EXPECT_NEAR(dem["steps_per_smallest_contact"]["pair"].get<double>(),
+              M_PI * std::sqrt(pair_mass / 1.0) / 4e-7, 1e-9);
+  EXPECT_NEAR(dem["steps_per_smallest_contact"]["wall"].get<double>(),
+              M_PI * std::sqrt(2 * pair_mass / 1.0) / 4e-7, 1e-9);
   // A period in which a pair of the largest particles could meet twice.
   expect_refused(run_case(c + " --output short --set 'Drum/Length=8e-5'", work),
                  {"DEM/Axial boundary = periodic", "Drum/Length"});

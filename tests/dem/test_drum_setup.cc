@@ -211,14 +211,24 @@ TEST(Stability, LimitsOfThePhysicsNotesForTheSeedsSmallestPair)
   EXPECT_NEAR(value("normal_dashpot_pair"), 3.67e-8, 0.01e-8);
   EXPECT_NEAR(value("tangential_dashpot_pair"), 1.05e-8, 0.01e-8);
 
-  // The seed's dt: accepted with implicit dashpots (warnings for the clusters:
-  // normal with 12 contacts, tangential with 6 and 12), refused with explicit ones.
-  EXPECT_EQ(dem::check_time_step(limits, 1e-7, false).size(), 3u);
+  // The seed's dt is beyond three cluster limits (normal with 12 contacts,
+  // tangential with 6 and 12): refused unless they are accepted, then warned;
+  // refused with explicit dashpots whatever the clusters.
+  EXPECT_THROW(dem::check_time_step(limits, 1e-7, false, false), dem::InputError);
+  EXPECT_EQ(dem::check_time_step(limits, 1e-7, false, true).size(), 3u);
+  EXPECT_TRUE(dem::check_time_step(limits, 0.5e-7, false, false).empty());
   dem::ContactParameters explicit_ = seed;
   explicit_.dashpot_integration = dem::DashpotIntegration::explicit_update;
-  EXPECT_THROW(dem::check_time_step(dem::time_step_limits(explicit_, 10e-6, 3500), 1e-7, false),
-               dem::InputError);
-  EXPECT_THROW(dem::check_time_step(limits, 2e-7, false), dem::InputError);
+  EXPECT_THROW(
+      dem::check_time_step(dem::time_step_limits(explicit_, 10e-6, 3500), 1e-7, false, true),
+      dem::InputError);
+  EXPECT_THROW(dem::check_time_step(limits, 2e-7, false, true), dem::InputError);
   // Both pair springs and all four clusters.
-  EXPECT_EQ(dem::check_time_step(limits, 2e-7, true).size(), 6u);
+  EXPECT_EQ(dem::check_time_step(limits, 2e-7, true, false).size(), 6u);
+
+  // The seed's dt resolves the smallest pair's contact, pi sqrt(m*/k_n), in
+  // 3 steps and the smallest particle's on a wall in 4.2.
+  const auto resolution = dem::steps_per_smallest_contact(seed, 10e-6, 3500, 1e-7);
+  EXPECT_NEAR(resolution.pair, M_PI * std::sqrt(0.5 * 3500 * M_PI / 6 * 1e-15 / 100) / 1e-7, 1e-9);
+  EXPECT_NEAR(resolution.wall / resolution.pair, std::sqrt(2.0), 1e-12);
 }
