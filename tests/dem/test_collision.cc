@@ -94,6 +94,11 @@ namespace
   {
     double largest; ///< over the run, relative to the initial energy
     double final;   ///< after 2,000 steps (0.2 ms), relative to the initial energy
+    /// The largest total energy (kinetic and springs: no gravity) over the
+    /// run, relative to the initial total, mostly the springs' of the 1 %
+    /// compression: with dashpots and no work done by the fixed walls it
+    /// cannot grow, except by the scheme's own error.
+    double largest_total;
   };
 
   /// The total energy, relative to the initial one, of a cluster of
@@ -148,38 +153,51 @@ namespace
     settings.skin = 0.3 * d;
     dem::Simulation simulation(std::move(particles), std::move(walls), settings);
     const double initial = simulation.energy().kinetic();
-    double largest = 0;
+    const double initial_total = simulation.energy().total();
+    double largest = 0, largest_total = 0;
     for (int step = 0; step < n_steps; ++step)
       {
         simulation.step();
         largest = std::max(largest, simulation.energy().kinetic() / initial);
+        largest_total = std::max(largest_total, simulation.energy().total() / initial_total);
         if (!simulation.non_finite_state().empty())
-          return {INFINITY, INFINITY};
+          return {INFINITY, INFINITY, INFINITY};
       }
-    return {largest, simulation.energy().kinetic() / initial};
+    return {largest, simulation.energy().kinetic() / initial, largest_total};
   }
 } // namespace
 
 TEST(PackedCluster, ImplicitDashpotsStayBoundedWithSixOrTwelveContactsAtTheSeedsStep)
 {
   // The contacts are damped one after another, each impulse removing kinetic
-  // energy, so the dashpots cannot drive a blow-up, as the explicit ones do.
-  // The springs stay explicit: at the seed's dt a 12-contact FCC cluster of
-  // the smallest class is at 1.04 of its spring limit (physics_notes
-  // section 2) and settles into a bounded limit cycle instead of coming to
-  // rest; at 0.84 of that limit it comes to rest. (The 6-contact cluster
-  // keeps floppy rolling modes between its walls; it must stay bounded.)
+  // energy, so the dashpots cannot drive a blow-up, as the explicit ones do
+  // at the seed's dt. The springs stay explicit: the seed's dt is beyond the
+  // 12-contact FCC cluster's normal spring limit (1.04 of it) and both
+  // clusters' tangential ones (1.24 and 1.75), and there the total energy,
+  // which dashpots and fixed walls can only lower, grows by about a third
+  // before the Coulomb cap bounds it. A third of the tangential limit below
+  // (2e-8 s) it never grows; the 12-contact cluster comes to rest from
+  // 0.84 of its normal limit on. (The 6-contact cluster keeps rolling
+  // between its walls, which nothing in this law damps; its kinetic energy,
+  // taken from the springs of the 1 % compression, stays bounded.)
   constexpr int n_steps = 10000; // 1 ms
   const ClusterEnergy six =
       cluster_energy(dem::DashpotIntegration::implicit_update, 6, 1e-7, n_steps);
   EXPECT_LT(six.largest, 1e5);
+  EXPECT_LT(six.largest_total, 2.0);
   const ClusterEnergy twelve =
       cluster_energy(dem::DashpotIntegration::implicit_update, 12, 1e-7, n_steps);
   EXPECT_LT(twelve.largest, 1e3);
-  EXPECT_GT(twelve.final, 1.0) << "the limit cycle at 1.04 of the spring limit is gone";
+  EXPECT_LT(twelve.largest_total, 2.0);
   const ClusterEnergy twelve_below_limit =
       cluster_energy(dem::DashpotIntegration::implicit_update, 12, 8e-8, n_steps);
   EXPECT_LT(twelve_below_limit.final, 1e-6);
+  for (int n_neighbors : {6, 12})
+    {
+      const ClusterEnergy resolved =
+          cluster_energy(dem::DashpotIntegration::implicit_update, n_neighbors, 2e-8, n_steps);
+      EXPECT_LT(resolved.largest_total, 1.0 + 1e-3) << n_neighbors << " contacts";
+    }
 
   for (int n_neighbors : {6, 12})
     EXPECT_FALSE(std::isfinite(

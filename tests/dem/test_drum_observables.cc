@@ -109,8 +109,12 @@ TEST(DrumObservables, MixingIndicesTellSegregatedFromRandomlyMixedBeds)
   std::mt19937_64 random(7);
   auto sampled = [&](auto &&is_small) {
     dem::ParticleSet particles;
+    // One draw per site: its radius and its class from the same answer.
     for (const dem::Vector &x : bed_sites(0, 5 * d))
-      particles.add(x, is_small(x) ? 0.5 * d : 0.75 * d, density, is_small(x) ? 0 : 1);
+      {
+        const bool small = is_small(x);
+        particles.add(x, small ? 0.5 * d : 0.75 * d, density, small ? 0 : 1);
+      }
     // No step: the indices read positions and sizes only.
     dem::Simulation simulation(std::move(particles), dem::Walls{}, settings());
     dem::DrumObservables observables(geometry(), two_classes(), parameters(), 1);

@@ -224,3 +224,37 @@ TEST(TurningDrum, SphereTurningWithTheDrumNeverSlipsOnItsWall)
           << (meshed ? "mesh" : "cylinder");
     }
 }
+
+TEST(StaticColumn, EachOverlapCarriesTheWeightAboveIt)
+{
+  // Ten 10 um spheres stacked on a floor under gravity, the seed's law: at
+  // rest the contact below sphere k carries the weight of it and of those
+  // above, so its overlap is (n - k) m g / k_n (1.8e-13 m per sphere), the
+  // floor's n m g / k_n.
+  for (auto integration :
+       {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+    {
+      constexpr int n = 10;
+      const double d = 10e-6;
+      dem::ParticleSet particles;
+      for (int k = 0; k < n; ++k)
+        particles.add(dem::Vector(0, 0, 0.5 * d + k * d), 0.5 * d, density);
+      dem::Walls walls;
+      walls.planes.push_back({dem::Vector::Zero(), dem::Vector::UnitZ()});
+      dem::SimulationSettings settings = seed_settings(5e-9, d);
+      settings.contact.dashpot_integration = integration;
+      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+      for (int step = 0; step < 100000; ++step) // 0.5 ms
+        simulation.step();
+      const auto &x = simulation.particles().position;
+      const double weight = simulation.particles().mass[0] * g;
+      const double k_n = settings.contact.normal_stiffness;
+      EXPECT_NEAR(0.5 * d - x[0].z(), n * weight / k_n, 1e-6 * n * weight / k_n);
+      for (int k = 1; k < n; ++k)
+        EXPECT_NEAR(d - (x[k].z() - x[k - 1].z()), (n - k) * weight / k_n,
+                    1e-6 * n * weight / k_n)
+            << "below sphere " << k;
+      for (int k = 0; k < n; ++k)
+        EXPECT_EQ(x[k].x(), 0.0);
+    }
+}
