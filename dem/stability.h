@@ -19,7 +19,7 @@ namespace dem
     bool cluster = false; ///< a packed cluster's limit, which allow_beyond_cluster_limits accepts
   };
 
-  /// The stability limits of physics_notes section 2 for the smallest
+  /// The stability limits (docs/dem.md, "Stability limits") for the smallest
   /// particles of a case (they have the smallest mass, hence the smallest
   /// limits): the normal spring of one pair and of a particle on a wall,
   /// dt < 2 sqrt(m*/k_n); a packed cluster of the smallest class, whose largest
