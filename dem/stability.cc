@@ -85,6 +85,9 @@ namespace dem
             text << "; DEM/Allow unstable time step = true runs it anyway, to study the failure";
             throw InputError(text.str());
           }
+        if (limit.refuses)
+          text << (allow_unstable ? "; run as DEM/Allow unstable time step = true asks"
+                                  : "; accepted by DEM/Allow time step beyond cluster limits");
         warnings.push_back(text.str());
       }
     return warnings;
