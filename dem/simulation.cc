@@ -80,6 +80,14 @@ namespace dem
     /// resolve does not enter the friction limit).
     constexpr double resolved_dashpot = 0.5;
 
+    /// Whether a step of @p dt resolves the normal dashpot of a contact of
+    /// effective mass @p normal_mass (resolved_dashpot).
+    [[gnu::always_inline]] inline bool dashpot_resolved(double gamma_n, double dt,
+                                                        double normal_mass)
+    {
+      return gamma_n * dt <= resolved_dashpot * normal_mass;
+    }
+
     struct ContactForces
     {
       double normal;     ///< along the normal, on the first body
@@ -124,7 +132,7 @@ namespace dem
       Vector tangential_force = -law.tangential_stiffness * history;
       if constexpr (integration == DashpotIntegration::implicit_update)
         {
-          const bool resolved = gamma_n * dt <= resolved_dashpot * normal_mass;
+          const bool resolved = dashpot_resolved(gamma_n, dt, normal_mass);
           const double cap =
               law.friction_coefficient *
               (normal_force + (resolved ? gamma_n * std::max(0.0, -normal_velocity) : 0.0));
@@ -206,7 +214,7 @@ namespace dem
       const bool capped = total_forces(onset.dashpot_fraction * dt, normal_force, tangential_force);
 
       bool law_slides = false;
-      if (new_contact && gamma_n * dt <= resolved_dashpot * normal_mass)
+      if (new_contact && dashpot_resolved(gamma_n, dt, normal_mass))
         {
           const double law_cap = law.friction_coefficient *
                                  std::max(0.0, normal_spring_force - gamma_n * normal_velocity);

@@ -7,10 +7,18 @@
 
 namespace dem
 {
+  namespace
+  {
+    double sphere_mass(double diameter, double density)
+    {
+      return density * M_PI / 6 * std::pow(diameter, 3);
+    }
+  } // namespace
+
   std::vector<TimeStepLimit> time_step_limits(const ContactParameters &contact,
                                               double smallest_diameter, double density)
   {
-    const double mass = density * M_PI / 6 * std::pow(smallest_diameter, 3);
+    const double mass = sphere_mass(smallest_diameter, density);
     const double pair_mass = 0.5 * mass;
     const double k_n = contact.normal_stiffness;
     const double k_t = contact.tangential_stiffness;
@@ -97,7 +105,7 @@ namespace dem
                                                double smallest_diameter, double density,
                                                double time_step)
   {
-    const double mass = density * M_PI / 6 * std::pow(smallest_diameter, 3);
+    const double mass = sphere_mass(smallest_diameter, density);
     auto steps = [&](double reduced_mass) {
       return M_PI * std::sqrt(reduced_mass / contact.normal_stiffness) / time_step;
     };
