@@ -19,6 +19,9 @@ if(DRUM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
 endif()
 add_compile_options(-Wall -Wextra $<$<CONFIG:Release>:-O3>)
+# deal.II's release flags, which this build takes, do not define NDEBUG: without
+# it Eigen checks every index in the particle engine's hot loops (7 % of its time).
+add_compile_definitions($<$<CONFIG:Release>:NDEBUG>)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -109,6 +109,64 @@ int main(int argc, char **argv)
           }
   });
 
+  // The seed's law at the steps per contact that time steps in use give its
+  // smallest contacts (3.0 at its dt, 7.5 in the ci and quick presets): each
+  // pair with its own damping ratio under the seed's constant gamma (2.61 for
+  // 10-10 um, 1.85 for 10-50 um and a 10 um sphere on a wall, 0.234 for
+  // 50-50 um), 16 contact onsets within a step.
+  dem::write_text_file_atomically(output / "resolution.csv", [](std::ostream &out) {
+    out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
+           "then over 16 contact onsets within a step: largest |e_n - reference|, largest "
+           "|e_t - reference|, largest |spin - reference|\n";
+    struct SeedPair
+    {
+      const char *name;
+      double first, second, zeta;
+    };
+    const std::array<SeedPair, 4> pairs{{{"10-10 um", 10e-6, 10e-6, 2.61},
+                                         {"10-50 um", 10e-6, 50e-6, 1.85},
+                                         {"10 um-wall", 10e-6, 0.0, 1.85},
+                                         {"50-50 um", 50e-6, 50e-6, 0.234}}};
+    for (const SeedPair &pair : pairs)
+      for (double degrees : {0.0, 15.0, 30.0, 45.0, 60.0})
+        {
+          dem::Impact impact;
+          impact.first_diameter = pair.first;
+          impact.second_diameter = pair.second;
+          impact.damping_ratio = pair.zeta;
+          impact.angle = degrees * M_PI / 180;
+          const dem::ImpactOutcome exact = reference::reference_impact(impact, 20000);
+          const std::array<double, 3> expected{exact.normal_restitution,
+                                               exact.tangential_restitution, exact.spin};
+          for (auto integration :
+               {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+            for (double steps : {3.0, 5.0, 7.5, 10.0, 12.5, 15.0, 20.0, 30.0, 50.0})
+              {
+                std::array<double, 3> deviation{0, 0, 0};
+                for (int phase = 0; phase < 16; ++phase)
+                  {
+                    impact.steps_per_contact = steps;
+                    impact.onset_phase = phase / 16.0;
+                    const auto outcome = dem::simulate_impact(integration, impact);
+                    const std::array<double, 3> values{outcome.normal_restitution,
+                                                       degrees > 0 ? outcome.tangential_restitution
+                                                                   : expected[1],
+                                                       outcome.spin};
+                    for (int k = 0; k < 3; ++k)
+                      deviation[k] = std::max(deviation[k], std::abs(values[k] - expected[k]));
+                  }
+                out << (integration == dem::DashpotIntegration::explicit_update ? "explicit"
+                                                                                : "implicit")
+                    << ", " << pair.name << ", " << pair.zeta << ", " << degrees << ", " << steps;
+                for (double value : expected)
+                  out << ", " << value;
+                for (double value : deviation)
+                  out << ", " << value;
+                out << '\n';
+              }
+        }
+  });
+
   dem::write_text_file_atomically(output / "energy.csv", [](std::ostream &out) {
     out << "# steps per contact, step, time [s], relative energy error\n";
     for (double steps : {20.0, 50.0, 100.0})

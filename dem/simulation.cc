@@ -5,6 +5,7 @@
 #include <omp.h>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace dem
 {
@@ -128,7 +129,8 @@ namespace dem
 
       const Onset onset(new_contact, overlap, normal_velocity, dt);
       double normal_force = law.normal_stiffness * overlap;
-      history = rotate_into_tangent_plane(history, normal) + onset.history_time * tangential_velocity;
+      history =
+          rotate_into_tangent_plane(history, normal) + onset.history_time * tangential_velocity;
       Vector tangential_force = -law.tangential_stiffness * history;
       if constexpr (integration == DashpotIntegration::implicit_update)
         {
@@ -153,7 +155,8 @@ namespace dem
       // sample's dashpots is a share of the step's impulse, not of the force.
       const double instant_normal = std::max(0.0, normal_force - gamma_n * normal_velocity);
       const Vector instant_tangential = tangential_force - gamma_t * tangential_velocity;
-      normal_force = std::max(0.0, normal_force - onset.dashpot_fraction * gamma_n * normal_velocity);
+      normal_force =
+          std::max(0.0, normal_force - onset.dashpot_fraction * gamma_n * normal_velocity);
       tangential_force -= onset.dashpot_fraction * gamma_t * tangential_velocity;
       const double instant_cap = law.friction_coefficient * instant_normal;
       const bool sliding = instant_tangential.squaredNorm() > instant_cap * instant_cap;
@@ -397,48 +400,56 @@ namespace dem
       std::size_t local_pairs = 0;
       std::size_t local_walls = 0;
       std::size_t local_sliding = 0;
+      // The pairs' forces, with the periodic images or without them.
+      auto pair_forces = [&](auto periodic) {
 #pragma omp for schedule(static)
-      for (std::size_t c = 0; c < n_pairs; ++c)
-        {
-          const std::uint32_t i = pairs[c].first;
-          const std::uint32_t j = pairs[c].second;
-          const Vector offset = pair_offset(c, sphere[i].head<3>(), sphere[j].head<3>());
-          const double reach = sphere[i][3] + sphere[j][3];
-          if (offset.squaredNorm() >= reach * reach ||
-              set.inverse_mass[i] + set.inverse_mass[j] == 0)
-            {
-              // Most pairs within the skin do not touch: leave them unwritten.
-              if (pair_flags[c] != 0)
-                {
-                  pair_flags[c] = 0;
-                  pair_history[c].setZero();
-                }
-              continue;
-            }
-          const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
-          const double distance = offset.norm();
-          const Vector normal = offset / distance;
-          const double overlap = reach - distance;
-          const double lever_i = sphere[i][3] - 0.5 * overlap;
-          const double lever_j = sphere[j][3] - 0.5 * overlap;
-          const Vector velocity =
-              predicted_velocity[i] - predicted_velocity[j] -
-              (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
-                  .cross(normal);
-          const double normal_mass = 1.0 / inverse_mass;
-          const bool new_contact = !(pair_flags[c] & touching_flag);
-          const ContactForces forces = contact_forces<integration_>(
-              law, dt, normal_mass, law.normal_damping_of(normal_mass),
-              law.tangential_damping_of(normal_mass), new_contact,
-              (pair_flags[c] & sliding_flag) != 0, normal, overlap, velocity, pair_history[c]);
-          pair_load[c] = {forces.normal * normal + forces.tangential,
-                          -normal.cross(forces.tangential), lever_i, lever_j};
-          pair_flags[c] = touching_flag | (forces.sliding ? sliding_flag : 0) |
-                          (new_contact ? new_contact_flag : 0);
-          ++local_pairs;
-          local_sliding += forces.sliding;
-          local.take(overlap, i);
-        }
+        for (std::size_t c = 0; c < n_pairs; ++c)
+          {
+            const std::uint32_t i = pairs[c].first;
+            const std::uint32_t j = pairs[c].second;
+            const Vector offset =
+                pair_offset<decltype(periodic)::value>(c, sphere[i].head<3>(), sphere[j].head<3>());
+            const double reach = sphere[i][3] + sphere[j][3];
+            if (offset.squaredNorm() >= reach * reach ||
+                set.inverse_mass[i] + set.inverse_mass[j] == 0)
+              {
+                // Most pairs within the skin do not touch: leave them unwritten.
+                if (pair_flags[c] != 0)
+                  {
+                    pair_flags[c] = 0;
+                    pair_history[c].setZero();
+                  }
+                continue;
+              }
+            const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
+            const double distance = offset.norm();
+            const Vector normal = offset / distance;
+            const double overlap = reach - distance;
+            const double lever_i = sphere[i][3] - 0.5 * overlap;
+            const double lever_j = sphere[j][3] - 0.5 * overlap;
+            const Vector velocity =
+                predicted_velocity[i] - predicted_velocity[j] -
+                (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
+                    .cross(normal);
+            const double normal_mass = 1.0 / inverse_mass;
+            const bool new_contact = !(pair_flags[c] & touching_flag);
+            const ContactForces forces = contact_forces<integration_>(
+                law, dt, normal_mass, law.normal_damping_of(normal_mass),
+                law.tangential_damping_of(normal_mass), new_contact,
+                (pair_flags[c] & sliding_flag) != 0, normal, overlap, velocity, pair_history[c]);
+            pair_load[c] = {forces.normal * normal + forces.tangential,
+                            -normal.cross(forces.tangential), lever_i, lever_j};
+            pair_flags[c] = touching_flag | (forces.sliding ? sliding_flag : 0) |
+                            (new_contact ? new_contact_flag : 0);
+            ++local_pairs;
+            local_sliding += forces.sliding;
+            local.take(overlap, i);
+          }
+      };
+      if (axial_period > 0)
+        pair_forces(std::true_type{});
+      else
+        pair_forces(std::false_type{});
 
         // Per particle: gravity, its pairs in pair order, then its walls.
 #pragma omp for schedule(static)
@@ -505,8 +516,8 @@ namespace dem
               const double normal_mass = set.mass[i];
               const ContactForces forces = contact_forces<integration_>(
                   law, dt, normal_mass, law.normal_damping_of(normal_mass),
-                  law.tangential_damping_of(normal_mass), new_contact, slot.sliding,
-                  contact.normal, contact.overlap, velocity, slot.history);
+                  law.tangential_damping_of(normal_mass), new_contact, slot.sliding, contact.normal,
+                  contact.overlap, velocity, slot.history);
               slot.sliding = forces.sliding;
 
               force += forces.normal * contact.normal + forces.tangential;
@@ -564,11 +575,12 @@ namespace dem
                              applied_force - applied_force.dot(normal) * normal, velocity, history,
                              sliding);
     };
-    auto apply_to_pair = [&](std::uint32_t c) {
+    auto apply_to_pair = [&](std::uint32_t c, auto periodic) {
       const std::uint32_t i = pairs[c].first;
       const std::uint32_t j = pairs[c].second;
       const PairLoad &load = pair_load[c];
-      const Vector offset = pair_offset(c, set.position[i], set.position[j]);
+      const Vector offset =
+          pair_offset<decltype(periodic)::value>(c, set.position[i], set.position[j]);
       const double distance = offset.norm();
       const Vector normal = offset / distance;
       const double overlap = set.radius[i] + set.radius[j] - distance;
@@ -582,10 +594,9 @@ namespace dem
                  load.lever_second * load.lever_second * set.inverse_inertia[j]);
       bool sliding = pair_flags[c] & sliding_flag;
       const bool was_sliding = sliding;
-      const Vector impulse =
-          impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
-                     pair_flags[c] & new_contact_flag, velocity, load.force, pair_history[c],
-                     sliding);
+      const Vector impulse = impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
+                                        pair_flags[c] & new_contact_flag, velocity, load.force,
+                                        pair_history[c], sliding);
       if (sliding)
         pair_flags[c] |= sliding_flag;
       if (recording)
@@ -608,10 +619,10 @@ namespace dem
           const double tangential_mass =
               1.0 / (set.inverse_mass[i] + state.lever * state.lever * set.inverse_inertia[i]);
           const bool was_sliding = state.sliding;
-          const Vector impulse = impulse_of(
-              state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
-              velocity, state.force, wall_slot[i * std::size_t(wall_slots) + k].history,
-              state.sliding);
+          const Vector impulse =
+              impulse_of(state.normal, state.overlap, set.mass[i], tangential_mass,
+                         state.new_contact, velocity, state.force,
+                         wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
           new_sliding += state.sliding && !was_sliding;
           wall_slot[i * std::size_t(wall_slots) + k].sliding = state.sliding;
           if (recording)
@@ -630,6 +641,7 @@ namespace dem
       }
     impulses_recorded = recording;
     std::size_t n_new_sliding = 0;
+    const bool periodic = axial_period > 0;
     run_in_team(threaded(), [&] {
       std::size_t local_new_sliding = 0;
       for (int phase = 0; phase < 4; ++phase)
@@ -639,7 +651,8 @@ namespace dem
                column < impulse_phase_start[phase + 1]; ++column)
             for (auto k = impulse_column_start[column]; k < impulse_column_start[column + 1]; ++k)
               if (pair_flags[impulse_pairs[k]] & touching_flag)
-                local_new_sliding += apply_to_pair(impulse_pairs[k]);
+                local_new_sliding += periodic ? apply_to_pair(impulse_pairs[k], std::true_type{})
+                                              : apply_to_pair(impulse_pairs[k], std::false_type{});
         }
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < set.size(); ++i)
@@ -813,8 +826,7 @@ namespace dem
     auto columns_along = [&](int d) { return (high[d] - low[d]) / width + 1; };
     while (columns_along(0) * columns_along(1) > 8.0 * set.size() + 64)
       width *= 2;
-    long n_columns[2] = {static_cast<long>(columns_along(0)),
-                         static_cast<long>(columns_along(1))};
+    long n_columns[2] = {static_cast<long>(columns_along(0)), static_cast<long>(columns_along(1))};
     double column_width[2] = {width, width};
     if (axial_period > 0)
       {
@@ -882,10 +894,10 @@ namespace dem
     };
     for (std::size_t c = 0; c < pairs.size(); ++c)
       if (pair_flags[c] & touching_flag)
-        add_springs(set.radius[pairs[c].first] + set.radius[pairs[c].second] -
-                        pair_offset(c, set.position[pairs[c].first], set.position[pairs[c].second])
-                            .norm(),
-                    pair_history[c]);
+        add_springs(
+            set.radius[pairs[c].first] + set.radius[pairs[c].second] -
+                pair_offset(c, set.position[pairs[c].first], set.position[pairs[c].second]).norm(),
+            pair_history[c]);
     for (std::size_t i = 0; i < set.size(); ++i)
       for (int k = 0; k < wall_contact_count[i]; ++k)
         add_springs(wall_state[i * std::size_t(wall_slots) + k].overlap,

@@ -224,11 +224,16 @@ namespace dem
     // touches the first, in periods along y (0 without).
     double axial_period;
     std::vector<signed char> pair_image;
-    /// x_first - x_second of pair @p c, through the periodic image.
-    Vector pair_offset(std::size_t c, const Vector &first, const Vector &second) const
+    /// x_first - x_second of pair @p c, through the periodic image where
+    /// @p periodic. The hot loops choose it at compile time: the image's
+    /// shift costs a walled drum, which has none, a third of its speed (the
+    /// offset goes through memory, whose store-to-load forwarding stalls).
+    template <bool periodic = true, typename First, typename Second>
+    Vector pair_offset(std::size_t c, const First &first, const Second &second) const
     {
       Vector offset = first - second;
-      offset[1] -= axial_period * pair_image[c];
+      if constexpr (periodic)
+        offset[1] -= axial_period * pair_image[c];
       return offset;
     }
     std::vector<Vector> pair_history;
