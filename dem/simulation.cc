@@ -89,6 +89,27 @@ namespace dem
       return gamma_n * dt <= resolved_dashpot * normal_mass;
     }
 
+    /// The change of a contact's relative velocity that its dashpot makes over
+    /// a step, the decay rate gamma / m times dt being @p z: u' the velocity
+    /// after the step's kicks (@p kicked), and @p kick = dt a their part, a
+    /// the relative acceleration of all forces at the step's positions. The
+    /// exact solution of u' = a - (gamma / m) u over the step, with the
+    /// velocities of the drift at the half steps (the engine stores
+    /// v_{n+1/2} - dt a / 2): u_{n+1/2} = e^{-z} u_{n-1/2} + phi(z) dt a,
+    /// phi(z) = (1 - e^{-z}) / z, so that a contact whose dashpot the step
+    /// does not resolve still creeps at its spring force over gamma (the
+    /// decay alone stops it within a step and lets the next spring kick move
+    /// it, a creep z / 2 times too fast).
+    template <typename Velocity>
+    [[gnu::always_inline]] inline Velocity dashpot_velocity_change(double z, const Velocity &kicked,
+                                                                   const Velocity &kick)
+    {
+      const double decay = std::expm1(-z); // e^{-z} - 1
+      // phi(z) - (1 + e^{-z}) / 2, -z^2 / 12 for small z
+      const double kick_share = z > 1e-4 ? -decay / z - 1 - 0.5 * decay : -z * z / 12;
+      return decay * kicked + kick_share * kick;
+    }
+
     struct ContactForces
     {
       double normal;     ///< along the normal, on the first body
@@ -172,6 +193,9 @@ namespace dem
     /// The implicit dashpot impulse of one contact on its first body over dt:
     /// the relative normal and tangential velocities decay by
     /// exp(-gamma dt / m) (m the pair's effective mass for that direction),
+    /// with the creep that the relative @p acceleration of the step's forces
+    /// drives against the dashpot (dashpot_velocity_change; the caller divides
+    /// it among the contacts of its bodies),
     /// the step's total normal impulse stays non-negative, and the total
     /// tangential force, the spring -k_t xi with its dashpot, is capped by
     /// mu times the total normal force. The impulse makes up the difference
@@ -191,20 +215,25 @@ namespace dem
                            double normal_mass, double tangential_mass, bool new_contact,
                            const Vector &normal, double overlap, double normal_spring_force,
                            const Vector &applied_tangential_spring_force, const Vector &velocity,
-                           Vector &history, bool &sliding)
+                           const Vector &acceleration, Vector &history, bool &sliding)
     {
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
+      const double normal_acceleration = acceleration.dot(normal);
+      const Vector tangential_acceleration = acceleration - normal_acceleration * normal;
       const Vector tangential_spring_force = -law.tangential_stiffness * history;
       // The capped total forces with the dashpots acting for @p damped_time.
       auto total_forces = [&](double damped_time, double &normal_force, Vector &tangential_force) {
         const double normal_impulse = std::max(
-            normal_mass * std::expm1(-gamma_n * damped_time / normal_mass) * normal_velocity,
+            normal_mass * dashpot_velocity_change(gamma_n * damped_time / normal_mass,
+                                                  normal_velocity, dt * normal_acceleration),
             -normal_spring_force * dt);
         normal_force = normal_spring_force + normal_impulse / dt;
-        tangential_force = tangential_spring_force +
-                           tangential_mass * std::expm1(-gamma_t * damped_time / tangential_mass) /
-                               dt * tangential_velocity;
+        tangential_force =
+            tangential_spring_force +
+            tangential_mass / dt *
+                dashpot_velocity_change(gamma_t * damped_time / tangential_mass,
+                                        tangential_velocity, Vector(dt * tangential_acceleration));
         const double cap = law.friction_coefficient * normal_force;
         const bool capped = tangential_force.squaredNorm() > cap * cap;
         if (capped)
@@ -254,6 +283,7 @@ namespace dem
       , wall_slot(set.size() * wall_slots)
       , wall_state(set.size() * wall_slots)
       , wall_contact_count(set.size(), 0)
+      , contact_count(set.size(), 0)
   {
     rebuild_neighbors();
     for (std::size_t i = 0; i < set.size(); ++i)
@@ -312,7 +342,9 @@ namespace dem
     boundary.set_angle(boundary.angle() + boundary.angular_velocity * dt);
 
     // One pass: v_{n+1/2} = v_n + dt/2 a_n, x_{n+1} = x_n + dt v_{n+1/2},
-    // the velocities predicted to t_{n+1} for the velocity-dependent forces,
+    // the velocities for the velocity-dependent forces (explicit dashpots:
+    // predicted to t_{n+1}; implicit ones: the drift's, whose displacement
+    // the tangential history takes, the dashpots being the implicit stage's),
     // and the checks of the new positions.
     predicted_velocity.resize(n);
     predicted_angular_velocity.resize(n);
@@ -330,8 +362,17 @@ namespace dem
           set.angular_velocity[i] += half_dt * angular_acceleration;
           set.position[i] += dt * set.velocity[i];
           refresh_sphere(i);
-          predicted_velocity[i] = set.velocity[i] + half_dt * acceleration;
-          predicted_angular_velocity[i] = set.angular_velocity[i] + half_dt * angular_acceleration;
+          if constexpr (integration_ == DashpotIntegration::implicit_update)
+            {
+              predicted_velocity[i] = set.velocity[i];
+              predicted_angular_velocity[i] = set.angular_velocity[i];
+            }
+          else
+            {
+              predicted_velocity[i] = set.velocity[i] + half_dt * acceleration;
+              predicted_angular_velocity[i] =
+                  set.angular_velocity[i] + half_dt * angular_acceleration;
+            }
           local_moved_far += displacement_exceeds_half_skin(i);
           local_outside += !lost[i] && !boundary.contains(set.position[i]);
         }
@@ -457,12 +498,14 @@ namespace dem
         {
           Vector force = set.mass[i] * gravity;
           Vector torque = Vector::Zero();
+          unsigned n_touching = 0;
           for (auto k = pairs_of_particle_start[i]; k < pairs_of_particle_start[i + 1]; ++k)
             {
               const std::uint32_t entry = pairs_of_particle[k];
               const std::uint32_t c = entry >> 1;
               if (!(pair_flags[c] & touching_flag))
                 continue;
+              ++n_touching;
               const PairLoad &load = pair_load[c];
               if (entry & 1)
                 {
@@ -484,6 +527,7 @@ namespace dem
           // (most of them) has empty slots and leaves them untouched.
           if (n_contacts == 0 && wall_contact_count[i] == 0)
             {
+              contact_count[i] = static_cast<unsigned char>(std::min(n_touching, 255u));
               finish_particle(i, force, torque);
               continue;
             }
@@ -534,6 +578,7 @@ namespace dem
           for (int s = 0; s < wall_slots; ++s)
             slots[s] = s < n_matched ? matched[s] : WallSlot{};
           wall_contact_count[i] = static_cast<unsigned char>(n_matched);
+          contact_count[i] = static_cast<unsigned char>(std::min(n_touching + n_matched, 255u));
           local_walls += n_matched;
           finish_particle(i, force, torque);
         }
@@ -568,12 +613,13 @@ namespace dem
     // (pair_load or the wall state).
     auto impulse_of = [&](const Vector &normal, double overlap, double normal_mass,
                           double tangential_mass, bool new_contact, const Vector &velocity,
-                          const Vector &applied_force, Vector &history, bool &sliding) {
+                          const Vector &acceleration, const Vector &applied_force, Vector &history,
+                          bool &sliding) {
       return dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
                              law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
                              new_contact, normal, overlap, law.normal_stiffness * overlap,
-                             applied_force - applied_force.dot(normal) * normal, velocity, history,
-                             sliding);
+                             applied_force - applied_force.dot(normal) * normal, velocity,
+                             acceleration, history, sliding);
     };
     auto apply_to_pair = [&](std::uint32_t c, auto periodic) {
       const std::uint32_t i = pairs[c].first;
@@ -594,9 +640,18 @@ namespace dem
                  load.lever_second * load.lever_second * set.inverse_inertia[j]);
       bool sliding = pair_flags[c] & sliding_flag;
       const bool was_sliding = sliding;
-      const Vector impulse = impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
-                                        pair_flags[c] & new_contact_flag, velocity, load.force,
-                                        pair_history[c], sliding);
+      // The relative acceleration of the contact points under all forces,
+      // this contact's share of it divided by the larger contact count of
+      // its bodies: each of a particle's contacts sees the same forces.
+      const int sharing = std::max<int>(1, std::max(contact_count[i], contact_count[j]));
+      const Vector acceleration = set.inverse_mass[i] * set.force[i] -
+                                  set.inverse_mass[j] * set.force[j] -
+                                  (load.lever_first * set.inverse_inertia[i] * set.torque[i] +
+                                   load.lever_second * set.inverse_inertia[j] * set.torque[j])
+                                      .cross(normal);
+      const Vector impulse = impulse_of(
+          normal, overlap, 1.0 / inverse_mass, tangential_mass, pair_flags[c] & new_contact_flag,
+          velocity, Vector(acceleration / sharing), load.force, pair_history[c], sliding);
       if (sliding)
         pair_flags[c] |= sliding_flag;
       if (recording)
@@ -619,10 +674,13 @@ namespace dem
           const double tangential_mass =
               1.0 / (set.inverse_mass[i] + state.lever * state.lever * set.inverse_inertia[i]);
           const bool was_sliding = state.sliding;
-          const Vector impulse =
-              impulse_of(state.normal, state.overlap, set.mass[i], tangential_mass,
-                         state.new_contact, velocity, state.force,
-                         wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
+          const Vector acceleration =
+              set.inverse_mass[i] * set.force[i] -
+              state.lever * (set.inverse_inertia[i] * set.torque[i]).cross(state.normal);
+          const Vector impulse = impulse_of(
+              state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
+              velocity, Vector(acceleration / std::max<int>(1, contact_count[i])), state.force,
+              wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
           new_sliding += state.sliding && !was_sliding;
           wall_slot[i * std::size_t(wall_slots) + k].sliding = state.sliding;
           if (recording)

@@ -269,6 +269,8 @@ namespace dem
     // particle, in the slots' order.
     std::vector<ContactState> wall_state;
     std::vector<unsigned char> wall_contact_count;
+    /// Each particle's contacts (pairs and walls) at the last force evaluation.
+    std::vector<unsigned char> contact_count;
 
     // Per touching pair, the force on its first particle and the torque
     // direction -n x f_t with each particle's lever, in one cache line,

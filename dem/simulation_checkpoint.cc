@@ -1,8 +1,9 @@
 // Checkpoints of a Simulation: its whole state in HDF5 datasets, so that a
-// restored run continues bit for bit (issue 4).
+// restored run continues bit for bit.
 
 #include <dem/simulation.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -196,6 +197,18 @@ namespace dem
           ++count;
         wall_contact_count[i] = static_cast<unsigned char>(count);
       }
+    // Each particle's contacts at the last evaluation, pairs and walls, as
+    // the implicit stage divides its creep among them.
+    contact_count.assign(n, 0);
+    std::vector<unsigned> touching(wall_contact_count.begin(), wall_contact_count.end());
+    for (std::size_t c = 0; c < pairs.size(); ++c)
+      if (pair_flags[c] & touching_flag)
+        {
+          ++touching[pairs[c].first];
+          ++touching[pairs[c].second];
+        }
+    for (std::size_t i = 0; i < n; ++i)
+      contact_count[i] = static_cast<unsigned char>(std::min(touching[i], 255u));
 
     // The peak overlap counts from the restored state, as it does in the
     // run that wrote the checkpoint right after taking it.

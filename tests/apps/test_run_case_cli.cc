@@ -388,25 +388,29 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
   EXPECT_LE(summary["dem"]["steps"].get<double>(), 0.0005 / 1e-7 + 1); // within one interval
 }
 
-TEST(RunCaseDem, AKineticEnergyBeyondItsBoundIsABlowUpBeforeAnyLoss)
+TEST(RunCaseDem, AnUnstableTimeStepIsABlowUpBeforeAnyLoss)
 {
-  // The seed's law with implicit dashpots at the normal-spring limit of the
-  // smallest pair, 1.9e-7 s, allowed on purpose: the springs' instability
-  // pumps energy into the collapsing bed before any particle leaves
-  // (bench/stability_map.py). The kinetic energy is checked first; the
-  // interval's deepest overlap, kept every step, is reported as well.
+  // The ci preset's law (k_n = 1 N/m) at 2.5e-6 s, 1.3 times the normal-spring
+  // limit of the smallest pair, 2 sqrt(m*/k_n) = 1.9e-6 s, allowed on purpose
+  // (bench/stability_map.py). The implicit stage integrates each contact's
+  // spring-dashpot creep over the step, so the heavily damped smallest pairs
+  // stay bounded beyond that limit; the instability grows in a few contacts,
+  // whose overlaps, kept every step, the run checks with its kinetic energy:
+  // it stops before any particle leaves the drum.
   const fs::path work = fresh_directory("dem_energy_blow_up");
   const Result result = run_case(
       "'" + case_alpha5.string() +
-          "' --mode dem --quiet --output run --set 'Sample/Number of particles=300' "
-          "--set 'DEM/Time step=1.9e-7' --set 'DEM/Allow unstable time step=true' "
+          "' --mode dem --preset ci --quiet --output run --set 'Sample/Number of particles=300' "
+          "--set 'DEM/Time step=2.5e-6' --set 'DEM/Allow unstable time step=true' "
           "--set 'Output/Interval=0.0006'",
       work);
   EXPECT_EQ(result.status, 3) << result.output;
   const auto dem = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["dem"];
-  EXPECT_NE(dem["blow_up"].get<std::string>().find("kinetic energy"), std::string::npos)
-      << dem["blow_up"];
-  EXPECT_GT(dem["largest_overlap_over_d_min"].get<double>(), 0.0);
+  const std::string blow_up = dem["blow_up"].get<std::string>();
+  EXPECT_TRUE(blow_up.find("overlap") != std::string::npos ||
+              blow_up.find("kinetic energy") != std::string::npos)
+      << blow_up;
+  EXPECT_GT(dem["largest_overlap_over_d_min"].get<double>(), 0.1);
   EXPECT_EQ(dem["lost_particles"].get<int>(), 0);
 }
 

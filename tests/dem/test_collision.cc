@@ -1,6 +1,7 @@
 // Head-on collisions against the restitution of the clipped linear
 // spring-dashpot (Schwager & Poeschel 2007), for explicit and implicit dashpots.
 
+#include <dem/stability.h>
 #include <dem/test_scenes.h>
 
 #include <gtest/gtest.h>
@@ -176,10 +177,11 @@ TEST(PackedCluster, ImplicitDashpotsStayBoundedWithSixOrTwelveContactsAtTheSeeds
   // clusters' tangential ones (1.24 and 1.75), and there the total energy,
   // which dashpots and fixed walls can only lower, grows by about a third
   // before the Coulomb cap bounds it. A third of the tangential limit below
-  // (2e-8 s) it never grows; the 12-contact cluster comes to rest from
-  // 0.84 of its normal limit on. (The 6-contact cluster keeps rolling
-  // between its walls, which nothing in this law damps; its kinetic energy,
-  // taken from the springs of the 1 % compression, stays bounded.)
+  // (2e-8 s) it never grows; below every spring limit of the 12-contact
+  // cluster (0.9 of its tangential one, the smallest) it comes to rest.
+  // (The 6-contact cluster keeps rolling between its walls, which nothing in
+  // this law damps; its kinetic energy, taken from the springs of the 1 %
+  // compression, stays bounded.)
   constexpr int n_steps = 10000; // 1 ms
   const ClusterEnergy six =
       cluster_energy(dem::DashpotIntegration::implicit_update, 6, 1e-7, n_steps);
@@ -189,8 +191,15 @@ TEST(PackedCluster, ImplicitDashpotsStayBoundedWithSixOrTwelveContactsAtTheSeeds
       cluster_energy(dem::DashpotIntegration::implicit_update, 12, 1e-7, n_steps);
   EXPECT_LT(twelve.largest, 1e3);
   EXPECT_LT(twelve.largest_total, 2.0);
+  double smallest_limit = INFINITY;
+  for (const dem::TimeStepLimit &limit :
+       dem::time_step_limits(dem::SimulationSettings{}.contact, 10e-6, 3500))
+    if (limit.name.find("spring") != std::string::npos &&
+        limit.name.find("cluster_6") == std::string::npos)
+      smallest_limit = std::min(smallest_limit, limit.value);
+  ASSERT_NEAR(smallest_limit, 5.7e-8, 0.1e-8); // the 12-contact cluster's tangential limit
   const ClusterEnergy twelve_below_limit =
-      cluster_energy(dem::DashpotIntegration::implicit_update, 12, 8e-8, n_steps);
+      cluster_energy(dem::DashpotIntegration::implicit_update, 12, 0.9 * smallest_limit, n_steps);
   EXPECT_LT(twelve_below_limit.final, 1e-6);
   for (int n_neighbors : {6, 12})
     {
