@@ -1,8 +1,8 @@
-// The cost of coarse-graining one snapshot of the seed's drum (issue 6):
-// 50,000 particles of the alpha = 5 sample placed in the drum as run_case
-// places them, on the cross-section's 200 x 200 grid, the particle fields
-// and the contact stress timed separately, medians of repeated runs at 1
-// and 2 OpenMP threads.
+// The cost of coarse-graining one snapshot of the seed's drum
+// (docs/coarse_graining.md, "Cost"): 50,000 particles of the alpha = 5
+// sample placed in the drum as run_case places them, on the cross-section's
+// 200 x 200 grid, the particle fields and the contact stress timed
+// separately, medians of repeated runs at 1 and 2 OpenMP threads.
 //
 // The contacts are 3 per particle (1.5e5, as many as a settled bed holds),
 // drawn from the particle pairs whose gap is below 0.45 d_min (the placement

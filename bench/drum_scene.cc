@@ -353,8 +353,8 @@ namespace
     return 0;
   }
 
-  /// The scene's sizes as this engine builds them (the same rule as
-  /// make_scene.py); InputError if the scene has other ones.
+  /// The scene's sizes as this engine builds them (the same rule as the scene
+  /// of bench/dem_vs_liggghts.py); InputError if the scene has other ones.
   dem::SampleSizes scene_sample_sizes(const Scene &scene, std::mt19937_64 &random)
   {
     dem::SampleParameters sample;

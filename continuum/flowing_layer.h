@@ -6,10 +6,10 @@
 
 namespace continuum
 {
-  /// The analytic kinematics of a rolling bed (physics_notes section 4,
-  /// after Khakhar et al. as used by Schlick et al., JFM 765 (2015) 632), in
-  /// the drum's cross-section (deal.II's x, y are the lab's x, z), for when
-  /// that is all a scene needs.
+  /// The analytic kinematics of a rolling bed (docs/continuum.md, "Analytic
+  /// flowing-layer kinematics"; after Khakhar et al. as used by Schlick et al.,
+  /// JFM 765 (2015) 632), in the drum's cross-section (deal.II's x, y are the
+  /// lab's x, z), for when that is all a scene needs.
   ///
   /// The bed is the part of the disk |p| < R below the free surface
   /// p . n = d. With x along the surface (p = d n + x tau + s n, tau =

@@ -39,7 +39,7 @@ namespace continuum
     bdf2 ///< the first step by backward Euler
   };
 
-  /// The segregation velocity's closure (physics_notes section 4).
+  /// The segregation velocity's closure (docs/continuum.md, "Equations").
   enum class SegregationClosure
   {
     polydisperse, ///< w_k = S gammadot ln(d_k / dbar), Schlick et al. 2016
@@ -119,7 +119,7 @@ namespace continuum
     using std::runtime_error::runtime_error;
   };
 
-  /// The advection-segregation-diffusion model of physics_notes section 4 for
+  /// The advection-segregation-diffusion model of docs/continuum.md for
   /// N size classes with volume concentrations c_k, sum_k c_k = 1:
   /// @f[
   ///   \partial_t c_k + \nabla\cdot(u c_k) + \nabla\cdot F_k

@@ -68,7 +68,7 @@ namespace coupling
         "Smallest particle diameter d_min (seed: 10 um).");
     add("Size distribution", sample.size_distribution, dem::size_distribution_names,
         "discrete: the classes of Sample/Number of size classes, diameters equally spaced in d, "
-        "counts proportional to d^-3 (as the reference scene of shared/bench/liggghts_drum); "
+        "counts proportional to d^-3 (as the reference scene of bench/dem_vs_liggghts.py); "
         "continuous: every diameter drawn from the seed's eq. 4, P(d) ~ d^-3 on [d_min, d_max], "
         "and binned into that many classes of equal width for the placement and the "
         "observables. The drum is sized by the form in use (Drum/Diameter).");

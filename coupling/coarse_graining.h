@@ -98,7 +98,7 @@ namespace coupling
     double reference_solid_fraction = 0.6;
   };
 
-  /// The fields of physics_notes section 3 on a grid, node by node: vectors
+  /// The fields of docs/coarse_graining.md on a grid, node by node: vectors
   /// have 3 components and tensors 9 (row-major, a_xx a_xy a_xz a_yx ...),
   /// whatever the grid's dimension. Stress is positive in compression.
   struct CoarseGrainedFields

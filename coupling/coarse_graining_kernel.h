@@ -8,7 +8,7 @@
 
 namespace coupling
 {
-  /// The coarse-graining functions of physics_notes section 3.
+  /// The coarse-graining functions of docs/coarse_graining.md, "Kernels".
   enum class KernelType
   {
     gaussian, ///< exp(-r^2 / 2w^2), cut off at 3w and normalised on that support

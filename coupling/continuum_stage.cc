@@ -54,8 +54,8 @@ namespace coupling
   namespace
   {
     /// Whether the concentrations stayed in [0, 1] within the tolerance of
-    /// issue 7's SUPG test, and by how much they left it: the run reports
-    /// its own over- and undershoots (plain Galerkin's oscillations).
+    /// the SUPG test of docs/continuum.md, and by how much they left it: the
+    /// run reports its own over- and undershoots (plain Galerkin's oscillations).
     nlohmann::json bounds_verdict(double lowest, double highest)
     {
       constexpr double tolerance = 1e-3;

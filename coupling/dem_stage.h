@@ -11,7 +11,7 @@
 namespace coupling
 {
   /// The DEM stage of run_case: the drum run of dem::run_drum, reported as the
-  /// "dem" section of summary.json (DESIGN.md's output contract). A blow-up
+  /// "dem" section of summary.json (docs/output_format.md). A blow-up
   /// is reported there under "blow_up", a stop at the wall-time limit as
   /// "stopped_at_wall_time"; the caller turns them into exit statuses 3 and 4.
   nlohmann::json run_dem_stage(const CaseParameters &parameters,

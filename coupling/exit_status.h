@@ -2,7 +2,7 @@
 
 namespace coupling
 {
-  /// Exit statuses of run_case, the same for every mode (../DESIGN.md).
+  /// Exit statuses of run_case, the same for every mode (README.md).
   enum ExitStatus : int
   {
     success = 0,

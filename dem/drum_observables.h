@@ -12,9 +12,10 @@
 
 namespace dem
 {
-  /// The seed's observables at one output time (physics_notes section 1 has
-  /// the definitions and our reading of the zones). Shares are of all
-  /// particles; NaN where an observable is undefined (no free surface yet).
+  /// The seed's observables at one output time (docs/output_format.md, "The
+  /// seed's observables", has the definitions and our reading of the zones).
+  /// Shares are of all particles; NaN where an observable is undefined (no
+  /// free surface yet).
   struct ObservableRow
   {
     std::int64_t step = 0;

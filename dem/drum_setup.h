@@ -13,7 +13,7 @@ namespace dem
   /// The discrete size distribution: classes equally spaced in d between
   /// d_min and alpha d_min, with number fractions proportional to d^-3, so
   /// that every class holds the same volume (the seed's eq. 4 in discrete
-  /// form, as the reference scene of shared/bench/liggghts_drum builds it).
+  /// form, as the reference scene of bench/dem_vs_liggghts.py builds it).
   ///
   /// In the continuous form a class is a bin of diameters: `diameter` is its
   /// largest, `lower_edge` its smallest (in the discrete form both are the

@@ -101,7 +101,7 @@ add_test(NAME speed_accuracy_measures
   COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/bench/test_speed_accuracy.py")
 set_tests_properties(speed_accuracy_measures PROPERTIES LABELS bench TIMEOUT 60)
 
-# The particle engine must build without deal.II (DESIGN.md, STYLE.md rule 1).
+# The particle engine must build without deal.II (docs/dem.md).
 add_test(NAME dem_does_not_include_deal_ii
   COMMAND sh -c "! grep -rnE '#include *<deal[.]II/' '${CMAKE_SOURCE_DIR}/dem'")
 set_tests_properties(dem_does_not_include_deal_ii PROPERTIES LABELS unit)

@@ -1,6 +1,7 @@
-// Drives the real run_case executable: every bad input of issue 2 must be
-// refused with exit status 2 and a message that names what is wrong, and a
-// good run must leave parameters.prm and summary.json that repeat it.
+// Drives the real run_case executable: every bad input of a case or of its
+// command line must be refused with exit status 2 and a message that names
+// what is wrong, and a good run must leave parameters.prm and summary.json
+// that repeat it.
 
 #include <tests/support/run_case_process.h>
 
@@ -481,7 +482,7 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_TRUE(dem["settling"]["settled"].get<bool>());
   EXPECT_NEAR(dem["rotations"].get<double>(), 1.0, 1e-4);
   // The preset's contact is 100x softer than the seed's, whose overlaps stay
-  // below 1 % of d_min; physics_notes section 2 expects about 3 % at this
+  // below 1 % of d_min; impacts at about Omega R give about 3 % at this
   // scaling (1.1 % measured).
   EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), 0.03);
   EXPECT_GT(dem["particle_steps_per_second"].get<double>(), 0.0);

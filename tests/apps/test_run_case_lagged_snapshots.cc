@@ -1,6 +1,6 @@
 // The DEM stage's lagged snapshots: after every snapshot, its J lagged ones
 // at multiples of the lag, also where the next snapshot comes before the
-// last lag of the previous (issue 8's fit of A reads them).
+// last lag of the previous (the kinematic fit of A reads them).
 
 #include <dem/hdf5_file.h>
 

@@ -1,7 +1,7 @@
 // run_case --mode fit --from a small DEM output of this project kept in the
 // repository (tests/data/dem_alpha5_n1000_seed1/README.md): the kinematic
 // fits of S and A give the values recorded when it was made, within the
-// spread of the same fit over outputs of six random seeds (issue 8).
+// spread of the same fit over outputs of six random seeds (docs/fit.md).
 
 #include <tests/support/run_case_process.h>
 

@@ -1,5 +1,5 @@
 // The inverse fit recovers the S0 and A0 of concentrations the continuum
-// itself made, with 5 % noise on every nodal value (issue 8).
+// itself made, with 5 % noise on every nodal value (docs/fit.md).
 
 #include "segregation_test_cases.h"
 

@@ -1,4 +1,4 @@
-// The coarse-grained fields of physics_notes section 3 against what must hold
+// The coarse-grained fields of docs/coarse_graining.md against what must hold
 // exactly or to a stated tolerance: mass, a flat volume fraction in a random
 // packing, the shear rate of affine motion, the weight carried by a static
 // column, and the width plateau of a homogeneous packing.

@@ -1,4 +1,4 @@
-// The coarse-graining kernels of physics_notes section 3: each integrates to
+// The coarse-graining kernels of docs/coarse_graining.md: each integrates to
 // one over its support in 1, 2 and 3 dimensions (grid quadrature), the Lucy
 // polynomial vanishes smoothly at its cutoff, and the line integral along a
 // branch vector integrates to one too and reduces to the kernel for a branch

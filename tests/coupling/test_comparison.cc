@@ -1,5 +1,5 @@
 // The comparison's measures of how the continuum's zone shares follow the
-// DEM's, on series whose answers are known (issue 8).
+// DEM's, on series whose answers are known (docs/fit.md).
 
 #include <coupling/comparison_stage.h>
 

@@ -1,5 +1,5 @@
 // The kinematic fit of the diffusion coefficient A in D = A gammadot dbar^2
-// recovers the A0 that moved its particles, through 5 % noise (issue 8).
+// recovers the A0 that moved its particles, through 5 % noise (docs/fit.md).
 
 #include <coupling/diffusion_fit.h>
 

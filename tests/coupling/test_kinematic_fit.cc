@@ -1,6 +1,6 @@
 // The kinematic fit of the segregation length S recovers the S0 that made
 // its fields, through 5 % noise, for both closures, and the per-class
-// closure's profile that made them (issue 8).
+// closure's profile that made them (docs/fit.md).
 
 #include <coupling/kinematic_fit.h>
 
@@ -128,9 +128,9 @@ namespace
   }
 
   /// A profile far from ln d_k (the middle classes with the smallest, as
-  /// the alpha = 5 drum's DEM has them, issue 8), through the same noise:
-  /// every sigma_k within 10 % of the largest, in twenty fits, and the S of
-  /// the per-class closure within 10 %. Fitted to the polydisperse closure,
+  /// the alpha = 5 drum's DEM has them, docs/validation.md), through the same
+  /// noise: every sigma_k within 10 % of the largest, in twenty fits, and the
+  /// S of the per-class closure within 10 %. Fitted to the polydisperse closure,
   /// the same fields give a profile S ln(d_k / d_first) that misses the
   /// middle classes by far more.
   TEST(KinematicFit, RecoversThePerClassProfileThroughFivePercentNoise)
