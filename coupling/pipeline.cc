@@ -457,6 +457,34 @@ namespace coupling
       const bool writes = launch.rank == 0;
       const fs::path output = prepare_output_directory(line, parameters, writes);
 
+      // A finished run stays as it is: --resume on it says so and rewrites
+      // nothing (its checkpoint is the end's, and resuming from it would
+      // write the summary of a run of no steps over the run's own).
+      if (line.resume && writes && fs::exists(output / "summary.json"))
+        {
+          nlohmann::json previous;
+          try
+            {
+              std::ifstream in(output / "summary.json");
+              previous = nlohmann::json::parse(in);
+            }
+          catch (const nlohmann::json::exception &)
+            {
+            }
+          bool finished =
+              previous.is_object() && previous.contains("stages") &&
+              previous.value("mode", std::string()) == dem::to_string(mode_names, line.mode);
+          for (const auto &stage : stages_of(line.mode))
+            finished =
+                finished && previous["stages"].contains(stage) &&
+                (previous["stages"][stage] == "done" || previous["stages"][stage] == "skipped");
+          if (finished)
+            {
+              err << "run_case: the run in " << output.string()
+                  << " is finished; --resume leaves it as it is\n";
+              return success;
+            }
+        }
       if (line.resume && !fs::exists(output / "checkpoint.h5"))
         throw dem::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
                               ", nothing to resume");

@@ -267,11 +267,13 @@ TEST(RunCaseContinuum, PlainGalerkinFarAboveCellPecletNumberOneFailsWithExitStat
       "'" + case_alpha5.string() +
           "' --mode continuum --preset ci --quiet --output run"
           " --set 'Continuum/Kinematics=flowing layer' --set 'Continuum/Initial mixture=uniform'"
-          " --set 'Continuum/Stabilisation=galerkin' --set 'Continuum/Discontinuity capturing=false'"
+          " --set 'Continuum/Stabilisation=galerkin' --set 'Continuum/Discontinuity "
+          "capturing=false'"
           " --set 'Continuum/Diffusion coefficient=0.001' --set 'Continuum/Rotations=0.1'",
       work);
   EXPECT_EQ(result.status, 3) << result.output;
-  const auto continuum = nlohmann::json::parse(read_file(work / "run" / "summary.json"))["continuum"];
+  const auto continuum =
+      nlohmann::json::parse(read_file(work / "run" / "summary.json"))["continuum"];
   EXPECT_NE(continuum["convergence_failure"].get<std::string>().find("GMRES"), std::string::npos);
   EXPECT_GT(continuum["largest_cell_peclet_number_in_the_layer"].get<double>(), 100);
 }
@@ -838,6 +840,20 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
         "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
         "snapshots/rotation_0_3.h5"})
     EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
+}
+
+TEST(RunCaseRestart, ResumeLeavesAFinishedRunAsItIs)
+{
+  const fs::path work = fresh_directory("restart_finished");
+  ASSERT_EQ(run_case(short_drum() + " --output run", work).status, 0);
+  std::map<std::string, std::string> before;
+  for (const std::string file : {"summary.json", "parameters.prm", "dem_statistics.csv"})
+    before[file] = read_file(work / "run" / file);
+  const Result resumed = run_case(short_drum() + " --output run --resume", work);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("is finished"), std::string::npos) << resumed.output;
+  for (const auto &[file, text] : before)
+    EXPECT_EQ(read_file(work / "run" / file), text) << file;
 }
 
 TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)
