@@ -343,8 +343,9 @@ namespace dem
 
     // One pass: v_{n+1/2} = v_n + dt/2 a_n, x_{n+1} = x_n + dt v_{n+1/2},
     // the velocities for the velocity-dependent forces (explicit dashpots:
-    // predicted to t_{n+1}; implicit ones: the drift's, whose displacement
-    // the tangential history takes, the dashpots being the implicit stage's),
+    // predicted to t_{n+1}; implicit ones take the drift's, v_{n+1/2} itself,
+    // whose displacement the tangential history takes, the dashpots being the
+    // implicit stage's),
     // and the checks of the new positions.
     predicted_velocity.resize(n);
     predicted_angular_velocity.resize(n);
@@ -362,12 +363,7 @@ namespace dem
           set.angular_velocity[i] += half_dt * angular_acceleration;
           set.position[i] += dt * set.velocity[i];
           refresh_sphere(i);
-          if constexpr (integration_ == DashpotIntegration::implicit_update)
-            {
-              predicted_velocity[i] = set.velocity[i];
-              predicted_angular_velocity[i] = set.angular_velocity[i];
-            }
-          else
+          if constexpr (integration_ == DashpotIntegration::explicit_update)
             {
               predicted_velocity[i] = set.velocity[i] + half_dt * acceleration;
               predicted_angular_velocity[i] =
@@ -404,6 +400,13 @@ namespace dem
     const std::size_t n_pairs = pairs.size();
     const double half_dt = 0.5 * dt;
     pair_load.resize(n_pairs);
+    // The contacts' velocities: predicted to t_{n+1} with explicit dashpots,
+    // the drift's with implicit ones (advance).
+    const std::vector<Vector> &contact_velocity =
+        integration_ == DashpotIntegration::explicit_update ? predicted_velocity : set.velocity;
+    const std::vector<Vector> &contact_angular_velocity =
+        integration_ == DashpotIntegration::explicit_update ? predicted_angular_velocity
+                                                            : set.angular_velocity;
     std::size_t n_touching_pairs = 0;
     std::size_t n_touching_walls = 0;
     std::size_t n_sliding = 0;
@@ -469,8 +472,8 @@ namespace dem
             const double lever_i = sphere[i][3] - 0.5 * overlap;
             const double lever_j = sphere[j][3] - 0.5 * overlap;
             const Vector velocity =
-                predicted_velocity[i] - predicted_velocity[j] -
-                (lever_i * predicted_angular_velocity[i] + lever_j * predicted_angular_velocity[j])
+                contact_velocity[i] - contact_velocity[j] -
+                (lever_i * contact_angular_velocity[i] + lever_j * contact_angular_velocity[j])
                     .cross(normal);
             const double normal_mass = 1.0 / inverse_mass;
             const bool new_contact = !(pair_flags[c] & touching_flag);
@@ -554,8 +557,7 @@ namespace dem
               // Both velocities at the particle's contact point, so that a bed
               // turning with the drum does not slip on its wall.
               const Vector velocity =
-                  predicted_velocity[i] -
-                  lever * predicted_angular_velocity[i].cross(contact.normal) -
+                  contact_velocity[i] - lever * contact_angular_velocity[i].cross(contact.normal) -
                   boundary.velocity_at(set.position[i] - lever * contact.normal);
               const double normal_mass = set.mass[i];
               const ContactForces forces = contact_forces<integration_>(
