@@ -5,7 +5,8 @@
 // a frictionless, undamped box of spheres.
 //
 // usage: dem_accuracy OUTPUT_DIR
-// writes OUTPUT_DIR/restitution.csv, OUTPUT_DIR/impacts.csv and
+// writes OUTPUT_DIR/restitution.csv, OUTPUT_DIR/impacts.csv,
+// OUTPUT_DIR/resolution.csv, OUTPUT_DIR/time_steps.csv and
 // OUTPUT_DIR/energy.csv; plot the first and the last with
 // bench/plot_dem_accuracy.py.
 
@@ -109,8 +110,8 @@ int main(int argc, char **argv)
           }
   });
 
-  // The seed's law at the steps per contact that time steps in use give its
-  // smallest contacts (3.0 at its dt, 7.5 in the ci and quick presets): each
+  // The seed's law at 3 to 50 steps per contact of each pair (3.0 for the
+  // smallest at the seed's dt, 7.5 in the ci and quick presets): each
   // pair with its own damping ratio under the seed's constant gamma (2.61 for
   // 10-10 um, 1.85 for 10-50 um and a 10 um sphere on a wall, 0.234 for
   // 50-50 um), 16 contact onsets within a step.
@@ -167,6 +168,57 @@ int main(int argc, char **argv)
         }
   });
 
+  // One time step for all of them: dt = t_c(10-10 um) / N, which gives each
+  // pair N sqrt(m* / m*(10-10 um)) steps per contact (10-50 um and a 10 um
+  // sphere on a wall 1.41 N, 50-50 um 11.2 N), the implicit update, every
+  // angle and 16 onsets; per N the largest deviation over all of them.
+  dem::write_text_file_atomically(output / "time_steps.csv", [](std::ostream &out) {
+    out << "# steps per contact of the 10-10 um pair (dt = t_c / N), pair, its steps per "
+           "contact, largest |e_n - reference|, largest |e_t - reference|, largest "
+           "|spin - reference| over 0-60 deg and 16 onsets (implicit dashpots)\n";
+    struct SeedPair
+    {
+      const char *name;
+      double first, second, zeta, steps_ratio;
+    };
+    const std::array<SeedPair, 4> pairs{{{"10-10 um", 10e-6, 10e-6, 2.61, 1.0},
+                                         {"10-50 um", 10e-6, 50e-6, 1.85, std::sqrt(250.0 / 126)},
+                                         {"10 um-wall", 10e-6, 0.0, 1.85, std::sqrt(2.0)},
+                                         {"50-50 um", 50e-6, 50e-6, 0.234, std::sqrt(125.0)}}};
+    for (double smallest_steps : {3.0, 5.0, 7.5, 10.0})
+      for (const SeedPair &pair : pairs)
+        {
+          std::array<double, 3> deviation{0, 0, 0};
+          for (double degrees : {0.0, 15.0, 30.0, 45.0, 60.0})
+            {
+              dem::Impact impact;
+              impact.first_diameter = pair.first;
+              impact.second_diameter = pair.second;
+              impact.damping_ratio = pair.zeta;
+              impact.angle = degrees * M_PI / 180;
+              const dem::ImpactOutcome exact = reference::reference_impact(impact, 20000);
+              const std::array<double, 3> expected{exact.normal_restitution,
+                                                   exact.tangential_restitution, exact.spin};
+              impact.steps_per_contact = smallest_steps * pair.steps_ratio;
+              for (int phase = 0; phase < 16; ++phase)
+                {
+                  impact.onset_phase = phase / 16.0;
+                  const auto outcome =
+                      dem::simulate_impact(dem::DashpotIntegration::implicit_update, impact);
+                  const std::array<double, 3> values{
+                      outcome.normal_restitution,
+                      degrees > 0 ? outcome.tangential_restitution : expected[1], outcome.spin};
+                  for (int k = 0; k < 3; ++k)
+                    deviation[k] = std::max(deviation[k], std::abs(values[k] - expected[k]));
+                }
+            }
+          out << smallest_steps << ", " << pair.name << ", " << smallest_steps * pair.steps_ratio;
+          for (double value : deviation)
+            out << ", " << value;
+          out << '\n';
+        }
+  });
+
   dem::write_text_file_atomically(output / "energy.csv", [](std::ostream &out) {
     out << "# steps per contact, step, time [s], relative energy error\n";
     for (double steps : {20.0, 50.0, 100.0})
@@ -182,7 +234,7 @@ int main(int argc, char **argv)
           }
       }
   });
-  std::cout << "wrote " << (output / "restitution.csv").string() << ", "
-            << (output / "impacts.csv").string() << " and " << (output / "energy.csv").string()
-            << '\n';
+  std::cout << "wrote restitution.csv, impacts.csv, resolution.csv, time_steps.csv and "
+               "energy.csv in "
+            << output.string() << '\n';
 }

@@ -70,16 +70,16 @@ namespace dem
         work();
     }
 
-    /// gamma_n dt / m* at or below which a step resolves a contact's normal
-    /// dashpot (its velocity decays by at most exp(-0.5) a step; the
-    /// tangential one, whose effective mass is about 3.5 times smaller, then
-    /// stays inside the explicit limit 2): there the implicit stage gives the
-    /// law's Coulomb cap on the whole normal force; above, where the dashpot
-    /// stops the approach within a step or two, the cap holds the spring's
-    /// share alone, with which a packed cluster of the smallest grains comes
-    /// to rest below its spring limit (a dashpot force the step cannot
-    /// resolve does not enter the friction limit).
-    constexpr double resolved_dashpot = 0.5;
+    /// gamma_n dt / m* up to which the implicit stage gives the law's Coulomb
+    /// cap on the whole normal force, dashpot included (the smallest pair of
+    /// the seed, zeta = 2.61, reaches 2.2 at 7.5 steps per contact, the
+    /// presets' resolution, where the whole cap is what gives its tangential
+    /// restitution: 0.03 against 0.5 off with the springs' share alone).
+    /// Beyond it, where a step is a third of a contact or more, the cap holds
+    /// the spring's share alone: with the whole cap a packed 12-contact
+    /// cluster at the seed's dt (5.4, beyond its spring limits) blows up; with
+    /// the spring's share it stays bounded.
+    constexpr double resolved_dashpot = 3.0;
 
     /// Whether a step of @p dt resolves the normal dashpot of a contact of
     /// effective mass @p normal_mass (resolved_dashpot).
@@ -108,6 +108,141 @@ namespace dem
       // phi(z) - (1 + e^{-z}) / 2, -z^2 / 12 for small z
       const double kick_share = z > 1e-4 ? -decay / z - 1 - 0.5 * decay : -z * z / 12;
       return decay * kicked + kick_share * kick;
+    }
+
+    /// The overlap q(t) and its rate q'(t) of a linear spring-dashpot contact
+    /// that formed at t = 0 with q = 0 and q' = 1, alone: the solution of
+    /// q'' = -omega^2 q - 2 beta q' (beta = gamma / (2 m), omega^2 = k / m).
+    struct OnsetFlow
+    {
+      double overlap;
+      double rate;
+    };
+    inline OnsetFlow onset_flow(double beta, double omega_squared, double t)
+    {
+      const double discriminant = beta * beta - omega_squared;
+      if (discriminant > 1e-9 * omega_squared)
+        {
+          // Overdamped: the two decaying exponentials, without overflow.
+          const double root = std::sqrt(discriminant);
+          const double slow = std::exp((root - beta) * t), fast = std::exp(-(root + beta) * t);
+          return {(slow - fast) / (2 * root),
+                  ((root - beta) * slow + (root + beta) * fast) / (2 * root)};
+        }
+      const double decay = std::exp(-beta * t);
+      if (discriminant < -1e-9 * omega_squared)
+        {
+          const double frequency = std::sqrt(-discriminant);
+          const double sine = std::sin(frequency * t) / frequency;
+          return {decay * sine, decay * (std::cos(frequency * t) - beta * sine)};
+        }
+      return {decay * t, decay * (1 - beta * t)};
+    }
+
+    /// A new contact's tangential motion over its first step in closed form,
+    /// the pair alone under the other forces' constant relative tangential
+    /// acceleration @p others, the normal motion the linear law's solution
+    /// from the approach @p approach at the onset (onset_flow). The law slides
+    /// from the onset where gamma_t |u_t| > mu gamma_n u_n (the dashpots'
+    /// forces at the onset, the springs unloaded); sliding, the history
+    /// follows the cap, k_t xi = mu f_n(t) along the motion, and the friction
+    /// mu f_n(t) brakes the motion until it stops (the stick of the law's
+    /// continuous limit); then the stuck spring-dashpot takes it on from that
+    /// loaded spring. Where the step does not resolve the dashpots this first
+    /// fraction of a step decides the rebound: the spring loaded by the
+    /// dashpot-dominated normal force drives the reversal.
+    struct TangentialOnset
+    {
+      bool exact = false;    ///< false: slides again after sticking, left to the step rule
+      bool sliding = false;  ///< at the sample
+      Vector history = Vector::Zero();        ///< xi at the sample, tau after the onset
+      Vector drift_velocity = Vector::Zero(); ///< u_t at tau + dt / 2
+    };
+    inline TangentialOnset tangential_onset(const ContactLaw &law, double dt, double gamma_n,
+                                            double gamma_t, double normal_mass,
+                                            double tangential_mass, double approach, double tau,
+                                            const Vector &onset_velocity, const Vector &others)
+    {
+      const double mu = law.friction_coefficient;
+      const double beta_n = 0.5 * gamma_n / normal_mass;
+      const double omega_n_squared = law.normal_stiffness / normal_mass;
+      const double beta_t = 0.5 * gamma_t / tangential_mass;
+      const double omega_t_squared = law.tangential_stiffness / tangential_mass;
+      auto normal_force = [&](double t) {
+        const OnsetFlow flow = onset_flow(beta_n, omega_n_squared, t);
+        return approach * (law.normal_stiffness * flow.overlap + gamma_n * flow.rate);
+      };
+      // The normal impulse since the onset, m* (u_n(0) - u_n(t)).
+      auto normal_impulse = [&](double t) {
+        return normal_mass * approach * (1 - onset_flow(beta_n, omega_n_squared, t).rate);
+      };
+      const double speed = onset_velocity.norm();
+      const Vector direction = speed > 0 ? Vector(onset_velocity / speed) : Vector::Zero();
+      auto sliding_velocity = [&](double t) -> Vector {
+        return onset_velocity + t * others - mu * normal_impulse(t) / tangential_mass * direction;
+      };
+      const double end = tau + 0.5 * dt;
+      double stick = 0;
+      const bool slides_at_onset = gamma_t * speed > mu * gamma_n * approach;
+      if (slides_at_onset)
+        {
+          if (sliding_velocity(end).dot(direction) > 0)
+            stick = end;
+          else
+            {
+              double low = 0, high = end;
+              for (int k = 0; k < 40; ++k)
+                {
+                  const double middle = 0.5 * (low + high);
+                  (sliding_velocity(middle).dot(direction) > 0 ? low : high) = middle;
+                }
+              stick = high;
+            }
+        }
+      // Stuck from `stick` on: x'' + 2 beta_t x' + omega_t^2 x = others, the
+      // response to the initial displacement being q' + 2 beta_t q.
+      const Vector spring_start =
+          slides_at_onset ? Vector(mu * normal_force(stick) / law.tangential_stiffness * direction)
+                          : Vector::Zero();
+      const Vector rest = others / omega_t_squared;
+      const Vector velocity_start = slides_at_onset ? sliding_velocity(stick) : onset_velocity;
+      auto stuck = [&](double t, Vector &history, Vector &velocity) {
+        const OnsetFlow flow = onset_flow(beta_t, omega_t_squared, t - stick);
+        history = (spring_start - rest) * (flow.rate + 2 * beta_t * flow.overlap) +
+                  velocity_start * flow.overlap + rest;
+        velocity = -omega_t_squared * (spring_start - rest) * flow.overlap +
+                   velocity_start * flow.rate;
+      };
+      // The history at the sample is the one from which the next force
+      // stage's drift, xi += dt u_t(tau + dt / 2), reaches the law's xi at
+      // tau + dt.
+      TangentialOnset result;
+      auto state_at = [&](double t, Vector &history, Vector &velocity) {
+        if (t < stick)
+          {
+            history = mu * normal_force(t) / law.tangential_stiffness * direction;
+            velocity = sliding_velocity(t);
+          }
+        else
+          stuck(t, history, velocity);
+      };
+      Vector history_at_sample, velocity_at_sample;
+      state_at(tau, history_at_sample, velocity_at_sample);
+      if (tau >= stick)
+        {
+          const Vector trial =
+              law.tangential_stiffness * history_at_sample + gamma_t * velocity_at_sample;
+          const double cap = mu * normal_force(tau);
+          if (trial.squaredNorm() > (1 + 1e-9) * cap * cap)
+            return result; // slides again by the sample: the step rule's
+        }
+      Vector history_next, unused;
+      state_at(end, unused, result.drift_velocity);
+      state_at(tau + dt, history_next, unused);
+      result.history = history_next - dt * result.drift_velocity;
+      result.sliding = stick >= end;
+      result.exact = true;
+      return result;
     }
 
     struct ContactForces
@@ -211,22 +346,82 @@ namespace dem
     /// zeta = 2.6), and near mu = tan(angle) that alone turns a sliding impact
     /// into a sticking one. A sliding contact keeps the history of the capped
     /// total force of a whole step, without the onset's weight.
+    ///
+    /// A contact that formed within this step (by the drift, with a dashpot)
+    /// takes its first step from the law's closed form for the pair alone:
+    /// the normal motion since the onset (onset_flow: @p overlap_correction
+    /// is the overlap that the dashpot did not let through, which the caller
+    /// takes back where the pair has no other contact) and the tangential
+    /// one (tangential_onset, with the history it leaves); the impulse makes
+    /// the next drift velocities the exact ones. Where the step does not
+    /// resolve the dashpots, this first fraction of a contact decides its
+    /// restitution (docs/dem.md, "At the time steps in use").
     Vector dashpot_impulse(const ContactLaw &law, double dt, double gamma_n, double gamma_t,
                            double normal_mass, double tangential_mass, bool new_contact,
                            const Vector &normal, double overlap, double normal_spring_force,
                            const Vector &applied_tangential_spring_force, const Vector &velocity,
-                           const Vector &acceleration, Vector &history, bool &sliding)
+                           const Vector &acceleration, double creep_share, Vector &history,
+                           bool &sliding, double &overlap_correction)
     {
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
-      const double normal_acceleration = acceleration.dot(normal);
-      const Vector tangential_acceleration = acceleration - normal_acceleration * normal;
+      const double full_normal_acceleration = acceleration.dot(normal);
+      const double normal_acceleration = creep_share * full_normal_acceleration;
+      const Vector tangential_acceleration =
+          creep_share * (acceleration - full_normal_acceleration * normal);
+      // A new contact's normal motion since it formed, tau = delta / |u_n|
+      // before the sample (u_n the drift's velocity), is the linear law's
+      // exact solution for the pair alone: the overlap that its dashpot let
+      // through (the caller moves the bodies apart by the difference) and
+      // the drift velocity of the next half step. Without a dashpot the
+      // kicks' own onset stands, which keeps the springs' energy.
+      overlap_correction = 0;
+      bool exact_onset = false;
+      double onset_normal_impulse = 0;
+      const double approach = -(normal_velocity - 0.5 * dt * full_normal_acceleration);
+      // Only a contact that formed within this step by the drift (not one
+      // met with a deeper overlap, as on a mesh facet's edge) has that past.
+      if (new_contact && approach > 0 && gamma_n > 0 && overlap > 0 &&
+          overlap <= (1 + 1e-6) * approach * dt)
+        {
+          const double tau = std::min(overlap / approach, dt);
+          const double beta = 0.5 * gamma_n / normal_mass;
+          const double omega_squared = law.normal_stiffness / normal_mass;
+          overlap_correction =
+              std::min(0.0, approach * onset_flow(beta, omega_squared, tau).overlap - overlap);
+          // The other forces on the pair push it on meanwhile, undamped.
+          const double others = full_normal_acceleration - normal_spring_force / normal_mass;
+          onset_normal_impulse =
+              normal_mass *
+              (-approach * onset_flow(beta, omega_squared, tau + 0.5 * dt).rate +
+               others * (tau + 0.5 * dt) - 0.5 * dt * full_normal_acceleration - normal_velocity);
+          exact_onset = true;
+          const Vector full_tangential_acceleration =
+              acceleration - full_normal_acceleration * normal;
+          const TangentialOnset tangential = tangential_onset(
+              law, dt, gamma_n, gamma_t, normal_mass, tangential_mass, approach, tau,
+              tangential_velocity - 0.5 * dt * full_tangential_acceleration,
+              full_tangential_acceleration - applied_tangential_spring_force / tangential_mass);
+          if (tangential.exact)
+            {
+              const double normal_impulse =
+                  std::max(onset_normal_impulse, -normal_spring_force * dt);
+              history = tangential.history;
+              sliding = tangential.sliding;
+              return normal_impulse * normal +
+                     tangential_mass * (tangential.drift_velocity -
+                                        0.5 * dt * full_tangential_acceleration -
+                                        tangential_velocity);
+            }
+        }
       const Vector tangential_spring_force = -law.tangential_stiffness * history;
       // The capped total forces with the dashpots acting for @p damped_time.
       auto total_forces = [&](double damped_time, double &normal_force, Vector &tangential_force) {
         const double normal_impulse = std::max(
-            normal_mass * dashpot_velocity_change(gamma_n * damped_time / normal_mass,
-                                                  normal_velocity, dt * normal_acceleration),
+            exact_onset
+                ? onset_normal_impulse
+                : normal_mass * dashpot_velocity_change(gamma_n * damped_time / normal_mass,
+                                                        normal_velocity, dt * normal_acceleration),
             -normal_spring_force * dt);
         normal_force = normal_spring_force + normal_impulse / dt;
         tangential_force =
@@ -615,13 +810,14 @@ namespace dem
     // (pair_load or the wall state).
     auto impulse_of = [&](const Vector &normal, double overlap, double normal_mass,
                           double tangential_mass, bool new_contact, const Vector &velocity,
-                          const Vector &acceleration, const Vector &applied_force, Vector &history,
-                          bool &sliding) {
+                          const Vector &acceleration, double creep_share,
+                          const Vector &applied_force, Vector &history, bool &sliding,
+                          double &overlap_correction) {
       return dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
                              law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
                              new_contact, normal, overlap, law.normal_stiffness * overlap,
                              applied_force - applied_force.dot(normal) * normal, velocity,
-                             acceleration, history, sliding);
+                             acceleration, creep_share, history, sliding, overlap_correction);
     };
     auto apply_to_pair = [&](std::uint32_t c, auto periodic) {
       const std::uint32_t i = pairs[c].first;
@@ -651,13 +847,35 @@ namespace dem
                                   (load.lever_first * set.inverse_inertia[i] * set.torque[i] +
                                    load.lever_second * set.inverse_inertia[j] * set.torque[j])
                                       .cross(normal);
-      const Vector impulse = impulse_of(
-          normal, overlap, 1.0 / inverse_mass, tangential_mass, pair_flags[c] & new_contact_flag,
-          velocity, Vector(acceleration / sharing), load.force, pair_history[c], sliding);
+      double overlap_correction;
+      const Vector impulse =
+          impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
+                     pair_flags[c] & new_contact_flag, velocity, acceleration, 1.0 / sharing,
+                     load.force, pair_history[c], sliding, overlap_correction);
+      // The exact onset's shift only where the pair is alone, as its closed
+      // form assumes (in a packed cluster beyond its spring limits, moving
+      // bodies apart in the middle of their neighbours feeds the vibration).
+      Vector shift_impulse = Vector::Zero();
+      if (overlap_correction < 0 && sharing == 1)
+        {
+          // Apart along the normal, weighted by the inverse masses (the
+          // centre of mass stays), and the centres' relative tangential
+          // velocity scaled by distance / (distance + shift) so that the
+          // pair's angular momentum stays as well.
+          const double shift = -overlap_correction;
+          set.position[i] += shift * normal * set.inverse_mass[i] / inverse_mass;
+          set.position[j] -= shift * normal * set.inverse_mass[j] / inverse_mass;
+          const Vector relative = set.velocity[i] - set.velocity[j];
+          const Vector tangential_change =
+              -shift / (distance + shift) * (relative - relative.dot(normal) * normal);
+          shift_impulse = tangential_change / inverse_mass;
+          set.velocity[i] += set.inverse_mass[i] * shift_impulse;
+          set.velocity[j] -= set.inverse_mass[j] * shift_impulse;
+        }
       if (sliding)
         pair_flags[c] |= sliding_flag;
       if (recording)
-        pair_impulse[c] = impulse;
+        pair_impulse[c] = impulse + shift_impulse;
       const Vector angular = -normal.cross(impulse);
       set.velocity[i] += set.inverse_mass[i] * impulse;
       set.velocity[j] -= set.inverse_mass[j] * impulse;
@@ -679,10 +897,14 @@ namespace dem
           const Vector acceleration =
               set.inverse_mass[i] * set.force[i] -
               state.lever * (set.inverse_inertia[i] * set.torque[i]).cross(state.normal);
+          double overlap_correction;
           const Vector impulse = impulse_of(
               state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
-              velocity, Vector(acceleration / std::max<int>(1, contact_count[i])), state.force,
-              wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding);
+              velocity, acceleration, 1.0 / std::max<int>(1, contact_count[i]), state.force,
+              wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding,
+              overlap_correction);
+          if (contact_count[i] <= 1)
+            set.position[i] -= overlap_correction * state.normal;
           new_sliding += state.sliding && !was_sliding;
           wall_slot[i * std::size_t(wall_slots) + k].sliding = state.sliding;
           if (recording)

@@ -359,11 +359,11 @@ TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)
                  {"normal spring of the smallest pair", "1.91447e-07", "2e-07"});
   expect_refused(run_case(c + " --set 'DEM/Time step=2e-7' --validate", work),
                  {"normal spring of the smallest pair"});
-  // The case's (the seed's) dt is beyond the packed clusters' spring limits,
-  // which the case accepts: without that, refused.
-  expect_refused(
-      run_case(c + " --set 'DEM/Allow time step beyond cluster limits=false' --validate", work),
-      {"packed cluster of the smallest class", "Allow time step beyond cluster limits = true"});
+  // The seed's dt is beyond the packed clusters' spring limits: refused
+  // unless the case accepts it.
+  expect_refused(run_case(c + " --set 'DEM/Time step=1e-7' --validate", work),
+                 {"packed cluster of the smallest class",
+                  "Allow time step beyond cluster limits = true"});
   EXPECT_FALSE(fs::exists(work / "a" / "summary.json"));
 }
 
@@ -375,6 +375,7 @@ TEST(RunCaseDem, BlowUpIsDetectedAndReportedWithExitStatusThree)
   const Result result = run_case(
       "'" + case_alpha5.string() +
           "' --mode dem --quiet --output run --set 'Sample/Number of particles=300' "
+          "--set 'DEM/Time step=1e-7' --set 'DEM/Allow time step beyond cluster limits=true' "
           "--set 'DEM/Dashpot integration=explicit' --set 'DEM/Allow unstable time step=true' "
           "--set 'Output/Interval=0.0005'",
       work);

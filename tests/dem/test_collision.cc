@@ -69,22 +69,30 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(dem::DashpotIntegration::implicit_update, 0.234, 50.0),
                       std::make_tuple(dem::DashpotIntegration::implicit_update, 2.6, 200.0)));
 
-TEST(HeadOnCollision, ImplicitDashpotStaysBoundedFarBeyondTheExplicitLimit)
+TEST(HeadOnCollision, ImplicitDashpotFollowsTheLawFarBeyondTheExplicitLimit)
 {
-  // The seed's smallest pair at the seed's dt: gamma dt / m* = 5.4, 2.7 times
-  // the explicit limit, 3 steps per contact. The implicit update must stay
-  // bounded (a rebound between 0 and 1, never attractive: coarse, not
-  // accurate, at 3 steps); the explicit one must be seen to fail.
+  // The seed's smallest pair (zeta = 2.61) against the law's closed form at
+  // every onset within a step. At 7.5 steps per contact (the presets'
+  // resolution, gamma dt / m* = 2.2, beyond the explicit limit 2) within
+  // 0.02, the resolution goal; at the seed's dt (3 steps, gamma dt / m* = 5.4)
+  // within 0.025 and never attractive: the onset that falls on a sample
+  // (phase 0) is 0.023 off there, where the step's midpoint velocity
+  // misses the fast decay. The explicit update must be seen to fail.
   const double reduced_mass = 0.5 * 3500 * M_PI / 6 * 1e-15;
   const double zeta = 5e-5 / (2 * std::sqrt(reduced_mass * 100));
-  const double steps_per_contact = M_PI * std::sqrt(reduced_mass / 100) / 1e-7;
-  const auto implicit = dem::simulate_head_on_collision(dem::DashpotIntegration::implicit_update,
-                                                        zeta, steps_per_contact);
-  EXPECT_GE(implicit.restitution, 0.0);
-  EXPECT_LT(implicit.restitution, 0.5);
-  EXPECT_TRUE(implicit.never_attractive);
+  const double seeds_steps = M_PI * std::sqrt(reduced_mass / 100) / 1e-7;
+  for (const auto &[steps_per_contact, tolerance] :
+       {std::pair{7.5, 0.02}, std::pair{seeds_steps, 0.025}})
+    for (int phase = 0; phase < 16; ++phase)
+      {
+        const auto implicit = dem::simulate_head_on_collision(
+            dem::DashpotIntegration::implicit_update, zeta, steps_per_contact, phase / 16.0);
+        EXPECT_NEAR(implicit.restitution, dem::clipped_restitution(zeta), tolerance)
+            << steps_per_contact << " steps per contact, onset " << phase;
+        EXPECT_TRUE(implicit.never_attractive) << "onset " << phase;
+      }
   const auto explicit_ = dem::simulate_head_on_collision(dem::DashpotIntegration::explicit_update,
-                                                         zeta, steps_per_contact);
+                                                         zeta, seeds_steps);
   EXPECT_TRUE(explicit_.restitution > 1 || !explicit_.never_attractive)
       << "explicit restitution " << explicit_.restitution;
 }
