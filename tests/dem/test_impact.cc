@@ -109,6 +109,48 @@ INSTANTIATE_TEST_SUITE_P(PairsAndWall, ObliqueImpact,
                                            std::make_tuple(10e-6, 50e-6),
                                            std::make_tuple(10e-6, 0.0)));
 
+TEST(ObliqueImpact, TheSeedsPairsFollowTheLawAtTheCasesTimeStep)
+{
+  // One time step, 7.5 steps per contact of the smallest pair (the cases'
+  // 4e-8 s with the seed's law, the ci and quick presets with theirs), gives
+  // each of the seed's pairs its own resolution: 10-50 um and a 10 um sphere
+  // on a wall sqrt(2) times more steps, 50-50 um sqrt(125) times. With
+  // implicit dashpots and each pair's damping ratio under the seed's constant
+  // gamma, every contact's restitution follows the law's fine-step
+  // integration at every onset within a step: e_n within 0.02, e_t and spin
+  // within 0.05.
+  struct SeedPair
+  {
+    double first, second, zeta, steps_ratio;
+  };
+  for (const SeedPair &pair : {SeedPair{10e-6, 10e-6, 2.61, 1.0},
+                               SeedPair{10e-6, 50e-6, 1.85, std::sqrt(250.0 / 126)},
+                               SeedPair{10e-6, 0.0, 1.85, std::sqrt(2.0)},
+                               SeedPair{50e-6, 50e-6, 0.234, std::sqrt(125.0)}})
+    for (double degrees : {0.0, 15.0, 30.0, 45.0, 60.0})
+      {
+        dem::Impact impact;
+        impact.first_diameter = pair.first;
+        impact.second_diameter = pair.second;
+        impact.damping_ratio = pair.zeta;
+        impact.angle = degrees * M_PI / 180;
+        const dem::ImpactOutcome law = reference_impact(impact, 20000);
+        impact.steps_per_contact = 7.5 * pair.steps_ratio;
+        for (int phase = 0; phase < 16; ++phase)
+          {
+            impact.onset_phase = phase / 16.0;
+            const dem::ImpactOutcome engine =
+                dem::simulate_impact(dem::DashpotIntegration::implicit_update, impact);
+            EXPECT_NEAR(engine.normal_restitution, law.normal_restitution, 0.02)
+                << describe(impact);
+            if (degrees > 0)
+              EXPECT_NEAR(engine.tangential_restitution, law.tangential_restitution, 0.05)
+                  << describe(impact);
+            EXPECT_NEAR(engine.spin, law.spin, 0.05) << describe(impact);
+          }
+      }
+}
+
 namespace
 {
   /// Total angular momentum about the origin, orbital and spin [kg m^2/s].
