@@ -131,6 +131,12 @@ namespace dem
 
   Simulation frictionless_box(std::uint64_t seed, double steps_per_contact)
   {
+    return undamped_box(seed, steps_per_contact, 0, DashpotIntegration::implicit_update);
+  }
+
+  Simulation undamped_box(std::uint64_t seed, double steps_per_contact,
+                          double friction_coefficient, DashpotIntegration integration)
+  {
     ParticleSet particles;
     std::mt19937_64 random(seed);
     std::uniform_real_distribution<double> unit(-1, 1);
@@ -156,7 +162,8 @@ namespace dem
     settings.time_step = M_PI * std::sqrt(reduced_mass / stiffness) / steps_per_contact;
     settings.contact.normal_damping = 0;
     settings.contact.tangential_damping = 0;
-    settings.contact.friction_coefficient = 0;
+    settings.contact.friction_coefficient = friction_coefficient;
+    settings.contact.dashpot_integration = integration;
     settings.skin = 0.3 * d_min;
     return Simulation(std::move(particles), std::move(walls), settings);
   }

@@ -72,4 +72,10 @@ namespace dem
   /// friction, at @p steps_per_contact steps per contact time of the
   /// smallest pair: the total energy is a conserved quantity.
   Simulation frictionless_box(std::uint64_t seed, double steps_per_contact);
+
+  /// The same box with friction: the tangential springs (k_t = 0.8 k_n) store
+  /// and return energy, and without damping only sliding at the Coulomb cap
+  /// can lower the total.
+  Simulation undamped_box(std::uint64_t seed, double steps_per_contact,
+                          double friction_coefficient, DashpotIntegration integration);
 } // namespace dem

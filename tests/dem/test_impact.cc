@@ -56,7 +56,9 @@ TEST(ReferenceImpact, ConvergesAndMatchesTheClosedFormRestitution)
 
 TEST_P(ObliqueImpact, BothDashpotIntegrationsFollowTheLawAtEveryAngleAndOnset)
 {
-  // For the seed's largest pair's damping ratio and its smallest pair's
+  // Without damping (the tangential spring alone stores and returns the
+  // energy of the tangential motion, and the Coulomb cap takes it), for the
+  // seed's largest pair's damping ratio and its smallest pair's
   // (overdamped), at 15 to 60 degrees and four onsets within a step: e_n, e_t
   // and the spin of the two modes within 0.01 of each other at 200 steps per
   // contact, and within 0.01 of the reference at 800. The scheme is first
@@ -65,7 +67,7 @@ TEST_P(ObliqueImpact, BothDashpotIntegrationsFollowTheLawAtEveryAngleAndOnset)
   // place shifts the spring's load, up to 0.03 in e_t at 200 steps (0.014
   // at 400, 0.004 at 1,600; docs/dem.md has the table).
   const auto [first, second] = GetParam();
-  for (double zeta : {0.234, 2.6})
+  for (double zeta : {0.0, 0.234, 2.6})
     for (double degrees : {15.0, 30.0, 45.0, 60.0})
       {
         dem::Impact impact;
@@ -95,11 +97,16 @@ TEST_P(ObliqueImpact, BothDashpotIntegrationsFollowTheLawAtEveryAngleAndOnset)
                   EXPECT_NEAR(outcome.spin, reference.spin, to_reference)
                       << mode << ", " << describe(impact);
                 }
+              // Without damping the modes differ only in how they find the
+              // step of the slide-stick transition: 0.013 apart in e_t at
+              // 45 degrees and 200 steps, both within the reference's bounds.
+              const double between_modes = zeta > 0 ? 0.01 : 0.015;
               EXPECT_NEAR(explicit_.normal_restitution, implicit.normal_restitution, 0.01)
                   << describe(impact);
-              EXPECT_NEAR(explicit_.tangential_restitution, implicit.tangential_restitution, 0.01)
+              EXPECT_NEAR(explicit_.tangential_restitution, implicit.tangential_restitution,
+                          between_modes)
                   << describe(impact);
-              EXPECT_NEAR(explicit_.spin, implicit.spin, 0.01) << describe(impact);
+              EXPECT_NEAR(explicit_.spin, implicit.spin, between_modes) << describe(impact);
             }
       }
 }

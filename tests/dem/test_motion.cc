@@ -104,6 +104,39 @@ TEST(Energy, ConservedWithoutDampingOrFriction)
   EXPECT_EQ(simulation.n_lost_particles(), 0);
 }
 
+TEST(Energy, FrictionWithoutDampingNeverGivesEnergy)
+{
+  // The box of Energy.ConservedWithoutDampingOrFriction with friction and
+  // still no damping, in both dashpot modes: the tangential springs store
+  // energy (their share of the total is counted) and return it, and the
+  // Coulomb cap, where a contact slides (and as its normal force vanishes at
+  // the end of a contact, where the spring must let go), can only take it
+  // away. So the total never rises above its start by more than the
+  // frictionless box's error. (What a single contact returns is the law's:
+  // the oblique impacts without damping.)
+  for (auto integration :
+       {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+    for (double friction_coefficient : {0.5, 1e3})
+      {
+        dem::Simulation simulation =
+            dem::undamped_box(3, 50, friction_coefficient, integration);
+        const double initial = simulation.energy().total();
+        double largest_rise = 0, largest_tangential_share = 0;
+        for (int step = 0; step < 40000; ++step)
+          {
+            simulation.step();
+            const dem::Energy energy = simulation.energy();
+            largest_rise = std::max(largest_rise, energy.total() / initial - 1);
+            largest_tangential_share =
+                std::max(largest_tangential_share, energy.tangential_spring / initial);
+          }
+        EXPECT_GT(largest_tangential_share, 1e-3) << "the tangential springs were loaded";
+        EXPECT_LT(largest_rise, 1e-4) << "mu = " << friction_coefficient;
+        EXPECT_LT(simulation.energy().total(), 0.9 * initial) << "friction took energy";
+        EXPECT_EQ(simulation.n_lost_particles(), 0);
+      }
+}
+
 TEST(TurningDrum, SphereWithSpinLockedMovesWithTheWall)
 {
   // Omega R = 1 mm/s; the sphere is carried up while tan(angle) < mu.
