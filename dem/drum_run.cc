@@ -164,7 +164,31 @@ namespace dem
   namespace
   {
     constexpr const char *checkpoint_format = "drum-segregation drum run";
-    constexpr std::int64_t checkpoint_version = 2;
+    constexpr std::int64_t checkpoint_version = 3;
+
+    /// The name of the snapshot at the first output after @p part / @p k
+    /// rotations: rotation_N, or rotation_N_M for the M-th of k > 1.
+    std::string snapshot_name(std::int64_t part, std::int64_t k)
+    {
+      return "rotation_" + std::to_string(part / k) +
+             (k > 1 ? "_" + std::to_string(part % k) : std::string());
+    }
+
+    /// A lagged snapshot still to come: the @p lag-th after snapshot
+    /// @p part, due at @p step.
+    struct PendingLag
+    {
+      std::int64_t part, lag;
+
+      std::filesystem::path path(const std::filesystem::path &output, std::int64_t k) const
+      {
+        return output / "snapshots" / "lagged" /
+               (snapshot_name(part, k) + "_lag_" + std::to_string(lag) + ".h5");
+      }
+    };
+    /// By their step: those of the next snapshot may fall before the last of
+    /// the previous one's.
+    using PendingLags = std::multimap<std::int64_t, PendingLag>;
 
     /// Where a drum run stands, beyond the engine's own state.
     struct RunState
@@ -175,6 +199,7 @@ namespace dem
       double settling_time = 0;
       std::int64_t rotation_start = 0;
       double largest_overlap_share = 0;
+      PendingLags lagged; ///< the lagged snapshots due after this step
     };
 
     void write_checkpoint(const std::filesystem::path &path, const Simulation &engine,
@@ -190,6 +215,10 @@ namespace dem
       file.write("run/settling_time", std::vector<double>{state.settling_time});
       file.write("run/rotation_start", std::vector<std::int64_t>{state.rotation_start});
       file.write("run/largest_overlap_share", std::vector<double>{state.largest_overlap_share});
+      std::vector<std::int64_t> lagged;
+      for (const auto &[step, pending] : state.lagged)
+        lagged.insert(lagged.end(), {step, pending.part, pending.lag});
+      file.write("run/pending_lags", lagged, {state.lagged.size(), 3});
       std::ostringstream random_state;
       random_state << random;
       file.write_attribute("/", "format", std::string(checkpoint_format));
@@ -230,6 +259,11 @@ namespace dem
           state.settling_time = one_double("run/settling_time");
           state.rotation_start = one_integer("run/rotation_start");
           state.largest_overlap_share = one_double("run/largest_overlap_share");
+          const std::vector<std::int64_t> lagged = file.read<std::int64_t>("run/pending_lags").values;
+          if (lagged.size() % 3 != 0)
+            throw std::runtime_error("run/pending_lags is not a list of (step, snapshot, lag)");
+          for (std::size_t i = 0; i < lagged.size(); i += 3)
+            state.lagged.emplace(lagged[i], PendingLag{lagged[i + 1], lagged[i + 2]});
           return state;
         }
       catch (const std::exception &error)
@@ -330,10 +364,9 @@ namespace dem
     };
     double last_checkpoint = 0;
     const std::int64_t first_step = engine.step_count();
-    // The lagged snapshots still to come, by their step: those of the next
-    // snapshot may fall before the last of the previous one's. Lost on a
-    // resume, which costs those snapshots their displacements only.
-    std::multimap<std::int64_t, std::filesystem::path> lagged;
+    // The lagged snapshots still to come, in the checkpoint with the rest.
+    PendingLags &lagged = state.lagged;
+    const std::int64_t k = control.snapshots_per_rotation;
     const std::int64_t lag_steps = std::max<std::int64_t>(
         1, std::llround(control.displacement_lag * result.geometry.period / dt));
     // The first output interval of each phase calibrates the estimate of
@@ -389,7 +422,7 @@ namespace dem
             engine.step();
             while (!lagged.empty() && lagged.begin()->first <= engine.step_count())
               {
-                write_snapshot(lagged.begin()->second, engine,
+                write_snapshot(lagged.begin()->second.path(control.output_directory, k), engine,
                                (engine.step_count() - state.rotation_start) * dt /
                                    result.geometry.period,
                                false);
@@ -428,19 +461,15 @@ namespace dem
             observables.sample(engine, rotations);
             observables.write_files(control.output_directory);
             // A snapshot at the first output of each 1/k of a rotation, and at the end.
-            const std::int64_t k = control.snapshots_per_rotation;
             const std::int64_t before = engine.step_count() - state.rotation_start - n_steps;
             const auto part = static_cast<std::int64_t>(std::floor(rotations * k));
             if (before == 0 || std::floor(before * dt / result.geometry.period * k) < part)
               {
-                const std::string name = "rotation_" + std::to_string(part / k) +
-                                         (k > 1 ? "_" + std::to_string(part % k) : std::string());
-                write_snapshot(control.output_directory / "snapshots" / (name + ".h5"), engine,
-                               rotations);
+                write_snapshot(control.output_directory / "snapshots" /
+                                   (snapshot_name(part, k) + ".h5"),
+                               engine, rotations);
                 for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
-                  lagged.emplace(engine.step_count() + j * lag_steps,
-                                 control.output_directory / "snapshots" / "lagged" /
-                                     (name + "_lag_" + std::to_string(j) + ".h5"));
+                  lagged.emplace(engine.step_count() + j * lag_steps, PendingLag{part, j});
               }
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);

@@ -1,6 +1,7 @@
 // The DEM stage's lagged snapshots: after every snapshot, its J lagged ones
 // at multiples of the lag, also where the next snapshot comes before the
-// last lag of the previous (the kinematic fit of A reads them).
+// last lag of the previous (the kinematic fit of A reads them), and after a
+// stop and --resume as without the stop.
 
 #include <dem/hdf5_file.h>
 
@@ -8,9 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <set>
+#include <sstream>
 #include <string>
 
 namespace
@@ -73,5 +78,86 @@ TEST(RunCaseDem, LaggedSnapshotsFollowEverySnapshotAtTheirLags)
     }
   std::cout << "[ measured ] " << complete << " snapshots with all three lags\n";
   EXPECT_GE(complete, 3);
+  fs::remove_all(work);
+}
+
+namespace
+{
+  std::string read_bytes(const fs::path &path)
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    return bytes.str();
+  }
+
+  /// The names of the files in @p folder (empty if there is none).
+  std::set<std::string> files_in(const fs::path &folder)
+  {
+    std::set<std::string> names;
+    if (fs::is_directory(folder))
+      for (const auto &entry : fs::directory_iterator(folder))
+        names.insert(entry.path().filename().string());
+    return names;
+  }
+} // namespace
+
+// A run stopped while lagged snapshots are still due (a snapshot at every
+// output, each followed by three lags of 0.02 rotations, more than an output
+// interval apart: every stop while the drum turns leaves some due) writes
+// them after --resume: the resumed run's lagged snapshots are those of the
+// uninterrupted run, byte for byte.
+TEST(RunCaseRestart, LaggedSnapshotsDueAtTheStopAreWrittenAfterTheResume)
+{
+  const fs::path work = test_support::fresh_directory("drum_restart_lagged");
+  const std::string run = "'" + case_alpha5.string() +
+                          "' --mode dem --preset ci --quiet --threads 1"
+                          " --set 'Sample/Number of particles=300' --set 'Drum/Rotations=0.2'"
+                          " --set 'Output/Interval=0.002' --set 'Output/Checkpoint interval=0'"
+                          " --set 'Output/Snapshots per rotation=100'"
+                          " --set 'Output/Displacement lags=3' --set 'Output/Displacement lag=0.02'";
+  const auto whole = test_support::run_case(run + " --output whole", work);
+  ASSERT_EQ(whole.status, 0) << whole.output;
+  const double run_seconds =
+      test_support::read_json(work / "whole" / "summary.json")["dem"]["wall_seconds"].get<double>();
+
+  // A stop while the drum turns, with lagged snapshots due: the wall-time
+  // limit at a share of the whole run's time, later if it fell in the
+  // settling, earlier if the run ended first.
+  double share = 0.6;
+  std::size_t due = 0;
+  fs::path parts;
+  for (int attempt = 0; attempt < 5 && due == 0; ++attempt)
+    {
+      parts = work / ("parts_" + std::to_string(attempt));
+      const auto stopped = test_support::run_case(
+          run + " --output '" + parts.string() + "' --max-wall-time " +
+              std::to_string(std::max(0.05, share * run_seconds)),
+          work);
+      if (stopped.status == 0)
+        {
+          share *= 0.7;
+          continue;
+        }
+      ASSERT_EQ(stopped.status, 4) << stopped.output;
+      due = dem::Hdf5Reader(parts / "checkpoint.h5")
+                .read<std::int64_t>("run/pending_lags")
+                .values.size() /
+            3;
+      share = std::min(0.95, share * 1.3);
+    }
+  ASSERT_GT(due, 0u) << "no stop with lagged snapshots due";
+  std::cout << "[ measured ] " << due << " lagged snapshots due at the stop\n";
+
+  const auto resumed = test_support::run_case(
+      run + " --output '" + parts.string() + "' --resume", work);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  const fs::path lagged = fs::path("snapshots") / "lagged";
+  const std::set<std::string> expected = files_in(work / "whole" / lagged);
+  ASSERT_FALSE(expected.empty());
+  EXPECT_EQ(files_in(parts / lagged), expected);
+  for (const std::string &name : expected)
+    EXPECT_EQ(read_bytes(parts / lagged / name), read_bytes(work / "whole" / lagged / name))
+        << name;
   fs::remove_all(work);
 }
