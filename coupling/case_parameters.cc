@@ -175,7 +175,8 @@ namespace coupling
     enter("Output");
     add("Directory", output.directory,
         "Folder of the run's results. Empty: output/<case folder name> in the working "
-        "directory. The command line's --output replaces it.");
+        "directory. The command line's --output replaces it, and so does, for a run --from "
+        "DIR, DIR/fit_run or DIR/continuum_run.");
     add("Interval", output.interval, "s", output.interval_range,
         "Simulated time between two outputs of observables and snapshots.");
     add("Checkpoint interval", output.checkpoint_interval, "s", output.checkpoint_interval_range,

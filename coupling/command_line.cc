@@ -33,9 +33,11 @@ options:
                             override one parameter; may be repeated; applied
                             after the preset, in the order given
   --from DIR                stored DEM output to start from (with --mode fit
-                            or continuum)
-  --output DIR              output folder (default: Output/Directory, or
-                            output/<case folder name>)
+                            or continuum); DIR itself is only read
+  --output DIR              output folder (default: with --from DIR,
+                            DIR/fit_run or DIR/continuum_run; else
+                            Output/Directory, or output/<case folder name>);
+                            never the folder of --from
   --resume                  continue from the checkpoint in the output folder
   --max-wall-time SECONDS   write a checkpoint and stop (exit status 4) once
                             this much wall time has passed; go on with --resume

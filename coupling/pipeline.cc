@@ -112,26 +112,56 @@ namespace coupling
       return launch;
     }
 
+    /// The folder of its own that a run --from DIR writes into unless told
+    /// otherwise: DIR/fit_run or DIR/continuum_run (not DIR/fit or
+    /// DIR/continuum, where a full run keeps its stages' files).
+    fs::path folder_in_from(const CommandLine &line)
+    {
+      return fs::path(line.from_directory) / (dem::to_string(mode_names, line.mode) + "_run");
+    }
+
+    /// The output folder: --output; else, for a run --from DIR, the folder
+    /// of its own in DIR; else Output/Directory; else output/<case>.
+    fs::path output_directory_of(const CommandLine &line, const CaseParameters &parameters)
+    {
+      if (!line.output_directory.empty())
+        return line.output_directory;
+      if (!line.from_directory.empty())
+        return folder_in_from(line);
+      if (!parameters.output.directory.empty())
+        return parameters.output.directory;
+      return fs::path("output") / case_name(line);
+    }
+
+    /// Refuses an output folder that is the folder of --from: the run would
+    /// write its summary.json over the one it reads.
+    void refuse_output_in_place_of_from(const CommandLine &line, const fs::path &output)
+    {
+      if (line.from_directory.empty())
+        return;
+      std::error_code error;
+      if (!fs::exists(output) || !fs::equivalent(output, line.from_directory, error))
+        return;
+      throw dem::InputError("the output folder " + output.string() + " is the folder of --from " +
+                            line.from_directory +
+                            ": the run would write over the results it reads; give another "
+                            "--output, or none for " + folder_in_from(line).string());
+    }
+
     /// Creates the output folder and checks that files can be written in it,
     /// before anything else is written.
-    fs::path prepare_output_directory(const CommandLine &line, const CaseParameters &parameters,
-                                      bool writes)
+    void prepare_output_directory(const fs::path &directory, bool writes)
     {
-      const fs::path directory = !line.output_directory.empty() ? fs::path(line.output_directory)
-                                 : !parameters.output.directory.empty()
-                                     ? fs::path(parameters.output.directory)
-                                     : fs::path("output") / case_name(line);
       std::error_code error;
       fs::create_directories(directory, error);
       if (error || !fs::is_directory(directory))
         throw dem::InputError("cannot create output folder " + directory.string() + ": " +
                               (error ? error.message() : "a file of that name exists"));
       if (!writes)
-        return directory;
+        return;
       dem::AtomicFile probe(directory / ".write_test");
       if (!std::ofstream(probe.temporary_path()))
         throw dem::InputError("output folder " + directory.string() + " is not writable");
-      return directory;
     }
 
     std::string utc_now()
@@ -455,7 +485,9 @@ namespace coupling
             " processes) runs --mode continuum only: the DEM and the coarse-graining run in one "
             "process, with --threads for their OpenMP threads");
       const bool writes = launch.rank == 0;
-      const fs::path output = prepare_output_directory(line, parameters, writes);
+      const fs::path output = output_directory_of(line, parameters);
+      refuse_output_in_place_of_from(line, output);
+      prepare_output_directory(output, writes);
 
       // A finished run stays as it is: --resume on it says so and rewrites
       // nothing (its checkpoint is the end's, and resuming from it would

@@ -1,7 +1,8 @@
 // run_case --mode fit --from a small DEM output of this project kept in the
 // repository (tests/data/dem_alpha5_n1000_seed1/README.md): the kinematic
 // fits of S and A give the values recorded when it was made, within the
-// spread of the same fit over outputs of six random seeds (docs/fit.md).
+// spread of the same fit over outputs of six random seeds (docs/fit.md); a
+// run --from a folder never writes into it.
 
 #include <tests/support/run_case_process.h>
 
@@ -9,7 +10,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -101,5 +105,71 @@ TEST(RunCaseStoredRun, RunsThePerClassClosureOnTheFittedProfile)
   EXPECT_NEAR(continuum["segregation_length_m"].get<double>(), s, 1e-12 * std::abs(s));
   EXPECT_TRUE(std::isfinite(
       summary["comparison"]["continuum"]["radial_index_relative_l2_difference"].get<double>()));
+  fs::remove_all(work);
+}
+
+namespace
+{
+  /// Every file under @p folder (but those under @p except) with its bytes.
+  std::map<std::string, std::string> contents_of(const fs::path &folder, const fs::path &except)
+  {
+    std::map<std::string, std::string> files;
+    for (auto entry = fs::recursive_directory_iterator(folder);
+         entry != fs::recursive_directory_iterator(); ++entry)
+      {
+        if (entry->path() == except)
+          {
+            entry.disable_recursion_pending();
+            continue;
+          }
+        if (!entry->is_regular_file())
+          continue;
+        std::ifstream in(entry->path(), std::ios::binary);
+        std::stringstream bytes;
+        bytes << in.rdbuf();
+        files[fs::relative(entry->path(), folder).string()] = bytes.str();
+      }
+    return files;
+  }
+} // namespace
+
+// A run --from DIR only reads DIR: without --output it writes into a folder
+// of its own, DIR/fit_run, and an --output that is DIR is refused before
+// anything is written. The DEM run's files, its summary.json first, stay
+// as they were, byte for byte.
+TEST(RunCaseFit, ARunFromAFolderWritesIntoAFolderOfItsOwnNeverOverTheDemRun)
+{
+  const fs::path work = test_support::fresh_directory("drum_fit_own_folder");
+  const fs::path dem = work / "dem";
+  fs::copy(stored_run, dem, fs::copy_options::recursive);
+  const auto before = contents_of(dem, dem / "fit_run");
+  const std::string fit = "'" + case_alpha5.string() +
+                          "' --mode fit --preset ci --quiet --from dem"
+                          " --set 'Continuum/Model coefficients=kinematic fit'";
+
+  for (const std::string &output :
+       {std::string("dem"), std::string("./dem/"), "'" + dem.string() + "'"})
+    {
+      const auto refused = test_support::run_case(fit + " --output " + output, work);
+      EXPECT_EQ(refused.status, 2) << refused.output;
+      EXPECT_NE(refused.output.find("is the folder of --from"), std::string::npos)
+          << refused.output;
+      EXPECT_NE(refused.output.find("fit_run"), std::string::npos) << refused.output;
+    }
+  const auto continuum = test_support::run_case(
+      "'" + case_alpha5.string() + "' --mode continuum --preset ci --quiet --from dem --output dem",
+      work);
+  EXPECT_EQ(continuum.status, 2) << continuum.output;
+  EXPECT_NE(continuum.output.find("continuum_run"), std::string::npos) << continuum.output;
+  EXPECT_EQ(contents_of(dem, dem / "fit_run"), before);
+
+  const auto result = test_support::run_case(fit, work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = test_support::read_json(dem / "fit_run" / "summary.json");
+  EXPECT_EQ(summary["mode"], "fit");
+  EXPECT_TRUE(fs::exists(dem / "fit_run" / "parameters.prm"));
+  EXPECT_EQ(summary["dem_run"]["directory"], fs::absolute(dem).string());
+  EXPECT_EQ(contents_of(dem, dem / "fit_run"), before);
+  EXPECT_EQ(test_support::read_json(dem / "summary.json")["mode"], "dem");
   fs::remove_all(work);
 }
