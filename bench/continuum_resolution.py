@@ -18,7 +18,7 @@ import sys
 
 def run(build, case, preset, source, refinements, time_step, rotations, extra, output):
     command = [str(build / "apps" / "run_case"), str(case), "--mode", "continuum",
-               "--preset", preset, "--quiet", "--output", str(output),
+               "--preset", preset, "--quiet", "--output", str(output), "--overwrite",
                "--set", f"Continuum/Mesh refinements={refinements}",
                "--set", f"Continuum/Time step={time_step}",
                "--set", f"Continuum/Rotations={rotations}",

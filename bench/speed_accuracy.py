@@ -208,7 +208,8 @@ def run_once(line, folder, fields=None):
     """Runs @p line with its output in @p folder, unless the folder's
     run.json records the same command (perhaps of another build of
     run_case) and the run wrote its summary.json; returns that record:
-    @p fields, the command, exit status, wall and CPU seconds."""
+    @p fields, the command, exit status, wall and CPU seconds. A run it
+    does run replaces whatever run the folder held (--overwrite)."""
     record_file = folder / "run.json"
     if record_file.exists():
         record = json.loads(record_file.read_text())
@@ -217,7 +218,7 @@ def run_once(line, folder, fields=None):
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / "run.log", "w") as log:
         started = time.monotonic()
-        process = subprocess.Popen(line, stdout=log, stderr=subprocess.STDOUT)
+        process = subprocess.Popen(line + ["--overwrite"], stdout=log, stderr=subprocess.STDOUT)
         # The child's own CPU time: on a shared machine it is what the run
         # costs, where the wall time also counts the others.
         _, wait_status, usage = os.wait4(process.pid, 0)

@@ -39,6 +39,9 @@ options:
                             Output/Directory, or output/<case folder name>);
                             never the folder of --from
   --resume                  continue from the checkpoint in the output folder
+  --overwrite               replace the run that the output folder holds (its
+                            files are removed first); without it, a new run in
+                            the folder of another is refused
   --max-wall-time SECONDS   write a checkpoint and stop (exit status 4) once
                             this much wall time has passed; go on with --resume
   --threads N               OpenMP threads (default: OMP_NUM_THREADS, or all cores)
@@ -101,6 +104,8 @@ other failure (a file system or library error).
           line.validate_only = true;
         else if (argument == "--resume")
           line.resume = true;
+        else if (argument == "--overwrite")
+          line.overwrite = true;
         else if (argument == "--quiet")
           line.quiet = true;
         else if (argument == "--mode")
@@ -136,6 +141,9 @@ other failure (a file system or library error).
       throw dem::InputError("--mode fit needs --from DIR, the stored DEM output to fit");
     if (line.mode != Mode::fit && line.mode != Mode::continuum && !line.from_directory.empty())
       throw dem::InputError("--from is read only with --mode fit or --mode continuum");
+    if (line.resume && line.overwrite)
+      throw dem::InputError("--resume continues the run in the output folder, --overwrite "
+                            "replaces it: give one of them");
     return line;
   }
 } // namespace coupling

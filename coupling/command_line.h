@@ -34,6 +34,7 @@ namespace coupling
     std::optional<int> threads;
     double max_wall_time = INFINITY; ///< [s]: then a checkpoint, and exit status 4
     bool resume = false;
+    bool overwrite = false; ///< a new run may replace the run in its output folder
     bool validate_only = false;
     bool quiet = false;
     bool help = false;

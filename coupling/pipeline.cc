@@ -164,6 +164,73 @@ namespace coupling
         throw dem::InputError("output folder " + directory.string() + " is not writable");
     }
 
+    /// The files and folders a run writes at the top of its output folder,
+    /// those of every stage (docs/output_format.md): what --overwrite removes.
+    /// The first five mark a folder as holding a run.
+    const std::vector<std::string> &run_entries()
+    {
+      static const std::vector<std::string> entries = {
+          "summary.json",           "parameters.prm",          "checkpoint.h5",
+          "particles.h5",           "dem_statistics.csv",      "sample_distribution.csv",
+          "observables.csv",        "trajectories.csv",        "forces_by_diameter.csv",
+          "stress_yy_profile.csv",  "stress_rr_profile.csv",   "velocity_fields.h5",
+          "snapshots",              "plots",                   "fields",
+          "fit",                    "continuum",               "comparison",
+          "without_segregation",    "imported_dem"};
+      return entries;
+    }
+    constexpr std::size_t n_run_markers = 5;
+
+    /// The file that shows that @p output holds a run, or empty.
+    std::string run_marker_in(const fs::path &output)
+    {
+      for (std::size_t i = 0; i < n_run_markers; ++i)
+        if (fs::exists(output / run_entries()[i]))
+          return run_entries()[i];
+      return "";
+    }
+
+    /// A new run does not mix its files with another run's, nor reads
+    /// theirs: refused, unless --overwrite, where the folder holds one.
+    /// --overwrite never removes the folder of --from.
+    void refuse_occupied_output(const CommandLine &line, const fs::path &output)
+    {
+      if (line.overwrite && !line.from_directory.empty())
+        {
+          const fs::path from = fs::weakly_canonical(fs::absolute(line.from_directory));
+          for (const std::string &entry : run_entries())
+            {
+              const fs::path removed = fs::weakly_canonical(fs::absolute(output / entry));
+              const auto [end, ignored] =
+                  std::mismatch(removed.begin(), removed.end(), from.begin(), from.end());
+              if (end == removed.end())
+                throw dem::InputError("--overwrite would remove " + (output / entry).string() +
+                                      ", which holds the folder of --from " +
+                                      line.from_directory + "; give another --output");
+            }
+        }
+      const std::string marker = run_marker_in(output);
+      if (line.resume || line.overwrite || marker.empty())
+        return;
+      throw dem::InputError("the output folder " + output.string() + " holds another run (" +
+                            marker + "); give another --output, --resume to continue that run, "
+                                     "or --overwrite to replace it");
+    }
+
+    /// Removes the files of the run in @p output (run_entries), nothing else,
+    /// and the temporaries a killed run left.
+    void remove_previous_run(const fs::path &output)
+    {
+      for (const std::string &entry : run_entries())
+        fs::remove_all(output / entry);
+      std::vector<fs::path> temporaries;
+      for (const auto &entry : fs::directory_iterator(output))
+        if (entry.path().filename().string().find(".tmp.") != std::string::npos)
+          temporaries.push_back(entry.path());
+      for (const fs::path &temporary : temporaries)
+        fs::remove_all(temporary);
+    }
+
     std::string utc_now()
     {
       const std::time_t now = std::time(nullptr);
@@ -522,9 +589,13 @@ namespace coupling
                               ", nothing to resume");
       if (!line.from_directory.empty() && !fs::is_directory(line.from_directory))
         throw dem::InputError("--from " + line.from_directory + ": no such folder");
+      if (writes)
+        refuse_occupied_output(line, output);
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
+      if (writes && line.overwrite)
+        remove_previous_run(output);
       if (writes)
         dem::write_text_file_atomically(output / "parameters.prm",
                                         [&](std::ostream &out) { parameters.print_prm(out); });

@@ -40,7 +40,7 @@ def run_seed(run_case, case, runs_dir, seed):
     if not os.path.exists(summary):
         subprocess.run([run_case, case, "--mode", "dem", "--preset", "ci", "--quiet",
                         "--threads", "1", "--set", f"Sample/Random seed={seed}",
-                        "--output", output], check=True)
+                        "--output", output, "--overwrite"], check=True)
     with open(summary) as handle:
         average = json.load(handle)["dem"]["observables"]["average"]
     return [average[key] for key, _ in OBSERVABLES]

@@ -95,7 +95,7 @@ TEST(RunCase, HelpListsModesAndOptions)
   EXPECT_EQ(result.status, 0);
   for (const std::string option :
        {"full", "dem", "fit", "--mode", "--preset", "--set", "--from", "--output", "--resume",
-        "--threads", "--validate", "--print-parameters", "--quiet", "exit status"})
+        "--overwrite", "--threads", "--validate", "--print-parameters", "--quiet", "exit status"})
     EXPECT_NE(result.output.find(option), std::string::npos) << option;
 }
 
@@ -346,6 +346,68 @@ TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
   EXPECT_EQ(read_file(work / "run" / "summary.json"), before);
   for (const auto &file : fs::directory_iterator(work / "run"))
     EXPECT_EQ(file.path().string().find(".tmp."), std::string::npos) << file.path();
+}
+
+// A new run never mixes its files with another run's: in a folder that holds
+// one (its summary.json, parameters.prm, checkpoint.h5 or particles.h5) it is
+// refused, naming the folder and --overwrite, and leaves that run as it was;
+// with --overwrite the previous run's files go first, so that none of them
+// (a stale snapshot, a full run's fields) is read as this run's. Files that
+// are no run's stay.
+TEST(RunCase, ANewRunInTheFolderOfAnotherIsRefusedUnlessOverwrite)
+{
+  const fs::path work = fresh_directory("occupied");
+  const std::string c = "'" + case_alpha5.string() +
+                        "' --mode dem --preset ci --quiet --threads 1"
+                        " --set 'Sample/Number of particles=300'"
+                        " --set 'Drum/Maximum settling time=0.002' --set 'Drum/Rotations=0.01'";
+  fs::create_directories(work / "run");
+  std::ofstream(work / "run" / "notes.txt") << "the user's own";
+  ASSERT_EQ(run_case(c + " --output run", work).status, 0);
+
+  std::map<std::string, std::string> before;
+  for (const std::string file : {"summary.json", "parameters.prm", "dem_statistics.csv"})
+    before[file] = read_file(work / "run" / file);
+  const Result again = run_case(c + " --output run --set 'Sample/Random seed=2'", work);
+  expect_refused(again, {"output folder run", "holds another run", "--overwrite"});
+  for (const auto &[file, text] : before)
+    EXPECT_EQ(read_file(work / "run" / file), text) << file;
+
+  for (const std::string marker : {"summary.json", "parameters.prm", "particles.h5"})
+    {
+      const fs::path folder = work / ("only_" + marker);
+      fs::create_directories(folder);
+      std::ofstream(folder / marker) << "x";
+      expect_refused(run_case(c + " --output '" + folder.string() + "'", work),
+                     {folder.string(), marker, "--overwrite"});
+      EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1)
+          << marker;
+    }
+  expect_refused(run_case(c + " --output run --resume --overwrite", work),
+                 {"--resume", "--overwrite"});
+  // --overwrite never removes what the run reads.
+  fs::create_directories(work / "run" / "fit");
+  expect_refused(run_case("'" + case_alpha5.string() +
+                              "' --mode continuum --quiet --from run/fit --output run --overwrite",
+                          work),
+                 {"--overwrite would remove", "the folder of --from"});
+  EXPECT_EQ(read_file(work / "run" / "summary.json"), before["summary.json"]);
+  fs::remove(work / "run" / "fit");
+
+  // Stale files of the earlier run, and of a full run before it.
+  fs::create_directories(work / "run" / "fields");
+  std::ofstream(work / "run" / "fields" / "cross_section.h5") << "stale";
+  std::ofstream(work / "run" / "snapshots" / "rotation_7.h5") << "stale";
+  const Result replaced = run_case(c + " --output run --overwrite --set 'Sample/Random seed=2'",
+                                   work);
+  ASSERT_EQ(replaced.status, 0) << replaced.output;
+  const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
+  EXPECT_EQ(summary["parameters"]["Sample"]["Random seed"], 2);
+  EXPECT_NE(read_file(work / "run" / "parameters.prm"), before["parameters.prm"]);
+  EXPECT_FALSE(fs::exists(work / "run" / "fields"));
+  EXPECT_FALSE(fs::exists(work / "run" / "snapshots" / "rotation_7.h5"));
+  EXPECT_TRUE(fs::exists(work / "run" / "snapshots" / "rotation_0.h5"));
+  EXPECT_EQ(read_file(work / "run" / "notes.txt"), "the user's own");
 }
 
 TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)

@@ -23,6 +23,8 @@ TEST(CommandLine, EveryOptionIsRead)
 
   const auto fit = parse_command_line({"c", "--mode", "fit", "--from", "runs/dem"});
   EXPECT_EQ(fit.from_directory, "runs/dem");
+  EXPECT_FALSE(fit.overwrite);
+  EXPECT_TRUE(parse_command_line({"c", "--overwrite"}).overwrite);
 }
 
 TEST(CommandLine, HelpAndParameterListNeedNoCase)
@@ -45,6 +47,7 @@ TEST(CommandLine, ContradictionsAndTyposAreRefused)
                                              {"c", "--max-wall-time", "0"},
                                              {"c", "--max-wall-time", "1h"},
                                              {"c", "--presets", "quick"},
+                                             {"c", "--resume", "--overwrite"},
                                              {"c", "d"}})
     EXPECT_THROW(parse_command_line(arguments), dem::InputError)
         << ::testing::PrintToString(arguments);
