@@ -231,6 +231,15 @@ namespace coupling
         fs::remove_all(temporary);
     }
 
+    /// What identifies a run's checkpoint: every parameter but how often it
+    /// is written.
+    std::string checkpoint_parameters(const CaseParameters &parameters)
+    {
+      nlohmann::json fingerprint = parameters.to_json();
+      fingerprint["Output"].erase("Checkpoint interval");
+      return fingerprint.dump(1);
+    }
+
     std::string utc_now()
     {
       const std::time_t now = std::time(nullptr);
@@ -554,7 +563,6 @@ namespace coupling
       const bool writes = launch.rank == 0;
       const fs::path output = output_directory_of(line, parameters);
       refuse_output_in_place_of_from(line, output);
-      prepare_output_directory(output, writes);
 
       // A finished run stays as it is: --resume on it says so and rewrites
       // nothing (its checkpoint is the end's, and resuming from it would
@@ -591,14 +599,42 @@ namespace coupling
         throw dem::InputError("--from " + line.from_directory + ": no such folder");
       if (writes)
         refuse_occupied_output(line, output);
+      const std::vector<std::string> stages = stages_of(line.mode);
+      const bool runs_dem = std::find(stages.begin(), stages.end(), "dem") != stages.end();
+      // A checkpoint that cannot be resumed is refused before anything is written.
+      if (line.resume && runs_dem)
+        dem::check_checkpoint(output / "checkpoint.h5", checkpoint_parameters(parameters));
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
-      if (writes && line.overwrite)
-        remove_previous_run(output);
-      if (writes)
+      // A refused set-up leaves no trace: the folder it created goes again
+      // if nothing was written into it.
+      struct RemoveIfLeftEmpty
+      {
+        fs::path folder;
+        bool created;
+        ~RemoveIfLeftEmpty()
+        {
+          std::error_code ignored;
+          if (created && fs::is_empty(folder, ignored))
+            fs::remove(folder, ignored);
+        }
+      } remove_if_left_empty{output, writes && !fs::exists(output)};
+      prepare_output_directory(output, writes);
+
+      // Once the set-up is accepted (for the DEM, once its sample is built
+      // and its checkpoint read): the earlier run's files go (--overwrite),
+      // then this run's parameters.prm comes first.
+      bool writing = false;
+      auto begin_writing = [&] {
+        if (writing || !writes)
+          return;
+        writing = true;
+        if (line.overwrite)
+          remove_previous_run(output);
         dem::write_text_file_atomically(output / "parameters.prm",
                                         [&](std::ostream &out) { parameters.print_prm(out); });
+      };
 
       nlohmann::json summary;
       summary["case"] = case_name(line);
@@ -624,6 +660,7 @@ namespace coupling
                                   ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
                                   "them with --mode fit first, then give its imported_dem/");
           const fs::path imported = output / "imported_dem";
+          begin_writing();
           summary["imported_dem"] = import_lammps_dumps(
               parameters.lammps_dump, summary["parameters"], line.from_directory, imported);
           line.from_directory = imported.string();
@@ -646,8 +683,10 @@ namespace coupling
               output / "summary.json", [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
       };
       const auto progress = dem::ProgressReporter::style_for_stderr(line.quiet);
-      for (const auto &stage : stages_of(line.mode))
+      for (const auto &stage : stages)
         {
+          if (stage != "dem")
+            begin_writing();
           // The stages done so far, on disk before the next begins: they stay
           // usable (--from) if it is cut off.
           if (summary.contains("stages"))
@@ -663,11 +702,8 @@ namespace coupling
               control.displacement_lags = parameters.output.displacement_lags;
               control.max_wall_time = line.max_wall_time;
               control.resume = line.resume;
-              // The checkpoint must belong to the same run: every parameter
-              // but how often it is written.
-              nlohmann::json fingerprint = parameters.to_json();
-              fingerprint["Output"].erase("Checkpoint interval");
-              control.parameters = fingerprint.dump(1);
+              control.parameters = checkpoint_parameters(parameters);
+              control.on_set_up = begin_writing;
               summary["dem"] = run_dem_stage(parameters, control);
               if (summary["dem"].contains("stopped_at_wall_time"))
                 {

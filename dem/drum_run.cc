@@ -228,6 +228,19 @@ namespace dem
       file.commit();
     }
 
+    /// Throws std::runtime_error saying why, unless @p file is a checkpoint
+    /// of this format and version, written with @p parameters.
+    void check_checkpoint_header(const Hdf5Reader &file, const std::string &parameters)
+    {
+      if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
+          file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
+        throw std::runtime_error("it is not a checkpoint of version " +
+                                 std::to_string(checkpoint_version) + " of a drum run");
+      if (file.read_attribute<std::string>("/", "parameters") != parameters)
+        throw std::runtime_error("it was written with other parameters (its own are in its "
+                                 "attribute 'parameters')");
+    }
+
     RunState read_checkpoint(const std::filesystem::path &path, Simulation &engine,
                              DrumObservables &observables, std::mt19937_64 &random,
                              const std::string &parameters)
@@ -235,13 +248,7 @@ namespace dem
       try
         {
           const Hdf5Reader file(path);
-          if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
-              file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
-            throw std::runtime_error("it is not a checkpoint of version " +
-                                     std::to_string(checkpoint_version) + " of a drum run");
-          if (file.read_attribute<std::string>("/", "parameters") != parameters)
-            throw std::runtime_error("it was written with other parameters (its own are in its "
-                                     "attribute 'parameters')");
+          check_checkpoint_header(file, parameters);
           engine.read_checkpoint(file, "dem");
           observables.read_checkpoint(file, "observables");
           std::istringstream random_state(file.read_attribute<std::string>("/", "random_state"));
@@ -272,6 +279,18 @@ namespace dem
         }
     }
   } // namespace
+
+  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters)
+  {
+    try
+      {
+        check_checkpoint_header(Hdf5Reader(checkpoint), parameters);
+      }
+    catch (const std::exception &error)
+      {
+        throw InputError("cannot resume from " + checkpoint.string() + ": " + error.what());
+      }
+  }
 
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation,
@@ -310,7 +329,6 @@ namespace dem
         fill_drum(sizes, result.geometry, wall_inner_radius(walls), simulation.density, random);
     result.n_particles = particles.size();
     result.sample = sample_distribution(result.classes, particles);
-    write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
     SimulationSettings settings;
     settings.time_step = simulation.time_step;
@@ -328,8 +346,12 @@ namespace dem
         state = read_checkpoint(checkpoint, engine, observables, random, control.parameters);
         result.resumed = true;
       }
-    else
+    // The set-up is accepted: from here on the run writes.
+    if (control.on_set_up)
+      control.on_set_up();
+    if (!control.resume)
       remove_old_snapshots(control.output_directory / "snapshots");
+    write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
     const double dt = simulation.time_step;
     const std::int64_t steps_per_output =

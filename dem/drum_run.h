@@ -8,6 +8,7 @@
 #include <dem/stability.h>
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -62,6 +63,9 @@ namespace dem
     double displacement_lag = 0;
     bool resume = false;    ///< continue from <output>/checkpoint.h5
     std::string parameters; ///< what identifies the run: a checkpoint of another is refused
+    /// Called once the set-up is accepted (and a resumed run's checkpoint
+    /// read), before the run writes anything.
+    std::function<void()> on_set_up;
   };
 
   /// The seed's drum, particle by particle: fill, check the time step against
@@ -81,11 +85,18 @@ namespace dem
   /// writes what an uninterrupted one would.
   ///
   /// Throws InputError for a refused set-up (unstable dt, a drum too small) or
-  /// a checkpoint that does not belong to these parameters or cannot be read.
+  /// a checkpoint that does not belong to these parameters or cannot be read,
+  /// before it writes anything (control.on_set_up comes after these checks).
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation,
                          const ObservableParameters &observables, double output_interval,
                          const DrumRunControl &control);
+
+  /// Checks, without changing anything, that @p checkpoint can be resumed by
+  /// the run of @p parameters (DrumRunControl::parameters): its format and
+  /// version and its parameters. Throws InputError naming the file and what
+  /// is wrong.
+  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters);
 
   /// Removes the snapshots (rotation_*.h5, and those of its lagged/) that a
   /// previous run left in @p folder, which the coarse-graining stage would

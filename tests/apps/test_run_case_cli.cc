@@ -918,6 +918,56 @@ TEST(RunCaseRestart, ResumeLeavesAFinishedRunAsItIs)
     EXPECT_EQ(read_file(work / "run" / file), text) << file;
 }
 
+// A refused resume (a checkpoint of other parameters, a damaged one) writes
+// nothing: the stopped run's files, its parameters.prm first, stay as they
+// were, and the run still resumes afterwards.
+TEST(RunCaseRestart, ARefusedResumeLeavesTheStoppedRunAsItWas)
+{
+  const fs::path work = fresh_directory("restart_refused_writes_nothing");
+  ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
+  const auto stopped = test_support::contents_of(work / "run");
+  ASSERT_EQ(stopped.count("parameters.prm"), 1u);
+  expect_refused(
+      run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'", work),
+      {"cannot resume from"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), stopped);
+
+  const fs::path checkpoint = work / "run" / "checkpoint.h5";
+  fs::copy_file(checkpoint, work / "checkpoint.h5");
+  fs::resize_file(checkpoint, fs::file_size(checkpoint) / 2);
+  const auto truncated = test_support::contents_of(work / "run");
+  expect_refused(run_case(short_drum() + " --output run --resume", work), {"cannot resume from"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), truncated);
+
+  fs::copy_file(work / "checkpoint.h5", checkpoint, fs::copy_options::overwrite_existing);
+  EXPECT_EQ(run_case(short_drum() + " --output run --resume", work).status, 0);
+}
+
+// A set-up refused after the case was read (a periodic drum shorter than a
+// pair of the largest particles can span) writes nothing: no folder where
+// there was none, and with --overwrite the run in the folder stays whole.
+TEST(RunCaseDem, ARefusedSetUpWritesNothing)
+{
+  const fs::path work = fresh_directory("dem_refused_writes_nothing");
+  const std::string c = "'" + case_alpha5.string() +
+                        "' --mode dem --preset ci --quiet --set 'Sample/Number of particles=300'";
+  const std::string too_short =
+      " --set 'DEM/Axial boundary=periodic' --set 'Drum/Length=8e-5'";
+  expect_refused(run_case(c + " --output new" + too_short, work),
+                 {"DEM/Axial boundary = periodic", "Drum/Length"});
+  EXPECT_FALSE(fs::exists(work / "new"));
+
+  ASSERT_EQ(run_case(c + " --output run --set 'Drum/Maximum settling time=0.002'"
+                         " --set 'Drum/Rotations=0.01'",
+                     work)
+                .status,
+            0);
+  const auto earlier = test_support::contents_of(work / "run");
+  expect_refused(run_case(c + " --output run --overwrite" + too_short, work),
+                 {"DEM/Axial boundary = periodic"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), earlier);
+}
+
 TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)
 {
   const fs::path work = fresh_directory("restart_refusals");

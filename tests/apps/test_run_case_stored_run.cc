@@ -10,10 +10,7 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -108,31 +105,6 @@ TEST(RunCaseStoredRun, RunsThePerClassClosureOnTheFittedProfile)
   fs::remove_all(work);
 }
 
-namespace
-{
-  /// Every file under @p folder (but those under @p except) with its bytes.
-  std::map<std::string, std::string> contents_of(const fs::path &folder, const fs::path &except)
-  {
-    std::map<std::string, std::string> files;
-    for (auto entry = fs::recursive_directory_iterator(folder);
-         entry != fs::recursive_directory_iterator(); ++entry)
-      {
-        if (entry->path() == except)
-          {
-            entry.disable_recursion_pending();
-            continue;
-          }
-        if (!entry->is_regular_file())
-          continue;
-        std::ifstream in(entry->path(), std::ios::binary);
-        std::stringstream bytes;
-        bytes << in.rdbuf();
-        files[fs::relative(entry->path(), folder).string()] = bytes.str();
-      }
-    return files;
-  }
-} // namespace
-
 // A run --from DIR only reads DIR: without --output it writes into a folder
 // of its own, DIR/fit_run, and an --output that is DIR is refused before
 // anything is written. The DEM run's files, its summary.json first, stay
@@ -142,6 +114,7 @@ TEST(RunCaseFit, ARunFromAFolderWritesIntoAFolderOfItsOwnNeverOverTheDemRun)
   const fs::path work = test_support::fresh_directory("drum_fit_own_folder");
   const fs::path dem = work / "dem";
   fs::copy(stored_run, dem, fs::copy_options::recursive);
+  using test_support::contents_of;
   const auto before = contents_of(dem, dem / "fit_run");
   const std::string fit = "'" + case_alpha5.string() +
                           "' --mode fit --preset ci --quiet --from dem"

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 
 #include <sys/wait.h>
@@ -43,6 +45,33 @@ namespace test_support
     std::filesystem::remove_all(directory);
     std::filesystem::create_directories(directory);
     return directory;
+  }
+
+  /// Every file under @p folder (but those under @p except) by its path
+  /// relative to @p folder, with its bytes: what a run that must write
+  /// nothing there leaves as it was.
+  inline std::map<std::string, std::string>
+  contents_of(const std::filesystem::path &folder, const std::filesystem::path &except = {})
+  {
+    std::map<std::string, std::string> files;
+    if (!std::filesystem::is_directory(folder))
+      return files;
+    for (auto entry = std::filesystem::recursive_directory_iterator(folder);
+         entry != std::filesystem::recursive_directory_iterator(); ++entry)
+      {
+        if (!except.empty() && entry->path() == except)
+          {
+            entry.disable_recursion_pending();
+            continue;
+          }
+        if (!entry->is_regular_file())
+          continue;
+        std::ifstream in(entry->path(), std::ios::binary);
+        std::stringstream bytes;
+        bytes << in.rdbuf();
+        files[std::filesystem::relative(entry->path(), folder).string()] = bytes.str();
+      }
+    return files;
   }
 
   inline nlohmann::json read_json(const std::filesystem::path &path)
