@@ -44,6 +44,7 @@ options:
                             the folder of another is refused
   --max-wall-time SECONDS   write a checkpoint and stop (exit status 4) once
                             this much wall time has passed; go on with --resume
+                            (SIGTERM and SIGINT do the same at the next output)
   --threads N               OpenMP threads (default: OMP_NUM_THREADS, or all cores)
   --validate                check the case, preset and overrides, print the
                             resolved parameters, and exit without running
@@ -53,8 +54,8 @@ options:
   --help                    this text
 
 exit status: 0 done; 2 bad input or a refused set-up; 3 a blow-up detected
-during the run; 4 stopped at the wall-time limit with a checkpoint; 1 any
-other failure (a file system or library error).
+during the run; 4 stopped at the wall-time limit, or by SIGTERM or SIGINT,
+with a checkpoint; 1 any other failure (a file system or library error).
 )";
   }
 

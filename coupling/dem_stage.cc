@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <csignal>
 
 namespace coupling
 {
@@ -80,6 +81,18 @@ namespace coupling
     }
   } // namespace
 
+  std::string signal_name(int signal)
+  {
+    switch (signal)
+      {
+      case SIGTERM:
+        return "SIGTERM";
+      case SIGINT:
+        return "SIGINT";
+      }
+    return "signal " + std::to_string(signal);
+  }
+
   nlohmann::json run_dem_stage(const CaseParameters &parameters, const dem::DrumRunControl &control)
   {
     const dem::DrumRunResult run =
@@ -153,6 +166,8 @@ namespace coupling
       dem["blow_up"] = run.blow_up;
     if (run.stopped_at_wall_time)
       dem["stopped_at_wall_time"] = true;
+    if (run.stopped_by_signal != 0)
+      dem["stopped_by_signal"] = signal_name(run.stopped_by_signal);
     return dem;
   }
 } // namespace coupling

@@ -19,7 +19,9 @@
 #include <dem/stability.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
@@ -27,6 +29,7 @@
 #include <sstream>
 
 #include <omp.h>
+#include <signal.h>
 
 namespace coupling
 {
@@ -239,6 +242,49 @@ namespace coupling
       fingerprint["Output"].erase("Checkpoint interval");
       return fingerprint.dump(1);
     }
+
+    /// The signal that asked the run to stop (SIGTERM, SIGINT), or 0: set by
+    /// the handler, read by the DEM stage at each output, where it writes a
+    /// checkpoint and stops.
+    volatile std::sig_atomic_t stop_signal = 0;
+
+    void request_stop(int signal)
+    {
+      stop_signal = signal;
+    }
+
+    /// While it lives, SIGTERM and SIGINT set stop_signal instead of ending
+    /// the process; then the handlers from before come back. A signal
+    /// ignored at the start (SIGINT in a script's background job) stays so.
+    class StopOnSignals
+    {
+    public:
+      StopOnSignals()
+      {
+        stop_signal = 0;
+        struct sigaction action = {};
+        action.sa_handler = request_stop;
+        sigemptyset(&action.sa_mask);
+        action.sa_flags = SA_RESTART; // a write in progress goes on
+        for (std::size_t i = 0; i < signals.size(); ++i)
+          {
+            sigaction(signals[i], nullptr, &previous[i]);
+            if (previous[i].sa_handler != SIG_IGN)
+              sigaction(signals[i], &action, nullptr);
+          }
+      }
+      ~StopOnSignals()
+      {
+        for (std::size_t i = 0; i < signals.size(); ++i)
+          sigaction(signals[i], &previous[i], nullptr);
+      }
+      StopOnSignals(const StopOnSignals &) = delete;
+      StopOnSignals &operator=(const StopOnSignals &) = delete;
+
+    private:
+      static constexpr std::array<int, 2> signals = {{SIGTERM, SIGINT}};
+      std::array<struct sigaction, 2> previous = {};
+    };
 
     std::string utc_now()
     {
@@ -704,7 +750,20 @@ namespace coupling
               control.resume = line.resume;
               control.parameters = checkpoint_parameters(parameters);
               control.on_set_up = begin_writing;
-              summary["dem"] = run_dem_stage(parameters, control);
+              control.stop_signal = &stop_signal;
+              {
+                const StopOnSignals stop_on_signals;
+                summary["dem"] = run_dem_stage(parameters, control);
+              }
+              if (summary["dem"].contains("stopped_by_signal"))
+                {
+                  const std::string signal = summary["dem"]["stopped_by_signal"];
+                  summary["stages"][stage] = "stopped by " + signal;
+                  write_summary();
+                  err << "run_case: stopped by " << signal << " with a checkpoint in "
+                      << (output / "checkpoint.h5").string() << "; go on with --resume\n";
+                  return wall_time_limit;
+                }
               if (summary["dem"].contains("stopped_at_wall_time"))
                 {
                   summary["stages"][stage] = "stopped at the wall-time limit";
@@ -722,6 +781,13 @@ namespace coupling
                   return blow_up;
                 }
               summary["stages"][stage] = "done";
+              // A signal after the last output: the DEM is done; the stages
+              // after it do not start, and the process ends as the signal says.
+              if (stop_signal != 0 && stage != stages.back())
+                {
+                  write_summary();
+                  std::raise(stop_signal);
+                }
               summary["plots"] = draw_plots("plot_drum.py", output, line.quiet, err);
               continue;
             }

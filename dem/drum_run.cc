@@ -496,14 +496,16 @@ namespace dem
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);
           }
+        // A stop at the wall-time limit, or asked for by a signal, checkpoints here.
         result.stopped_at_wall_time = elapsed() >= control.max_wall_time;
-        if (result.stopped_at_wall_time ||
-            elapsed() - last_checkpoint >= control.checkpoint_interval)
+        result.stopped_by_signal = control.stop_signal ? *control.stop_signal : 0;
+        const bool stop = result.stopped_at_wall_time || result.stopped_by_signal != 0;
+        if (stop || elapsed() - last_checkpoint >= control.checkpoint_interval)
           {
             write_checkpoint(checkpoint, engine, observables, state, random, control.parameters);
             last_checkpoint = elapsed();
           }
-        if (result.stopped_at_wall_time)
+        if (stop)
           break;
       }
     turning_progress.finish();

@@ -7,6 +7,7 @@
 #include <dem/simulation.h>
 #include <dem/stability.h>
 
+#include <csignal>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -44,6 +45,7 @@ namespace dem
     std::int64_t lost_particles = 0;
     std::string blow_up;               ///< empty, or what failed: particle, quantity, time
     bool stopped_at_wall_time = false; ///< the run wrote a checkpoint and stopped: resume it
+    int stopped_by_signal = 0;         ///< the signal after which it did so, or 0
     bool resumed = false;              ///< it started from <output>/checkpoint.h5
     std::optional<DrumObservables> observables; ///< the seed's observables of the turning drum
   };
@@ -63,6 +65,9 @@ namespace dem
     double displacement_lag = 0;
     bool resume = false;    ///< continue from <output>/checkpoint.h5
     std::string parameters; ///< what identifies the run: a checkpoint of another is refused
+    /// Read at each output: nonzero (the number of a signal that asked the
+    /// run to stop), a checkpoint and the run stops, as at max_wall_time.
+    const volatile std::sig_atomic_t *stop_signal = nullptr;
     /// Called once the set-up is accepted (and a resumed run's checkpoint
     /// read), before the run writes anything.
     std::function<void()> on_set_up;

@@ -904,6 +904,68 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
     EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
 }
 
+namespace
+{
+  /// Starts short_drum(0.3) into @p work / @p name in the background (by
+  /// shells with job control: a background job of one without ignores
+  /// SIGINT); sends it @p signal once the drum turns (observables.csv
+  /// exists) and returns its exit status and output.
+  Result stop_with_signal(const fs::path &work, const std::string &name, const std::string &signal)
+  {
+    const fs::path log = work / (name + ".log"), pid = work / (name + ".pid"),
+                   status = work / (name + ".status");
+    const std::string script = "set -m; cd '" + work.string() + "' && { '" RUN_CASE_EXECUTABLE
+                               "' " +
+                               short_drum(0.3) + " --output " + name + " > '" + log.string() +
+                               "' 2>&1 & echo $! > '" + pid.string() + "'; wait $!; echo $? > '" +
+                               status.string() + "'; }";
+    std::ofstream(work / (name + ".sh")) << script << '\n';
+    const std::string command =
+        "bash -c \"set -m; bash '" + (work / (name + ".sh")).string() + "' &\"";
+    EXPECT_EQ(std::system(command.c_str()), 0);
+    for (int wait = 0; wait < 2400 && !fs::exists(work / name / "observables.csv"); ++wait)
+      std::system("sleep 0.05");
+    EXPECT_TRUE(fs::exists(work / name / "observables.csv"));
+    EXPECT_EQ(std::system(("kill -" + signal + " $(cat '" + pid.string() + "')").c_str()), 0)
+        << "the run ended before the signal";
+    for (int wait = 0; wait < 2400 && !fs::exists(status); ++wait)
+      std::system("sleep 0.05");
+    std::system("sleep 0.1");
+    return {std::stoi("0" + read_file(status)), read_file(log)};
+  }
+} // namespace
+
+// SIGTERM (a batch system's notice) or SIGINT (Ctrl-C) is a stop as at the
+// wall-time limit: a checkpoint at the next output, exit status 4, the
+// signal named; --resume then ends where the uninterrupted run ends.
+TEST(RunCaseRestart, SigtermOrSigintStopsWithACheckpointAndExitStatusFour)
+{
+  const fs::path work = fresh_directory("restart_signals");
+  ASSERT_EQ(run_case(short_drum(0.3) + " --output whole", work).status, 0);
+
+  const Result terminated = stop_with_signal(work, "term", "TERM");
+  ASSERT_EQ(terminated.status, 4) << terminated.output;
+  EXPECT_NE(terminated.output.find("stopped by SIGTERM"), std::string::npos) << terminated.output;
+  EXPECT_NE(terminated.output.find("--resume"), std::string::npos) << terminated.output;
+  const auto stopped = nlohmann::json::parse(read_file(work / "term" / "summary.json"));
+  EXPECT_EQ(stopped["stages"]["dem"], "stopped by SIGTERM");
+  EXPECT_EQ(stopped["dem"]["stopped_by_signal"], "SIGTERM");
+  EXPECT_LT(stopped["dem"]["rotations"].get<double>(), 0.3);
+  EXPECT_TRUE(fs::exists(work / "term" / "checkpoint.h5"));
+
+  const Result resumed = run_case(short_drum(0.3) + " --output term --resume", work);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  for (const std::string file : {"dem_statistics.csv", "observables.csv", "particles.h5"})
+    EXPECT_EQ(read_file(work / "term" / file), read_file(work / "whole" / file)) << file;
+
+  const Result interrupted = stop_with_signal(work, "int", "INT");
+  ASSERT_EQ(interrupted.status, 4) << interrupted.output;
+  EXPECT_NE(interrupted.output.find("stopped by SIGINT"), std::string::npos)
+      << interrupted.output;
+  EXPECT_EQ(nlohmann::json::parse(read_file(work / "int" / "summary.json"))["stages"]["dem"],
+            "stopped by SIGINT");
+}
+
 TEST(RunCaseRestart, ResumeLeavesAFinishedRunAsItIs)
 {
   const fs::path work = fresh_directory("restart_finished");
