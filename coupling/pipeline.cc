@@ -25,6 +25,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <sstream>
 
@@ -235,12 +236,25 @@ namespace coupling
     }
 
     /// What identifies a run's checkpoint: every parameter but how often it
-    /// is written.
+    /// is written, one "Section/Name = value" line each (the value as JSON),
+    /// so that a refusal can name those that differ.
     std::string checkpoint_parameters(const CaseParameters &parameters)
     {
       nlohmann::json fingerprint = parameters.to_json();
       fingerprint["Output"].erase("Checkpoint interval");
-      return fingerprint.dump(1);
+      std::string lines;
+      std::function<void(const nlohmann::json &, const std::string &)> add =
+          [&](const nlohmann::json &node, const std::string &path) {
+            if (!node.is_object())
+              {
+                lines += path + " = " + node.dump() + '\n';
+                return;
+              }
+            for (const auto &[name, value] : node.items())
+              add(value, path.empty() ? name : path + "/" + name);
+          };
+      add(fingerprint, "");
+      return lines;
     }
 
     /// The signal that asked the run to stop (SIGTERM, SIGINT), or 0: set by

@@ -190,6 +190,20 @@ namespace dem
     /// the previous one's.
     using PendingLags = std::multimap<std::int64_t, PendingLag>;
 
+    /// The checkpoint's checksum as 16 hex digits: FNV-1a 64 over the
+    /// datasets' checksum (Hdf5Reader::checksum) and the attributes that
+    /// the run reads back.
+    std::string checkpoint_checksum(std::uint64_t datasets, const std::string &parameters,
+                                    const std::string &random_state)
+    {
+      std::uint64_t hash = fnv1a_64(&datasets, sizeof datasets);
+      hash = fnv1a_64(parameters.data(), parameters.size(), hash);
+      hash = fnv1a_64(random_state.data(), random_state.size(), hash);
+      std::ostringstream text;
+      text << std::hex << std::setw(16) << std::setfill('0') << hash;
+      return text.str();
+    }
+
     /// Where a drum run stands, beyond the engine's own state.
     struct RunState
     {
@@ -225,20 +239,58 @@ namespace dem
       file.write_attribute("/", "version", checkpoint_version);
       file.write_attribute("/", "parameters", parameters);
       file.write_attribute("/", "random_state", random_state.str());
+      file.write_attribute("/", "checksum",
+                           checkpoint_checksum(file.checksum(), parameters, random_state.str()));
       file.commit();
     }
 
+    /// The parameters that differ between the lines of @p stored and those
+    /// of @p expected ("Section/Name = value"), with both values.
+    std::string differing_parameters(const std::string &stored, const std::string &expected)
+    {
+      auto values_of = [](const std::string &text) {
+        std::map<std::string, std::string> values;
+        std::istringstream lines(text);
+        for (std::string line; std::getline(lines, line);)
+          if (const std::size_t at = line.find(" = "); at != std::string::npos)
+            values[line.substr(0, at)] = line.substr(at + 3);
+        return values;
+      };
+      const auto there = values_of(stored), here = values_of(expected);
+      std::map<std::string, std::pair<std::string, std::string>> differing;
+      for (const auto &[name, value] : there)
+        if (!here.count(name) || here.at(name) != value)
+          differing[name] = {value, here.count(name) ? here.at(name) : "none"};
+      for (const auto &[name, value] : here)
+        if (!there.count(name))
+          differing[name] = {"none", value};
+      std::string text;
+      for (const auto &[name, values] : differing)
+        text += (text.empty() ? "" : "; ") + name + " = " + values.first + " there, " +
+                values.second + " now";
+      return text;
+    }
+
     /// Throws std::runtime_error saying why, unless @p file is a checkpoint
-    /// of this format and version, written with @p parameters.
+    /// of this format and version, whose contents match its checksum,
+    /// written with @p parameters.
     void check_checkpoint_header(const Hdf5Reader &file, const std::string &parameters)
     {
       if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
           file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
         throw std::runtime_error("it is not a checkpoint of version " +
                                  std::to_string(checkpoint_version) + " of a drum run");
-      if (file.read_attribute<std::string>("/", "parameters") != parameters)
-        throw std::runtime_error("it was written with other parameters (its own are in its "
-                                 "attribute 'parameters')");
+      const std::string stored = file.read_attribute<std::string>("/", "parameters");
+      const std::string computed = checkpoint_checksum(
+          file.checksum(), stored, file.read_attribute<std::string>("/", "random_state"));
+      const std::string recorded = file.read_attribute<std::string>("/", "checksum");
+      if (computed != recorded)
+        throw std::runtime_error("its contents do not match its checksum (" + computed +
+                                 ", recorded " + recorded +
+                                 "): the file is damaged; resume from a copy, or start afresh");
+      if (stored != parameters)
+        throw std::runtime_error("it was written with other parameters: " +
+                                 differing_parameters(stored, parameters));
     }
 
     RunState read_checkpoint(const std::filesystem::path &path, Simulation &engine,

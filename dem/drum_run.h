@@ -63,8 +63,10 @@ namespace dem
     /// displacements behind the kinematic fit of the diffusion coefficient.
     std::int64_t displacement_lags = 0;
     double displacement_lag = 0;
-    bool resume = false;    ///< continue from <output>/checkpoint.h5
-    std::string parameters; ///< what identifies the run: a checkpoint of another is refused
+    bool resume = false; ///< continue from <output>/checkpoint.h5
+    /// What identifies the run, one "Section/Name = value" line per
+    /// parameter: a checkpoint of other parameters is refused, naming them.
+    std::string parameters;
     /// Read at each output: nonzero (the number of a signal that asked the
     /// run to stop), a checkpoint and the run stops, as at max_wall_time.
     const volatile std::sig_atomic_t *stop_signal = nullptr;
@@ -99,8 +101,8 @@ namespace dem
 
   /// Checks, without changing anything, that @p checkpoint can be resumed by
   /// the run of @p parameters (DrumRunControl::parameters): its format and
-  /// version and its parameters. Throws InputError naming the file and what
-  /// is wrong.
+  /// version, its checksum, and its parameters. Throws InputError naming the
+  /// file and what is wrong (the parameters that differ).
   void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters);
 
   /// Removes the snapshots (rotation_*.h5, and those of its lagged/) that a

@@ -71,7 +71,47 @@ namespace dem
     {
       return path.string() + ":" + name;
     }
+
+    template <typename T>
+    constexpr char type_tag = std::is_floating_point_v<T> ? 'd' : 'i';
+
+    /// One dataset's part of the file's checksum (Hdf5Reader::checksum).
+    template <typename T>
+    std::uint64_t dataset_checksum(const std::string &name, const std::vector<T> &values)
+    {
+      std::uint64_t hash = fnv1a_64(name.data(), name.size());
+      hash = fnv1a_64(&type_tag<T>, 1, hash);
+      const std::uint64_t n = values.size();
+      hash = fnv1a_64(&n, sizeof n, hash);
+      return fnv1a_64(values.data(), values.size() * sizeof(T), hash);
+    }
+
+    /// The file's checksum from its datasets', by name.
+    std::uint64_t combined_checksum(const std::map<std::string, std::uint64_t> &datasets)
+    {
+      std::uint64_t hash = fnv1a_64(nullptr, 0);
+      for (const auto &[name, checksum] : datasets)
+        hash = fnv1a_64(&checksum, sizeof checksum, hash);
+      return hash;
+    }
+
+    /// A dataset's name without a leading '/', as H5Lvisit gives it.
+    std::string relative_name(const std::string &name)
+    {
+      return !name.empty() && name[0] == '/' ? name.substr(1) : name;
+    }
   } // namespace
+
+  std::uint64_t fnv1a_64(const void *data, std::size_t size, std::uint64_t hash)
+  {
+    const auto *bytes = static_cast<const unsigned char *>(data);
+    for (std::size_t i = 0; i < size; ++i)
+      {
+        hash ^= bytes[i];
+        hash *= 0x100000001b3ULL;
+      }
+    return hash;
+  }
 
   Hdf5Writer::Hdf5Writer(const std::filesystem::path &path)
       : file(path)
@@ -134,6 +174,12 @@ namespace dem
                    H5Dclose, "cannot create dataset " + where);
     check(H5Dwrite(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
           "cannot write dataset " + where);
+    dataset_checksums[relative_name(name)] = dataset_checksum(relative_name(name), values);
+  }
+
+  std::uint64_t Hdf5Writer::checksum() const
+  {
+    return combined_checksum(dataset_checksums);
   }
 
   template <typename T>
@@ -258,6 +304,35 @@ namespace dem
         check(H5Aread(attribute, native_type<T>(), &value), "cannot read attribute " + where);
         return value;
       }
+  }
+
+  std::uint64_t Hdf5Reader::checksum() const
+  {
+    std::vector<std::string> names;
+    auto collect = [](hid_t group, const char *name, const H5L_info_t *info, void *data) -> herr_t {
+      if (info->type != H5L_TYPE_HARD)
+        return 0;
+      const hid_t object = H5Oopen(group, name, H5P_DEFAULT);
+      if (object < 0)
+        return -1;
+      if (H5Iget_type(object) == H5I_DATASET)
+        static_cast<std::vector<std::string> *>(data)->push_back(name);
+      H5Oclose(object);
+      return 0;
+    };
+    check(H5Lvisit(handle, H5_INDEX_NAME, H5_ITER_INC, collect, &names),
+          "cannot list the datasets of " + path.string());
+    std::map<std::string, std::uint64_t> datasets;
+    for (const std::string &name : names)
+      {
+        Handle dataset(H5Dopen2(handle, name.c_str(), H5P_DEFAULT), H5Dclose,
+                       "cannot open dataset " + describe(path, name));
+        Handle type(H5Dget_type(dataset), H5Tclose, "H5Dget_type");
+        datasets[name] = H5Tget_class(type) == H5T_FLOAT
+                             ? dataset_checksum(name, read<double>(name).values)
+                             : dataset_checksum(name, read<std::int64_t>(name).values);
+      }
+    return combined_checksum(datasets);
   }
 
   template void Hdf5Writer::write(const std::string &, const std::vector<double> &,

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,10 @@ namespace dem
     std::vector<T> values;
     std::vector<std::size_t> shape;
   };
+
+  /// FNV-1a, 64 bits, of @p size bytes at @p data, continuing from @p hash.
+  std::uint64_t fnv1a_64(const void *data, std::size_t size,
+                         std::uint64_t hash = 0xcbf29ce484222325ULL);
 
   /// Writes named datasets and attributes to a new HDF5 file that replaces the
   /// file at the given path only on commit() (see AtomicFile): a run that dies
@@ -46,6 +51,9 @@ namespace dem
     template <typename T>
     void write_attribute(const std::string &object, const std::string &name, const T &value);
 
+    /// The checksum of every dataset written so far (Hdf5Reader::checksum).
+    std::uint64_t checksum() const;
+
     /// Closes the file and moves it to its final path.
     void commit();
 
@@ -54,6 +62,7 @@ namespace dem
 
     AtomicFile file;
     std::int64_t handle;
+    std::map<std::string, std::uint64_t> dataset_checksums; ///< by name
   };
 
   /// Reads datasets and attributes of an HDF5 file. Every error (missing file,
@@ -75,6 +84,13 @@ namespace dem
 
     template <typename T>
     T read_attribute(const std::string &object, const std::string &name) const;
+
+    /// The checksum of the file's datasets, attributes left out: FNV-1a 64
+    /// over the datasets in the order of their names, each as its name, its
+    /// element type ('d' double, 'i' int64), its number of values (8 bytes)
+    /// and the values' bytes; then over the datasets' checksums in that order.
+    /// A file whose stored values were changed gives another.
+    std::uint64_t checksum() const;
 
   private:
     std::filesystem::path path;

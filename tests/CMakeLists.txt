@@ -58,7 +58,7 @@ add_test(NAME SegregationProblem.TwoRanksGiveTheAnswerOfOne
 set_tests_properties(SegregationProblem.TwoRanksGiveTheAnswerOfOne PROPERTIES
   LABELS physics ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 300)
 
-drum_add_test(test_run_case_cli LABEL case LIBRARIES nlohmann_json::nlohmann_json
+drum_add_test(test_run_case_cli LABEL case LIBRARIES dem nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_cli.cc)
 target_compile_definitions(test_run_case_cli PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")

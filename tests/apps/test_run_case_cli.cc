@@ -5,6 +5,8 @@
 
 #include <tests/support/run_case_process.h>
 
+#include <dem/hdf5_file.h>
+
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
@@ -1030,13 +1032,38 @@ TEST(RunCaseDem, ARefusedSetUpWritesNothing)
   EXPECT_EQ(test_support::contents_of(work / "run"), earlier);
 }
 
+// A checkpoint with one bit of a stored value flipped (still a readable
+// HDF5 file) is refused on --resume, naming the file and its checksum, and
+// the run's files stay as they were.
+TEST(RunCaseRestart, ACheckpointWithAFlippedBitIsRefused)
+{
+  const fs::path work = fresh_directory("restart_flipped_bit");
+  ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
+  const fs::path checkpoint = work / "run" / "checkpoint.h5";
+  const double x = dem::Hdf5Reader(checkpoint).read<double>("dem/particles/position").values[0];
+  std::string bytes = read_file(checkpoint);
+  const std::size_t at = bytes.find(std::string(reinterpret_cast<const char *>(&x), sizeof x));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = static_cast<char>(bytes[at] ^ 1); // the last bit of the mantissa
+  std::ofstream(checkpoint, std::ios::binary | std::ios::trunc) << bytes;
+  ASSERT_NO_THROW(dem::Hdf5Reader{checkpoint});
+
+  const auto flipped = test_support::contents_of(work / "run");
+  expect_refused(run_case(short_drum() + " --output run --resume", work),
+                 {"cannot resume from run/checkpoint.h5", "checksum", "damaged"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), flipped);
+}
+
 TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)
 {
   const fs::path work = fresh_directory("restart_refusals");
   ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
-  expect_refused(
-      run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'", work),
-      {"cannot resume from", "other parameters"});
+  expect_refused(run_case(short_drum() +
+                              " --output run --resume --set 'Sample/Random seed=2'"
+                              " --set 'Drum/Froude number=0.3'",
+                          work),
+                 {"cannot resume from", "other parameters", "Sample/Random seed = 1 there, 2 now",
+                  "Drum/Froude number = "});
   fs::resize_file(work / "run" / "checkpoint.h5",
                   fs::file_size(work / "run" / "checkpoint.h5") / 2);
   expect_refused(run_case(short_drum() + " --output run --resume", work),

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iterator>
 
 namespace
 {
@@ -91,4 +92,41 @@ TEST(Hdf5File, TruncatedOrMissingFileIsRefused)
   fs::resize_file(path, fs::file_size(path) / 2);
   EXPECT_THROW(dem::Hdf5Reader{path}, std::runtime_error);
   EXPECT_THROW(dem::Hdf5Reader{path.parent_path() / "none.h5"}, std::runtime_error);
+}
+
+// The checksum the writer computes from the values it was given is the one
+// the reader computes from the file, small, empty and deflated datasets
+// alike; a single flipped bit of a stored value changes it.
+TEST(Hdf5File, TheReadersChecksumIsTheWritersAndAFlippedBitChangesIt)
+{
+  const fs::path path = fresh_file("checksum");
+  std::uint64_t written = 0;
+  const double marker = 0.123456789012345;
+  {
+    dem::Hdf5Writer writer(path);
+    writer.write("particles/position", std::vector<double>{0, 1, 2, 3, 4, marker}, {2, 3});
+    writer.write("particles/id", std::vector<std::int64_t>{7, -8});
+    writer.write("contacts/point", std::vector<double>{}, {0, 3});
+    std::vector<double> field(5000);
+    for (std::size_t i = 0; i < field.size(); ++i)
+      field[i] = i % 7 == 0 ? 1.0 / (1 + i) : 0.0;
+    writer.write("fields/density", field, {50, 100});
+    writer.write_attribute("/", "format", std::string("test"));
+    written = writer.checksum();
+    writer.commit();
+  }
+  EXPECT_EQ(dem::Hdf5Reader(path).checksum(), written);
+
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::size_t at = bytes.find(std::string(reinterpret_cast<const char *>(&marker), 8));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = static_cast<char>(bytes[at] ^ 1);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  const dem::Hdf5Reader flipped(path);
+  EXPECT_NE(flipped.read<double>("particles/position").values.back(), marker);
+  EXPECT_NE(flipped.checksum(), written);
 }
