@@ -149,7 +149,8 @@ namespace coupling
       throw dem::InputError("the output folder " + output.string() + " is the folder of --from " +
                             line.from_directory +
                             ": the run would write over the results it reads; give another "
-                            "--output, or none for " + folder_in_from(line).string());
+                            "--output, or none for " +
+                            folder_in_from(line).string());
     }
 
     /// Creates the output folder and checks that files can be written in it,
@@ -173,14 +174,26 @@ namespace coupling
     /// The first five mark a folder as holding a run.
     const std::vector<std::string> &run_entries()
     {
-      static const std::vector<std::string> entries = {
-          "summary.json",           "parameters.prm",          "checkpoint.h5",
-          "particles.h5",           "dem_statistics.csv",      "sample_distribution.csv",
-          "observables.csv",        "trajectories.csv",        "forces_by_diameter.csv",
-          "stress_yy_profile.csv",  "stress_rr_profile.csv",   "velocity_fields.h5",
-          "snapshots",              "plots",                   "fields",
-          "fit",                    "continuum",               "comparison",
-          "without_segregation",    "imported_dem"};
+      static const std::vector<std::string> entries = {"summary.json",
+                                                       "parameters.prm",
+                                                       "checkpoint.h5",
+                                                       "particles.h5",
+                                                       "dem_statistics.csv",
+                                                       "sample_distribution.csv",
+                                                       "observables.csv",
+                                                       "trajectories.csv",
+                                                       "forces_by_diameter.csv",
+                                                       "stress_yy_profile.csv",
+                                                       "stress_rr_profile.csv",
+                                                       "velocity_fields.h5",
+                                                       "snapshots",
+                                                       "plots",
+                                                       "fields",
+                                                       "fit",
+                                                       "continuum",
+                                                       "comparison",
+                                                       "without_segregation",
+                                                       "imported_dem"};
       return entries;
     }
     constexpr std::size_t n_run_markers = 5;
@@ -209,16 +222,17 @@ namespace coupling
                   std::mismatch(removed.begin(), removed.end(), from.begin(), from.end());
               if (end == removed.end())
                 throw dem::InputError("--overwrite would remove " + (output / entry).string() +
-                                      ", which holds the folder of --from " +
-                                      line.from_directory + "; give another --output");
+                                      ", which holds the folder of --from " + line.from_directory +
+                                      "; give another --output");
             }
         }
       const std::string marker = run_marker_in(output);
       if (line.resume || line.overwrite || marker.empty())
         return;
       throw dem::InputError("the output folder " + output.string() + " holds another run (" +
-                            marker + "); give another --output, --resume to continue that run, "
-                                     "or --overwrite to replace it");
+                            marker +
+                            "); give another --output, --resume to continue that run, "
+                            "or --overwrite to replace it");
     }
 
     /// Removes the files of the run in @p output (run_entries), nothing else,

@@ -318,7 +318,8 @@ namespace dem
           state.settling_time = one_double("run/settling_time");
           state.rotation_start = one_integer("run/rotation_start");
           state.largest_overlap_share = one_double("run/largest_overlap_share");
-          const std::vector<std::int64_t> lagged = file.read<std::int64_t>("run/pending_lags").values;
+          const std::vector<std::int64_t> lagged =
+              file.read<std::int64_t>("run/pending_lags").values;
           if (lagged.size() % 3 != 0)
             throw std::runtime_error("run/pending_lags is not a list of (step, snapshot, lag)");
           for (std::size_t i = 0; i < lagged.size(); i += 3)

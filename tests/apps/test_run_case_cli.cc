@@ -400,8 +400,8 @@ TEST(RunCase, ANewRunInTheFolderOfAnotherIsRefusedUnlessOverwrite)
   fs::create_directories(work / "run" / "fields");
   std::ofstream(work / "run" / "fields" / "cross_section.h5") << "stale";
   std::ofstream(work / "run" / "snapshots" / "rotation_7.h5") << "stale";
-  const Result replaced = run_case(c + " --output run --overwrite --set 'Sample/Random seed=2'",
-                                   work);
+  const Result replaced =
+      run_case(c + " --output run --overwrite --set 'Sample/Random seed=2'", work);
   ASSERT_EQ(replaced.status, 0) << replaced.output;
   const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
   EXPECT_EQ(summary["parameters"]["Sample"]["Random seed"], 2);
@@ -916,11 +916,10 @@ namespace
   {
     const fs::path log = work / (name + ".log"), pid = work / (name + ".pid"),
                    status = work / (name + ".status");
-    const std::string script = "set -m; cd '" + work.string() + "' && { '" RUN_CASE_EXECUTABLE
-                               "' " +
-                               short_drum(0.3) + " --output " + name + " > '" + log.string() +
-                               "' 2>&1 & echo $! > '" + pid.string() + "'; wait $!; echo $? > '" +
-                               status.string() + "'; }";
+    const std::string script =
+        "set -m; cd '" + work.string() + "' && { '" RUN_CASE_EXECUTABLE "' " + short_drum(0.3) +
+        " --output " + name + " > '" + log.string() + "' 2>&1 & echo $! > '" + pid.string() +
+        "'; wait $!; echo $? > '" + status.string() + "'; }";
     std::ofstream(work / (name + ".sh")) << script << '\n';
     const std::string command =
         "bash -c \"set -m; bash '" + (work / (name + ".sh")).string() + "' &\"";
@@ -962,8 +961,7 @@ TEST(RunCaseRestart, SigtermOrSigintStopsWithACheckpointAndExitStatusFour)
 
   const Result interrupted = stop_with_signal(work, "int", "INT");
   ASSERT_EQ(interrupted.status, 4) << interrupted.output;
-  EXPECT_NE(interrupted.output.find("stopped by SIGINT"), std::string::npos)
-      << interrupted.output;
+  EXPECT_NE(interrupted.output.find("stopped by SIGINT"), std::string::npos) << interrupted.output;
   EXPECT_EQ(nlohmann::json::parse(read_file(work / "int" / "summary.json"))["stages"]["dem"],
             "stopped by SIGINT");
 }
@@ -1015,8 +1013,7 @@ TEST(RunCaseDem, ARefusedSetUpWritesNothing)
   const fs::path work = fresh_directory("dem_refused_writes_nothing");
   const std::string c = "'" + case_alpha5.string() +
                         "' --mode dem --preset ci --quiet --set 'Sample/Number of particles=300'";
-  const std::string too_short =
-      " --set 'DEM/Axial boundary=periodic' --set 'Drum/Length=8e-5'";
+  const std::string too_short = " --set 'DEM/Axial boundary=periodic' --set 'Drum/Length=8e-5'";
   expect_refused(run_case(c + " --output new" + too_short, work),
                  {"DEM/Axial boundary = periodic", "Drum/Length"});
   EXPECT_FALSE(fs::exists(work / "new"));
@@ -1058,9 +1055,8 @@ TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)
 {
   const fs::path work = fresh_directory("restart_refusals");
   ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
-  expect_refused(run_case(short_drum() +
-                              " --output run --resume --set 'Sample/Random seed=2'"
-                              " --set 'Drum/Froude number=0.3'",
+  expect_refused(run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'"
+                                         " --set 'Drum/Froude number=0.3'",
                           work),
                  {"cannot resume from", "other parameters", "Sample/Random seed = 1 there, 2 now",
                   "Drum/Froude number = "});

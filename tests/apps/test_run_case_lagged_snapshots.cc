@@ -110,12 +110,13 @@ namespace
 TEST(RunCaseRestart, LaggedSnapshotsDueAtTheStopAreWrittenAfterTheResume)
 {
   const fs::path work = test_support::fresh_directory("drum_restart_lagged");
-  const std::string run = "'" + case_alpha5.string() +
-                          "' --mode dem --preset ci --quiet --threads 1"
-                          " --set 'Sample/Number of particles=300' --set 'Drum/Rotations=0.2'"
-                          " --set 'Output/Interval=0.002' --set 'Output/Checkpoint interval=0'"
-                          " --set 'Output/Snapshots per rotation=100'"
-                          " --set 'Output/Displacement lags=3' --set 'Output/Displacement lag=0.02'";
+  const std::string run =
+      "'" + case_alpha5.string() +
+      "' --mode dem --preset ci --quiet --threads 1"
+      " --set 'Sample/Number of particles=300' --set 'Drum/Rotations=0.2'"
+      " --set 'Output/Interval=0.002' --set 'Output/Checkpoint interval=0'"
+      " --set 'Output/Snapshots per rotation=100'"
+      " --set 'Output/Displacement lags=3' --set 'Output/Displacement lag=0.02'";
   const auto whole = test_support::run_case(run + " --output whole", work);
   ASSERT_EQ(whole.status, 0) << whole.output;
   const double run_seconds =
@@ -130,10 +131,10 @@ TEST(RunCaseRestart, LaggedSnapshotsDueAtTheStopAreWrittenAfterTheResume)
   for (int attempt = 0; attempt < 5 && due == 0; ++attempt)
     {
       parts = work / ("parts_" + std::to_string(attempt));
-      const auto stopped = test_support::run_case(
-          run + " --output '" + parts.string() + "' --max-wall-time " +
-              std::to_string(std::max(0.05, share * run_seconds)),
-          work);
+      const auto stopped =
+          test_support::run_case(run + " --output '" + parts.string() + "' --max-wall-time " +
+                                     std::to_string(std::max(0.05, share * run_seconds)),
+                                 work);
       if (stopped.status == 0)
         {
           share *= 0.7;
@@ -149,8 +150,8 @@ TEST(RunCaseRestart, LaggedSnapshotsDueAtTheStopAreWrittenAfterTheResume)
   ASSERT_GT(due, 0u) << "no stop with lagged snapshots due";
   std::cout << "[ measured ] " << due << " lagged snapshots due at the stop\n";
 
-  const auto resumed = test_support::run_case(
-      run + " --output '" + parts.string() + "' --resume", work);
+  const auto resumed =
+      test_support::run_case(run + " --output '" + parts.string() + "' --resume", work);
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   const fs::path lagged = fs::path("snapshots") / "lagged";
   const std::set<std::string> expected = files_in(work / "whole" / lagged);

@@ -50,8 +50,8 @@ namespace test_support
   /// Every file under @p folder (but those under @p except) by its path
   /// relative to @p folder, with its bytes: what a run that must write
   /// nothing there leaves as it was.
-  inline std::map<std::string, std::string>
-  contents_of(const std::filesystem::path &folder, const std::filesystem::path &except = {})
+  inline std::map<std::string, std::string> contents_of(const std::filesystem::path &folder,
+                                                        const std::filesystem::path &except = {})
   {
     std::map<std::string, std::string> files;
     if (!std::filesystem::is_directory(folder))
