@@ -33,12 +33,18 @@ options:
                             override one parameter; may be repeated; applied
                             after the preset, in the order given
   --from DIR                stored DEM output to start from (with --mode fit
-                            or continuum)
-  --output DIR              output folder (default: Output/Directory, or
-                            output/<case folder name>)
+                            or continuum); DIR itself is only read
+  --output DIR              output folder (default: with --from DIR,
+                            DIR/fit_run or DIR/continuum_run; else
+                            Output/Directory, or output/<case folder name>);
+                            never the folder of --from
   --resume                  continue from the checkpoint in the output folder
+  --overwrite               replace the run that the output folder holds (its
+                            files are removed first); without it, a new run in
+                            the folder of another is refused
   --max-wall-time SECONDS   write a checkpoint and stop (exit status 4) once
                             this much wall time has passed; go on with --resume
+                            (SIGTERM and SIGINT do the same at the next output)
   --threads N               OpenMP threads (default: OMP_NUM_THREADS, or all cores)
   --validate                check the case, preset and overrides, print the
                             resolved parameters, and exit without running
@@ -48,8 +54,8 @@ options:
   --help                    this text
 
 exit status: 0 done; 2 bad input or a refused set-up; 3 a blow-up detected
-during the run; 4 stopped at the wall-time limit with a checkpoint; 1 any
-other failure (a file system or library error).
+during the run; 4 stopped at the wall-time limit, or by SIGTERM or SIGINT,
+with a checkpoint; 1 any other failure (a file system or library error).
 )";
   }
 
@@ -99,6 +105,8 @@ other failure (a file system or library error).
           line.validate_only = true;
         else if (argument == "--resume")
           line.resume = true;
+        else if (argument == "--overwrite")
+          line.overwrite = true;
         else if (argument == "--quiet")
           line.quiet = true;
         else if (argument == "--mode")
@@ -134,6 +142,9 @@ other failure (a file system or library error).
       throw dem::InputError("--mode fit needs --from DIR, the stored DEM output to fit");
     if (line.mode != Mode::fit && line.mode != Mode::continuum && !line.from_directory.empty())
       throw dem::InputError("--from is read only with --mode fit or --mode continuum");
+    if (line.resume && line.overwrite)
+      throw dem::InputError("--resume continues the run in the output folder, --overwrite "
+                            "replaces it: give one of them");
     return line;
   }
 } // namespace coupling

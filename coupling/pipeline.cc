@@ -19,14 +19,18 @@
 #include <dem/stability.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <sstream>
 
 #include <omp.h>
+#include <signal.h>
 
 namespace coupling
 {
@@ -112,27 +116,203 @@ namespace coupling
       return launch;
     }
 
+    /// The folder of its own that a run --from DIR writes into unless told
+    /// otherwise: DIR/fit_run or DIR/continuum_run (not DIR/fit or
+    /// DIR/continuum, where a full run keeps its stages' files).
+    fs::path folder_in_from(const CommandLine &line)
+    {
+      return fs::path(line.from_directory) / (dem::to_string(mode_names, line.mode) + "_run");
+    }
+
+    /// The output folder: --output; else, for a run --from DIR, the folder
+    /// of its own in DIR; else Output/Directory; else output/<case>.
+    fs::path output_directory_of(const CommandLine &line, const CaseParameters &parameters)
+    {
+      if (!line.output_directory.empty())
+        return line.output_directory;
+      if (!line.from_directory.empty())
+        return folder_in_from(line);
+      if (!parameters.output.directory.empty())
+        return parameters.output.directory;
+      return fs::path("output") / case_name(line);
+    }
+
+    /// Refuses an output folder that is the folder of --from: the run would
+    /// write its summary.json over the one it reads.
+    void refuse_output_in_place_of_from(const CommandLine &line, const fs::path &output)
+    {
+      if (line.from_directory.empty())
+        return;
+      std::error_code error;
+      if (!fs::exists(output) || !fs::equivalent(output, line.from_directory, error))
+        return;
+      throw dem::InputError("the output folder " + output.string() + " is the folder of --from " +
+                            line.from_directory +
+                            ": the run would write over the results it reads; give another "
+                            "--output, or none for " +
+                            folder_in_from(line).string());
+    }
+
     /// Creates the output folder and checks that files can be written in it,
     /// before anything else is written.
-    fs::path prepare_output_directory(const CommandLine &line, const CaseParameters &parameters,
-                                      bool writes)
+    void prepare_output_directory(const fs::path &directory, bool writes)
     {
-      const fs::path directory = !line.output_directory.empty() ? fs::path(line.output_directory)
-                                 : !parameters.output.directory.empty()
-                                     ? fs::path(parameters.output.directory)
-                                     : fs::path("output") / case_name(line);
       std::error_code error;
       fs::create_directories(directory, error);
       if (error || !fs::is_directory(directory))
         throw dem::InputError("cannot create output folder " + directory.string() + ": " +
                               (error ? error.message() : "a file of that name exists"));
       if (!writes)
-        return directory;
+        return;
       dem::AtomicFile probe(directory / ".write_test");
       if (!std::ofstream(probe.temporary_path()))
         throw dem::InputError("output folder " + directory.string() + " is not writable");
-      return directory;
     }
+
+    /// The files and folders a run writes at the top of its output folder,
+    /// those of every stage (docs/output_format.md): what --overwrite removes.
+    /// The first five mark a folder as holding a run.
+    const std::vector<std::string> &run_entries()
+    {
+      static const std::vector<std::string> entries = {"summary.json",
+                                                       "parameters.prm",
+                                                       "checkpoint.h5",
+                                                       "particles.h5",
+                                                       "dem_statistics.csv",
+                                                       "sample_distribution.csv",
+                                                       "observables.csv",
+                                                       "trajectories.csv",
+                                                       "forces_by_diameter.csv",
+                                                       "stress_yy_profile.csv",
+                                                       "stress_rr_profile.csv",
+                                                       "velocity_fields.h5",
+                                                       "snapshots",
+                                                       "plots",
+                                                       "fields",
+                                                       "fit",
+                                                       "continuum",
+                                                       "comparison",
+                                                       "without_segregation",
+                                                       "imported_dem"};
+      return entries;
+    }
+    constexpr std::size_t n_run_markers = 5;
+
+    /// The file that shows that @p output holds a run, or empty.
+    std::string run_marker_in(const fs::path &output)
+    {
+      for (std::size_t i = 0; i < n_run_markers; ++i)
+        if (fs::exists(output / run_entries()[i]))
+          return run_entries()[i];
+      return "";
+    }
+
+    /// A new run does not mix its files with another run's, nor reads
+    /// theirs: refused, unless --overwrite, where the folder holds one.
+    /// --overwrite never removes the folder of --from.
+    void refuse_occupied_output(const CommandLine &line, const fs::path &output)
+    {
+      if (line.overwrite && !line.from_directory.empty())
+        {
+          const fs::path from = fs::weakly_canonical(fs::absolute(line.from_directory));
+          for (const std::string &entry : run_entries())
+            {
+              const fs::path removed = fs::weakly_canonical(fs::absolute(output / entry));
+              const auto [end, ignored] =
+                  std::mismatch(removed.begin(), removed.end(), from.begin(), from.end());
+              if (end == removed.end())
+                throw dem::InputError("--overwrite would remove " + (output / entry).string() +
+                                      ", which holds the folder of --from " + line.from_directory +
+                                      "; give another --output");
+            }
+        }
+      const std::string marker = run_marker_in(output);
+      if (line.resume || line.overwrite || marker.empty())
+        return;
+      throw dem::InputError("the output folder " + output.string() + " holds another run (" +
+                            marker +
+                            "); give another --output, --resume to continue that run, "
+                            "or --overwrite to replace it");
+    }
+
+    /// Removes the files of the run in @p output (run_entries), nothing else,
+    /// and the temporaries a killed run left.
+    void remove_previous_run(const fs::path &output)
+    {
+      for (const std::string &entry : run_entries())
+        fs::remove_all(output / entry);
+      std::vector<fs::path> temporaries;
+      for (const auto &entry : fs::directory_iterator(output))
+        if (entry.path().filename().string().find(".tmp.") != std::string::npos)
+          temporaries.push_back(entry.path());
+      for (const fs::path &temporary : temporaries)
+        fs::remove_all(temporary);
+    }
+
+    /// What identifies a run's checkpoint: every parameter but how often it
+    /// is written, one "Section/Name = value" line each (the value as JSON),
+    /// so that a refusal can name those that differ.
+    std::string checkpoint_parameters(const CaseParameters &parameters)
+    {
+      nlohmann::json fingerprint = parameters.to_json();
+      fingerprint["Output"].erase("Checkpoint interval");
+      std::string lines;
+      std::function<void(const nlohmann::json &, const std::string &)> add =
+          [&](const nlohmann::json &node, const std::string &path) {
+            if (!node.is_object())
+              {
+                lines += path + " = " + node.dump() + '\n';
+                return;
+              }
+            for (const auto &[name, value] : node.items())
+              add(value, path.empty() ? name : path + "/" + name);
+          };
+      add(fingerprint, "");
+      return lines;
+    }
+
+    /// The signal that asked the run to stop (SIGTERM, SIGINT), or 0: set by
+    /// the handler, read by the DEM stage at each output, where it writes a
+    /// checkpoint and stops.
+    volatile std::sig_atomic_t stop_signal = 0;
+
+    void request_stop(int signal)
+    {
+      stop_signal = signal;
+    }
+
+    /// While it lives, SIGTERM and SIGINT set stop_signal instead of ending
+    /// the process; then the handlers from before come back. A signal
+    /// ignored at the start (SIGINT in a script's background job) stays so.
+    class StopOnSignals
+    {
+    public:
+      StopOnSignals()
+      {
+        stop_signal = 0;
+        struct sigaction action = {};
+        action.sa_handler = request_stop;
+        sigemptyset(&action.sa_mask);
+        action.sa_flags = SA_RESTART; // a write in progress goes on
+        for (std::size_t i = 0; i < signals.size(); ++i)
+          {
+            sigaction(signals[i], nullptr, &previous[i]);
+            if (previous[i].sa_handler != SIG_IGN)
+              sigaction(signals[i], &action, nullptr);
+          }
+      }
+      ~StopOnSignals()
+      {
+        for (std::size_t i = 0; i < signals.size(); ++i)
+          sigaction(signals[i], &previous[i], nullptr);
+      }
+      StopOnSignals(const StopOnSignals &) = delete;
+      StopOnSignals &operator=(const StopOnSignals &) = delete;
+
+    private:
+      static constexpr std::array<int, 2> signals = {{SIGTERM, SIGINT}};
+      std::array<struct sigaction, 2> previous = {};
+    };
 
     std::string utc_now()
     {
@@ -455,7 +635,8 @@ namespace coupling
             " processes) runs --mode continuum only: the DEM and the coarse-graining run in one "
             "process, with --threads for their OpenMP threads");
       const bool writes = launch.rank == 0;
-      const fs::path output = prepare_output_directory(line, parameters, writes);
+      const fs::path output = output_directory_of(line, parameters);
+      refuse_output_in_place_of_from(line, output);
 
       // A finished run stays as it is: --resume on it says so and rewrites
       // nothing (its checkpoint is the end's, and resuming from it would
@@ -490,12 +671,44 @@ namespace coupling
                               ", nothing to resume");
       if (!line.from_directory.empty() && !fs::is_directory(line.from_directory))
         throw dem::InputError("--from " + line.from_directory + ": no such folder");
+      if (writes)
+        refuse_occupied_output(line, output);
+      const std::vector<std::string> stages = stages_of(line.mode);
+      const bool runs_dem = std::find(stages.begin(), stages.end(), "dem") != stages.end();
+      // A checkpoint that cannot be resumed is refused before anything is written.
+      if (line.resume && runs_dem)
+        dem::check_checkpoint(output / "checkpoint.h5", checkpoint_parameters(parameters));
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
-      if (writes)
+      // A refused set-up leaves no trace: the folder it created goes again
+      // if nothing was written into it.
+      struct RemoveIfLeftEmpty
+      {
+        fs::path folder;
+        bool created;
+        ~RemoveIfLeftEmpty()
+        {
+          std::error_code ignored;
+          if (created && fs::is_empty(folder, ignored))
+            fs::remove(folder, ignored);
+        }
+      } remove_if_left_empty{output, writes && !fs::exists(output)};
+      prepare_output_directory(output, writes);
+
+      // Once the set-up is accepted (for the DEM, once its sample is built
+      // and its checkpoint read): the earlier run's files go (--overwrite),
+      // then this run's parameters.prm comes first.
+      bool writing = false;
+      auto begin_writing = [&] {
+        if (writing || !writes)
+          return;
+        writing = true;
+        if (line.overwrite)
+          remove_previous_run(output);
         dem::write_text_file_atomically(output / "parameters.prm",
                                         [&](std::ostream &out) { parameters.print_prm(out); });
+      };
 
       nlohmann::json summary;
       summary["case"] = case_name(line);
@@ -521,6 +734,7 @@ namespace coupling
                                   ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
                                   "them with --mode fit first, then give its imported_dem/");
           const fs::path imported = output / "imported_dem";
+          begin_writing();
           summary["imported_dem"] = import_lammps_dumps(
               parameters.lammps_dump, summary["parameters"], line.from_directory, imported);
           line.from_directory = imported.string();
@@ -543,8 +757,10 @@ namespace coupling
               output / "summary.json", [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
       };
       const auto progress = dem::ProgressReporter::style_for_stderr(line.quiet);
-      for (const auto &stage : stages_of(line.mode))
+      for (const auto &stage : stages)
         {
+          if (stage != "dem")
+            begin_writing();
           // The stages done so far, on disk before the next begins: they stay
           // usable (--from) if it is cut off.
           if (summary.contains("stages"))
@@ -560,12 +776,22 @@ namespace coupling
               control.displacement_lags = parameters.output.displacement_lags;
               control.max_wall_time = line.max_wall_time;
               control.resume = line.resume;
-              // The checkpoint must belong to the same run: every parameter
-              // but how often it is written.
-              nlohmann::json fingerprint = parameters.to_json();
-              fingerprint["Output"].erase("Checkpoint interval");
-              control.parameters = fingerprint.dump(1);
-              summary["dem"] = run_dem_stage(parameters, control);
+              control.parameters = checkpoint_parameters(parameters);
+              control.on_set_up = begin_writing;
+              control.stop_signal = &stop_signal;
+              {
+                const StopOnSignals stop_on_signals;
+                summary["dem"] = run_dem_stage(parameters, control);
+              }
+              if (summary["dem"].contains("stopped_by_signal"))
+                {
+                  const std::string signal = summary["dem"]["stopped_by_signal"];
+                  summary["stages"][stage] = "stopped by " + signal;
+                  write_summary();
+                  err << "run_case: stopped by " << signal << " with a checkpoint in "
+                      << (output / "checkpoint.h5").string() << "; go on with --resume\n";
+                  return wall_time_limit;
+                }
               if (summary["dem"].contains("stopped_at_wall_time"))
                 {
                   summary["stages"][stage] = "stopped at the wall-time limit";
@@ -583,6 +809,13 @@ namespace coupling
                   return blow_up;
                 }
               summary["stages"][stage] = "done";
+              // A signal after the last output: the DEM is done; the stages
+              // after it do not start, and the process ends as the signal says.
+              if (stop_signal != 0 && stage != stages.back())
+                {
+                  write_summary();
+                  std::raise(stop_signal);
+                }
               summary["plots"] = draw_plots("plot_drum.py", output, line.quiet, err);
               continue;
             }

@@ -164,7 +164,45 @@ namespace dem
   namespace
   {
     constexpr const char *checkpoint_format = "drum-segregation drum run";
-    constexpr std::int64_t checkpoint_version = 2;
+    constexpr std::int64_t checkpoint_version = 3;
+
+    /// The name of the snapshot at the first output after @p part / @p k
+    /// rotations: rotation_N, or rotation_N_M for the M-th of k > 1.
+    std::string snapshot_name(std::int64_t part, std::int64_t k)
+    {
+      return "rotation_" + std::to_string(part / k) +
+             (k > 1 ? "_" + std::to_string(part % k) : std::string());
+    }
+
+    /// A lagged snapshot still to come: the @p lag-th after snapshot
+    /// @p part, due at @p step.
+    struct PendingLag
+    {
+      std::int64_t part, lag;
+
+      std::filesystem::path path(const std::filesystem::path &output, std::int64_t k) const
+      {
+        return output / "snapshots" / "lagged" /
+               (snapshot_name(part, k) + "_lag_" + std::to_string(lag) + ".h5");
+      }
+    };
+    /// By their step: those of the next snapshot may fall before the last of
+    /// the previous one's.
+    using PendingLags = std::multimap<std::int64_t, PendingLag>;
+
+    /// The checkpoint's checksum as 16 hex digits: FNV-1a 64 over the
+    /// datasets' checksum (Hdf5Reader::checksum) and the attributes that
+    /// the run reads back.
+    std::string checkpoint_checksum(std::uint64_t datasets, const std::string &parameters,
+                                    const std::string &random_state)
+    {
+      std::uint64_t hash = fnv1a_64(&datasets, sizeof datasets);
+      hash = fnv1a_64(parameters.data(), parameters.size(), hash);
+      hash = fnv1a_64(random_state.data(), random_state.size(), hash);
+      std::ostringstream text;
+      text << std::hex << std::setw(16) << std::setfill('0') << hash;
+      return text.str();
+    }
 
     /// Where a drum run stands, beyond the engine's own state.
     struct RunState
@@ -175,6 +213,7 @@ namespace dem
       double settling_time = 0;
       std::int64_t rotation_start = 0;
       double largest_overlap_share = 0;
+      PendingLags lagged; ///< the lagged snapshots due after this step
     };
 
     void write_checkpoint(const std::filesystem::path &path, const Simulation &engine,
@@ -190,13 +229,68 @@ namespace dem
       file.write("run/settling_time", std::vector<double>{state.settling_time});
       file.write("run/rotation_start", std::vector<std::int64_t>{state.rotation_start});
       file.write("run/largest_overlap_share", std::vector<double>{state.largest_overlap_share});
+      std::vector<std::int64_t> lagged;
+      for (const auto &[step, pending] : state.lagged)
+        lagged.insert(lagged.end(), {step, pending.part, pending.lag});
+      file.write("run/pending_lags", lagged, {state.lagged.size(), 3});
       std::ostringstream random_state;
       random_state << random;
       file.write_attribute("/", "format", std::string(checkpoint_format));
       file.write_attribute("/", "version", checkpoint_version);
       file.write_attribute("/", "parameters", parameters);
       file.write_attribute("/", "random_state", random_state.str());
+      file.write_attribute("/", "checksum",
+                           checkpoint_checksum(file.checksum(), parameters, random_state.str()));
       file.commit();
+    }
+
+    /// The parameters that differ between the lines of @p stored and those
+    /// of @p expected ("Section/Name = value"), with both values.
+    std::string differing_parameters(const std::string &stored, const std::string &expected)
+    {
+      auto values_of = [](const std::string &text) {
+        std::map<std::string, std::string> values;
+        std::istringstream lines(text);
+        for (std::string line; std::getline(lines, line);)
+          if (const std::size_t at = line.find(" = "); at != std::string::npos)
+            values[line.substr(0, at)] = line.substr(at + 3);
+        return values;
+      };
+      const auto there = values_of(stored), here = values_of(expected);
+      std::map<std::string, std::pair<std::string, std::string>> differing;
+      for (const auto &[name, value] : there)
+        if (!here.count(name) || here.at(name) != value)
+          differing[name] = {value, here.count(name) ? here.at(name) : "none"};
+      for (const auto &[name, value] : here)
+        if (!there.count(name))
+          differing[name] = {"none", value};
+      std::string text;
+      for (const auto &[name, values] : differing)
+        text += (text.empty() ? "" : "; ") + name + " = " + values.first + " there, " +
+                values.second + " now";
+      return text;
+    }
+
+    /// Throws std::runtime_error saying why, unless @p file is a checkpoint
+    /// of this format and version, whose contents match its checksum,
+    /// written with @p parameters.
+    void check_checkpoint_header(const Hdf5Reader &file, const std::string &parameters)
+    {
+      if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
+          file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
+        throw std::runtime_error("it is not a checkpoint of version " +
+                                 std::to_string(checkpoint_version) + " of a drum run");
+      const std::string stored = file.read_attribute<std::string>("/", "parameters");
+      const std::string computed = checkpoint_checksum(
+          file.checksum(), stored, file.read_attribute<std::string>("/", "random_state"));
+      const std::string recorded = file.read_attribute<std::string>("/", "checksum");
+      if (computed != recorded)
+        throw std::runtime_error("its contents do not match its checksum (" + computed +
+                                 ", recorded " + recorded +
+                                 "): the file is damaged; resume from a copy, or start afresh");
+      if (stored != parameters)
+        throw std::runtime_error("it was written with other parameters: " +
+                                 differing_parameters(stored, parameters));
     }
 
     RunState read_checkpoint(const std::filesystem::path &path, Simulation &engine,
@@ -206,13 +300,7 @@ namespace dem
       try
         {
           const Hdf5Reader file(path);
-          if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
-              file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
-            throw std::runtime_error("it is not a checkpoint of version " +
-                                     std::to_string(checkpoint_version) + " of a drum run");
-          if (file.read_attribute<std::string>("/", "parameters") != parameters)
-            throw std::runtime_error("it was written with other parameters (its own are in its "
-                                     "attribute 'parameters')");
+          check_checkpoint_header(file, parameters);
           engine.read_checkpoint(file, "dem");
           observables.read_checkpoint(file, "observables");
           std::istringstream random_state(file.read_attribute<std::string>("/", "random_state"));
@@ -230,6 +318,12 @@ namespace dem
           state.settling_time = one_double("run/settling_time");
           state.rotation_start = one_integer("run/rotation_start");
           state.largest_overlap_share = one_double("run/largest_overlap_share");
+          const std::vector<std::int64_t> lagged =
+              file.read<std::int64_t>("run/pending_lags").values;
+          if (lagged.size() % 3 != 0)
+            throw std::runtime_error("run/pending_lags is not a list of (step, snapshot, lag)");
+          for (std::size_t i = 0; i < lagged.size(); i += 3)
+            state.lagged.emplace(lagged[i], PendingLag{lagged[i + 1], lagged[i + 2]});
           return state;
         }
       catch (const std::exception &error)
@@ -238,6 +332,18 @@ namespace dem
         }
     }
   } // namespace
+
+  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters)
+  {
+    try
+      {
+        check_checkpoint_header(Hdf5Reader(checkpoint), parameters);
+      }
+    catch (const std::exception &error)
+      {
+        throw InputError("cannot resume from " + checkpoint.string() + ": " + error.what());
+      }
+  }
 
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation,
@@ -276,7 +382,6 @@ namespace dem
         fill_drum(sizes, result.geometry, wall_inner_radius(walls), simulation.density, random);
     result.n_particles = particles.size();
     result.sample = sample_distribution(result.classes, particles);
-    write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
     SimulationSettings settings;
     settings.time_step = simulation.time_step;
@@ -294,8 +399,12 @@ namespace dem
         state = read_checkpoint(checkpoint, engine, observables, random, control.parameters);
         result.resumed = true;
       }
-    else
+    // The set-up is accepted: from here on the run writes.
+    if (control.on_set_up)
+      control.on_set_up();
+    if (!control.resume)
       remove_old_snapshots(control.output_directory / "snapshots");
+    write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
     const double dt = simulation.time_step;
     const std::int64_t steps_per_output =
@@ -330,10 +439,9 @@ namespace dem
     };
     double last_checkpoint = 0;
     const std::int64_t first_step = engine.step_count();
-    // The lagged snapshots still to come, by their step: those of the next
-    // snapshot may fall before the last of the previous one's. Lost on a
-    // resume, which costs those snapshots their displacements only.
-    std::multimap<std::int64_t, std::filesystem::path> lagged;
+    // The lagged snapshots still to come, in the checkpoint with the rest.
+    PendingLags &lagged = state.lagged;
+    const std::int64_t k = control.snapshots_per_rotation;
     const std::int64_t lag_steps = std::max<std::int64_t>(
         1, std::llround(control.displacement_lag * result.geometry.period / dt));
     // The first output interval of each phase calibrates the estimate of
@@ -389,7 +497,7 @@ namespace dem
             engine.step();
             while (!lagged.empty() && lagged.begin()->first <= engine.step_count())
               {
-                write_snapshot(lagged.begin()->second, engine,
+                write_snapshot(lagged.begin()->second.path(control.output_directory, k), engine,
                                (engine.step_count() - state.rotation_start) * dt /
                                    result.geometry.period,
                                false);
@@ -428,31 +536,29 @@ namespace dem
             observables.sample(engine, rotations);
             observables.write_files(control.output_directory);
             // A snapshot at the first output of each 1/k of a rotation, and at the end.
-            const std::int64_t k = control.snapshots_per_rotation;
             const std::int64_t before = engine.step_count() - state.rotation_start - n_steps;
             const auto part = static_cast<std::int64_t>(std::floor(rotations * k));
             if (before == 0 || std::floor(before * dt / result.geometry.period * k) < part)
               {
-                const std::string name = "rotation_" + std::to_string(part / k) +
-                                         (k > 1 ? "_" + std::to_string(part % k) : std::string());
-                write_snapshot(control.output_directory / "snapshots" / (name + ".h5"), engine,
-                               rotations);
+                write_snapshot(control.output_directory / "snapshots" /
+                                   (snapshot_name(part, k) + ".h5"),
+                               engine, rotations);
                 for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
-                  lagged.emplace(engine.step_count() + j * lag_steps,
-                                 control.output_directory / "snapshots" / "lagged" /
-                                     (name + "_lag_" + std::to_string(j) + ".h5"));
+                  lagged.emplace(engine.step_count() + j * lag_steps, PendingLag{part, j});
               }
             if (engine.step_count() - state.rotation_start >= rotation_steps)
               write_snapshot(control.output_directory / "particles.h5", engine, rotations);
           }
+        // A stop at the wall-time limit, or asked for by a signal, checkpoints here.
         result.stopped_at_wall_time = elapsed() >= control.max_wall_time;
-        if (result.stopped_at_wall_time ||
-            elapsed() - last_checkpoint >= control.checkpoint_interval)
+        result.stopped_by_signal = control.stop_signal ? *control.stop_signal : 0;
+        const bool stop = result.stopped_at_wall_time || result.stopped_by_signal != 0;
+        if (stop || elapsed() - last_checkpoint >= control.checkpoint_interval)
           {
             write_checkpoint(checkpoint, engine, observables, state, random, control.parameters);
             last_checkpoint = elapsed();
           }
-        if (result.stopped_at_wall_time)
+        if (stop)
           break;
       }
     turning_progress.finish();

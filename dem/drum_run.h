@@ -7,7 +7,9 @@
 #include <dem/simulation.h>
 #include <dem/stability.h>
 
+#include <csignal>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,6 +45,7 @@ namespace dem
     std::int64_t lost_particles = 0;
     std::string blow_up;               ///< empty, or what failed: particle, quantity, time
     bool stopped_at_wall_time = false; ///< the run wrote a checkpoint and stopped: resume it
+    int stopped_by_signal = 0;         ///< the signal after which it did so, or 0
     bool resumed = false;              ///< it started from <output>/checkpoint.h5
     std::optional<DrumObservables> observables; ///< the seed's observables of the turning drum
   };
@@ -60,8 +63,16 @@ namespace dem
     /// displacements behind the kinematic fit of the diffusion coefficient.
     std::int64_t displacement_lags = 0;
     double displacement_lag = 0;
-    bool resume = false;    ///< continue from <output>/checkpoint.h5
-    std::string parameters; ///< what identifies the run: a checkpoint of another is refused
+    bool resume = false; ///< continue from <output>/checkpoint.h5
+    /// What identifies the run, one "Section/Name = value" line per
+    /// parameter: a checkpoint of other parameters is refused, naming them.
+    std::string parameters;
+    /// Read at each output: nonzero (the number of a signal that asked the
+    /// run to stop), a checkpoint and the run stops, as at max_wall_time.
+    const volatile std::sig_atomic_t *stop_signal = nullptr;
+    /// Called once the set-up is accepted (and a resumed run's checkpoint
+    /// read), before the run writes anything.
+    std::function<void()> on_set_up;
   };
 
   /// The seed's drum, particle by particle: fill, check the time step against
@@ -81,11 +92,18 @@ namespace dem
   /// writes what an uninterrupted one would.
   ///
   /// Throws InputError for a refused set-up (unstable dt, a drum too small) or
-  /// a checkpoint that does not belong to these parameters or cannot be read.
+  /// a checkpoint that does not belong to these parameters or cannot be read,
+  /// before it writes anything (control.on_set_up comes after these checks).
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation,
                          const ObservableParameters &observables, double output_interval,
                          const DrumRunControl &control);
+
+  /// Checks, without changing anything, that @p checkpoint can be resumed by
+  /// the run of @p parameters (DrumRunControl::parameters): its format and
+  /// version, its checksum, and its parameters. Throws InputError naming the
+  /// file and what is wrong (the parameters that differ).
+  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters);
 
   /// Removes the snapshots (rotation_*.h5, and those of its lagged/) that a
   /// previous run left in @p folder, which the coarse-graining stage would

@@ -5,6 +5,8 @@
 
 #include <tests/support/run_case_process.h>
 
+#include <dem/hdf5_file.h>
+
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
@@ -95,7 +97,7 @@ TEST(RunCase, HelpListsModesAndOptions)
   EXPECT_EQ(result.status, 0);
   for (const std::string option :
        {"full", "dem", "fit", "--mode", "--preset", "--set", "--from", "--output", "--resume",
-        "--threads", "--validate", "--print-parameters", "--quiet", "exit status"})
+        "--overwrite", "--threads", "--validate", "--print-parameters", "--quiet", "exit status"})
     EXPECT_NE(result.output.find(option), std::string::npos) << option;
 }
 
@@ -346,6 +348,68 @@ TEST(RunCase, RunWritesParametersThatRepeatItAndAnAtomicSummary)
   EXPECT_EQ(read_file(work / "run" / "summary.json"), before);
   for (const auto &file : fs::directory_iterator(work / "run"))
     EXPECT_EQ(file.path().string().find(".tmp."), std::string::npos) << file.path();
+}
+
+// A new run never mixes its files with another run's: in a folder that holds
+// one (its summary.json, parameters.prm, checkpoint.h5 or particles.h5) it is
+// refused, naming the folder and --overwrite, and leaves that run as it was;
+// with --overwrite the previous run's files go first, so that none of them
+// (a stale snapshot, a full run's fields) is read as this run's. Files that
+// are no run's stay.
+TEST(RunCase, ANewRunInTheFolderOfAnotherIsRefusedUnlessOverwrite)
+{
+  const fs::path work = fresh_directory("occupied");
+  const std::string c = "'" + case_alpha5.string() +
+                        "' --mode dem --preset ci --quiet --threads 1"
+                        " --set 'Sample/Number of particles=300'"
+                        " --set 'Drum/Maximum settling time=0.002' --set 'Drum/Rotations=0.01'";
+  fs::create_directories(work / "run");
+  std::ofstream(work / "run" / "notes.txt") << "the user's own";
+  ASSERT_EQ(run_case(c + " --output run", work).status, 0);
+
+  std::map<std::string, std::string> before;
+  for (const std::string file : {"summary.json", "parameters.prm", "dem_statistics.csv"})
+    before[file] = read_file(work / "run" / file);
+  const Result again = run_case(c + " --output run --set 'Sample/Random seed=2'", work);
+  expect_refused(again, {"output folder run", "holds another run", "--overwrite"});
+  for (const auto &[file, text] : before)
+    EXPECT_EQ(read_file(work / "run" / file), text) << file;
+
+  for (const std::string marker : {"summary.json", "parameters.prm", "particles.h5"})
+    {
+      const fs::path folder = work / ("only_" + marker);
+      fs::create_directories(folder);
+      std::ofstream(folder / marker) << "x";
+      expect_refused(run_case(c + " --output '" + folder.string() + "'", work),
+                     {folder.string(), marker, "--overwrite"});
+      EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1)
+          << marker;
+    }
+  expect_refused(run_case(c + " --output run --resume --overwrite", work),
+                 {"--resume", "--overwrite"});
+  // --overwrite never removes what the run reads.
+  fs::create_directories(work / "run" / "fit");
+  expect_refused(run_case("'" + case_alpha5.string() +
+                              "' --mode continuum --quiet --from run/fit --output run --overwrite",
+                          work),
+                 {"--overwrite would remove", "the folder of --from"});
+  EXPECT_EQ(read_file(work / "run" / "summary.json"), before["summary.json"]);
+  fs::remove(work / "run" / "fit");
+
+  // Stale files of the earlier run, and of a full run before it.
+  fs::create_directories(work / "run" / "fields");
+  std::ofstream(work / "run" / "fields" / "cross_section.h5") << "stale";
+  std::ofstream(work / "run" / "snapshots" / "rotation_7.h5") << "stale";
+  const Result replaced =
+      run_case(c + " --output run --overwrite --set 'Sample/Random seed=2'", work);
+  ASSERT_EQ(replaced.status, 0) << replaced.output;
+  const auto summary = nlohmann::json::parse(read_file(work / "run" / "summary.json"));
+  EXPECT_EQ(summary["parameters"]["Sample"]["Random seed"], 2);
+  EXPECT_NE(read_file(work / "run" / "parameters.prm"), before["parameters.prm"]);
+  EXPECT_FALSE(fs::exists(work / "run" / "fields"));
+  EXPECT_FALSE(fs::exists(work / "run" / "snapshots" / "rotation_7.h5"));
+  EXPECT_TRUE(fs::exists(work / "run" / "snapshots" / "rotation_0.h5"));
+  EXPECT_EQ(read_file(work / "run" / "notes.txt"), "the user's own");
 }
 
 TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)
@@ -843,6 +907,66 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
     EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
 }
 
+namespace
+{
+  /// Starts short_drum(0.3) into @p work / @p name in the background (by
+  /// shells with job control: a background job of one without ignores
+  /// SIGINT); sends it @p signal once the drum turns (observables.csv
+  /// exists) and returns its exit status and output.
+  Result stop_with_signal(const fs::path &work, const std::string &name, const std::string &signal)
+  {
+    const fs::path log = work / (name + ".log"), pid = work / (name + ".pid"),
+                   status = work / (name + ".status");
+    const std::string script =
+        "set -m; cd '" + work.string() + "' && { '" RUN_CASE_EXECUTABLE "' " + short_drum(0.3) +
+        " --output " + name + " > '" + log.string() + "' 2>&1 & echo $! > '" + pid.string() +
+        "'; wait $!; echo $? > '" + status.string() + "'; }";
+    std::ofstream(work / (name + ".sh")) << script << '\n';
+    const std::string command =
+        "bash -c \"set -m; bash '" + (work / (name + ".sh")).string() + "' &\"";
+    EXPECT_EQ(std::system(command.c_str()), 0);
+    for (int wait = 0; wait < 2400 && !fs::exists(work / name / "observables.csv"); ++wait)
+      std::system("sleep 0.05");
+    EXPECT_TRUE(fs::exists(work / name / "observables.csv"));
+    EXPECT_EQ(std::system(("kill -" + signal + " $(cat '" + pid.string() + "')").c_str()), 0)
+        << "the run ended before the signal";
+    for (int wait = 0; wait < 2400 && !fs::exists(status); ++wait)
+      std::system("sleep 0.05");
+    std::system("sleep 0.1");
+    return {std::stoi("0" + read_file(status)), read_file(log)};
+  }
+} // namespace
+
+// SIGTERM (a batch system's notice) or SIGINT (Ctrl-C) is a stop as at the
+// wall-time limit: a checkpoint at the next output, exit status 4, the
+// signal named; --resume then ends where the uninterrupted run ends.
+TEST(RunCaseRestart, SigtermOrSigintStopsWithACheckpointAndExitStatusFour)
+{
+  const fs::path work = fresh_directory("restart_signals");
+  ASSERT_EQ(run_case(short_drum(0.3) + " --output whole", work).status, 0);
+
+  const Result terminated = stop_with_signal(work, "term", "TERM");
+  ASSERT_EQ(terminated.status, 4) << terminated.output;
+  EXPECT_NE(terminated.output.find("stopped by SIGTERM"), std::string::npos) << terminated.output;
+  EXPECT_NE(terminated.output.find("--resume"), std::string::npos) << terminated.output;
+  const auto stopped = nlohmann::json::parse(read_file(work / "term" / "summary.json"));
+  EXPECT_EQ(stopped["stages"]["dem"], "stopped by SIGTERM");
+  EXPECT_EQ(stopped["dem"]["stopped_by_signal"], "SIGTERM");
+  EXPECT_LT(stopped["dem"]["rotations"].get<double>(), 0.3);
+  EXPECT_TRUE(fs::exists(work / "term" / "checkpoint.h5"));
+
+  const Result resumed = run_case(short_drum(0.3) + " --output term --resume", work);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  for (const std::string file : {"dem_statistics.csv", "observables.csv", "particles.h5"})
+    EXPECT_EQ(read_file(work / "term" / file), read_file(work / "whole" / file)) << file;
+
+  const Result interrupted = stop_with_signal(work, "int", "INT");
+  ASSERT_EQ(interrupted.status, 4) << interrupted.output;
+  EXPECT_NE(interrupted.output.find("stopped by SIGINT"), std::string::npos) << interrupted.output;
+  EXPECT_EQ(nlohmann::json::parse(read_file(work / "int" / "summary.json"))["stages"]["dem"],
+            "stopped by SIGINT");
+}
+
 TEST(RunCaseRestart, ResumeLeavesAFinishedRunAsItIs)
 {
   const fs::path work = fresh_directory("restart_finished");
@@ -857,13 +981,86 @@ TEST(RunCaseRestart, ResumeLeavesAFinishedRunAsItIs)
     EXPECT_EQ(read_file(work / "run" / file), text) << file;
 }
 
+// A refused resume (a checkpoint of other parameters, a damaged one) writes
+// nothing: the stopped run's files, its parameters.prm first, stay as they
+// were, and the run still resumes afterwards.
+TEST(RunCaseRestart, ARefusedResumeLeavesTheStoppedRunAsItWas)
+{
+  const fs::path work = fresh_directory("restart_refused_writes_nothing");
+  ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
+  const auto stopped = test_support::contents_of(work / "run");
+  ASSERT_EQ(stopped.count("parameters.prm"), 1u);
+  expect_refused(
+      run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'", work),
+      {"cannot resume from"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), stopped);
+
+  const fs::path checkpoint = work / "run" / "checkpoint.h5";
+  fs::copy_file(checkpoint, work / "checkpoint.h5");
+  fs::resize_file(checkpoint, fs::file_size(checkpoint) / 2);
+  const auto truncated = test_support::contents_of(work / "run");
+  expect_refused(run_case(short_drum() + " --output run --resume", work), {"cannot resume from"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), truncated);
+
+  fs::copy_file(work / "checkpoint.h5", checkpoint, fs::copy_options::overwrite_existing);
+  EXPECT_EQ(run_case(short_drum() + " --output run --resume", work).status, 0);
+}
+
+// A set-up refused after the case was read (a periodic drum shorter than a
+// pair of the largest particles can span) writes nothing: no folder where
+// there was none, and with --overwrite the run in the folder stays whole.
+TEST(RunCaseDem, ARefusedSetUpWritesNothing)
+{
+  const fs::path work = fresh_directory("dem_refused_writes_nothing");
+  const std::string c = "'" + case_alpha5.string() +
+                        "' --mode dem --preset ci --quiet --set 'Sample/Number of particles=300'";
+  const std::string too_short = " --set 'DEM/Axial boundary=periodic' --set 'Drum/Length=8e-5'";
+  expect_refused(run_case(c + " --output new" + too_short, work),
+                 {"DEM/Axial boundary = periodic", "Drum/Length"});
+  EXPECT_FALSE(fs::exists(work / "new"));
+
+  ASSERT_EQ(run_case(c + " --output run --set 'Drum/Maximum settling time=0.002'"
+                         " --set 'Drum/Rotations=0.01'",
+                     work)
+                .status,
+            0);
+  const auto earlier = test_support::contents_of(work / "run");
+  expect_refused(run_case(c + " --output run --overwrite" + too_short, work),
+                 {"DEM/Axial boundary = periodic"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), earlier);
+}
+
+// A checkpoint with one bit of a stored value flipped (still a readable
+// HDF5 file) is refused on --resume, naming the file and its checksum, and
+// the run's files stay as they were.
+TEST(RunCaseRestart, ACheckpointWithAFlippedBitIsRefused)
+{
+  const fs::path work = fresh_directory("restart_flipped_bit");
+  ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
+  const fs::path checkpoint = work / "run" / "checkpoint.h5";
+  const double x = dem::Hdf5Reader(checkpoint).read<double>("dem/particles/position").values[0];
+  std::string bytes = read_file(checkpoint);
+  const std::size_t at = bytes.find(std::string(reinterpret_cast<const char *>(&x), sizeof x));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = static_cast<char>(bytes[at] ^ 1); // the last bit of the mantissa
+  std::ofstream(checkpoint, std::ios::binary | std::ios::trunc) << bytes;
+  ASSERT_NO_THROW(dem::Hdf5Reader{checkpoint});
+
+  const auto flipped = test_support::contents_of(work / "run");
+  expect_refused(run_case(short_drum() + " --output run --resume", work),
+                 {"cannot resume from run/checkpoint.h5", "checksum", "damaged"});
+  EXPECT_EQ(test_support::contents_of(work / "run"), flipped);
+}
+
 TEST(RunCaseRestart, CheckpointsOfOtherParametersOrTruncatedOnesAreRefused)
 {
   const fs::path work = fresh_directory("restart_refusals");
   ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
-  expect_refused(
-      run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'", work),
-      {"cannot resume from", "other parameters"});
+  expect_refused(run_case(short_drum() + " --output run --resume --set 'Sample/Random seed=2'"
+                                         " --set 'Drum/Froude number=0.3'",
+                          work),
+                 {"cannot resume from", "other parameters", "Sample/Random seed = 1 there, 2 now",
+                  "Drum/Froude number = "});
   fs::resize_file(work / "run" / "checkpoint.h5",
                   fs::file_size(work / "run" / "checkpoint.h5") / 2);
   expect_refused(run_case(short_drum() + " --output run --resume", work),

@@ -1,7 +1,8 @@
 // run_case --mode fit --from a small DEM output of this project kept in the
 // repository (tests/data/dem_alpha5_n1000_seed1/README.md): the kinematic
 // fits of S and A give the values recorded when it was made, within the
-// spread of the same fit over outputs of six random seeds (docs/fit.md).
+// spread of the same fit over outputs of six random seeds (docs/fit.md); a
+// run --from a folder never writes into it.
 
 #include <tests/support/run_case_process.h>
 
@@ -101,5 +102,47 @@ TEST(RunCaseStoredRun, RunsThePerClassClosureOnTheFittedProfile)
   EXPECT_NEAR(continuum["segregation_length_m"].get<double>(), s, 1e-12 * std::abs(s));
   EXPECT_TRUE(std::isfinite(
       summary["comparison"]["continuum"]["radial_index_relative_l2_difference"].get<double>()));
+  fs::remove_all(work);
+}
+
+// A run --from DIR only reads DIR: without --output it writes into a folder
+// of its own, DIR/fit_run, and an --output that is DIR is refused before
+// anything is written. The DEM run's files, its summary.json first, stay
+// as they were, byte for byte.
+TEST(RunCaseFit, ARunFromAFolderWritesIntoAFolderOfItsOwnNeverOverTheDemRun)
+{
+  const fs::path work = test_support::fresh_directory("drum_fit_own_folder");
+  const fs::path dem = work / "dem";
+  fs::copy(stored_run, dem, fs::copy_options::recursive);
+  using test_support::contents_of;
+  const auto before = contents_of(dem, dem / "fit_run");
+  const std::string fit = "'" + case_alpha5.string() +
+                          "' --mode fit --preset ci --quiet --from dem"
+                          " --set 'Continuum/Model coefficients=kinematic fit'";
+
+  for (const std::string &output :
+       {std::string("dem"), std::string("./dem/"), "'" + dem.string() + "'"})
+    {
+      const auto refused = test_support::run_case(fit + " --output " + output, work);
+      EXPECT_EQ(refused.status, 2) << refused.output;
+      EXPECT_NE(refused.output.find("is the folder of --from"), std::string::npos)
+          << refused.output;
+      EXPECT_NE(refused.output.find("fit_run"), std::string::npos) << refused.output;
+    }
+  const auto continuum = test_support::run_case(
+      "'" + case_alpha5.string() + "' --mode continuum --preset ci --quiet --from dem --output dem",
+      work);
+  EXPECT_EQ(continuum.status, 2) << continuum.output;
+  EXPECT_NE(continuum.output.find("continuum_run"), std::string::npos) << continuum.output;
+  EXPECT_EQ(contents_of(dem, dem / "fit_run"), before);
+
+  const auto result = test_support::run_case(fit, work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto summary = test_support::read_json(dem / "fit_run" / "summary.json");
+  EXPECT_EQ(summary["mode"], "fit");
+  EXPECT_TRUE(fs::exists(dem / "fit_run" / "parameters.prm"));
+  EXPECT_EQ(summary["dem_run"]["directory"], fs::absolute(dem).string());
+  EXPECT_EQ(contents_of(dem, dem / "fit_run"), before);
+  EXPECT_EQ(test_support::read_json(dem / "summary.json")["mode"], "dem");
   fs::remove_all(work);
 }
