@@ -184,6 +184,7 @@ namespace
   {
     dem::Walls walls;
     walls.mesh = dem::TriangleMesh::read_stl(scene.mesh_file);
+    walls.mesh->face_the_axis();
     walls.containment_radius = 1.05 * scene.drum_radius;
     walls.containment_half_length = 0.55 * scene.drum_length;
     return walls;

@@ -266,6 +266,7 @@ namespace dem
       {
         // The file's drum as it is, end caps included.
         walls.mesh = TriangleMesh::read_stl(simulation.wall_mesh_file);
+        walls.mesh->face_the_axis();
         double file_radius = 0, file_half_length = 0;
         for (const Vector &v : walls.mesh->vertex_positions())
           {
@@ -286,8 +287,11 @@ namespace dem
     // A periodic bed's particles pass the ends by up to half the skin
     // between two wraps: its shell reaches half a length beyond them.
     if (simulation.wall_model == WallModel::mesh)
-      walls.mesh = TriangleMesh::drum(radius, (periodic ? 2 : 1) * geometry.length,
-                                      static_cast<int>(simulation.wall_mesh_segments), false);
+      {
+        walls.mesh = TriangleMesh::drum(radius, (periodic ? 2 : 1) * geometry.length,
+                                        static_cast<int>(simulation.wall_mesh_segments), false);
+        walls.mesh->face_the_axis();
+      }
     else
       walls.cylinder = CylinderWall{radius};
     walls.containment_radius = radius;

@@ -28,6 +28,26 @@ namespace dem
       }
   }
 
+  void TriangleMesh::face_the_axis()
+  {
+    // The area-weighted vote of the triangles: a shell triangle faces the axis
+    // where its normal points against its centre's radial direction, an end
+    // cap's where it points towards the middle, y = 0; both are
+    // n . (-centre) > 0.
+    double vote = 0;
+    for (std::size_t t = 0; t < triangles.size(); ++t)
+      {
+        const auto &v = triangles[t];
+        const double area =
+            0.5 * (vertices[v[1]] - vertices[v[0]]).cross(vertices[v[2]] - vertices[v[0]]).norm();
+        vote -= area * unit_normals[t].dot(centres[t]);
+      }
+    if (vote < 0)
+      for (Vector &normal : unit_normals)
+        normal = -normal;
+    one_sided = true;
+  }
+
   TriangleMesh TriangleMesh::drum(double radius, double length, int n_segments, bool with_end_caps)
   {
     std::vector<Vector> vertices;

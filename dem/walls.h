@@ -73,6 +73,18 @@ namespace dem
     /// 1e-9 of the mesh's size. Throws InputError naming the file on bad input.
     static TriangleMesh read_stl(const std::filesystem::path &file);
 
+    /// Makes contact one-sided, for the inside of a drum about the y axis
+    /// through the origin: the triangles' normals turned, all together, to
+    /// the side that most of the surface (by area) turns to the axis and the
+    /// drum's middle (the file's winding decides for faces that look along
+    /// the shell, such as a lifter's), and a sphere whose centre lies on or
+    /// behind a triangle's plane gets no contact from it. Two-sided, a sphere
+    /// whose centre crossed the shell was pushed further out; one-sided, it
+    /// leaves the drum and the run counts it as lost.
+    void face_the_axis();
+
+    bool is_one_sided() const { return one_sided; }
+
     /// Appends to @p candidates the triangles closer than @p reach to @p x.
     void find_candidates(const Vector &x, double reach, std::vector<int> &candidates) const;
 
@@ -95,6 +107,7 @@ namespace dem
     std::vector<Vector> centres;      ///< of each triangle's bounding sphere
     std::vector<double> radii;        ///< of each triangle's bounding sphere
     std::vector<Vector> unit_normals; ///< of each triangle's plane (zero if degenerate)
+    bool one_sided = false;           ///< contact only in front of a triangle's plane
   };
 
   /// Every wall of a scene. All of them turn together with the drum at
@@ -231,7 +244,7 @@ namespace dem
         // it: most candidates end here, without the closest point.
         const int t = candidates[c];
         const double height = unit_normals[t].dot(x - vertices[triangles[t][0]]);
-        if (height * height >= radius * radius)
+        if (height * height >= radius * radius || (one_sided && height <= 0))
           continue;
         const Vector point = closest_point(x, t);
         const Vector offset = x - point;

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -222,6 +224,68 @@ TEST(TriangleMesh, ForceMagnitudeIsContinuousAcrossFacetsOfACurvedShell)
         }
       EXPECT_GT(smallest, 0.0); // never lost while crossing an edge
     }
+}
+
+TEST(TriangleMesh, ADrumsMeshPushesOnlyTowardsTheInside)
+{
+  // A sphere touching a 24-segment shell from the inside is pushed towards
+  // the axis, and one whose centre lies outside, within its radius of the
+  // shell, gets no force from it, whichever way the triangles are wound; a
+  // two-sided mesh pushed it outwards. The end caps push towards the middle.
+  const double radius = 1e-3, r = 50e-6;
+  dem::TriangleMesh drum = dem::TriangleMesh::drum(radius, 1e-3, 24, true);
+  std::vector<std::array<int, 3>> reversed = drum.triangle_vertices();
+  for (auto &triangle : reversed)
+    std::swap(triangle[1], triangle[2]);
+  dem::TriangleMesh rewound(drum.vertex_positions(), reversed);
+  const dem::Vector outside(0.3 * r + radius, 0.1e-3, 0);
+  EXPECT_GT(mesh_force(drum, outside, r).x(), 0.0) << "two-sided: pushed further out";
+  for (dem::TriangleMesh *mesh : {&drum, &rewound})
+    {
+      mesh->face_the_axis();
+      EXPECT_TRUE(mesh->is_one_sided());
+      const dem::Vector inside(radius - 0.7 * r, 0.1e-3, 0);
+      // (At a vertex of the 24-gon: the overlap of its two facets' chords,
+      // 2 % more than against the circle.)
+      const dem::Vector pushed = mesh_force(*mesh, inside, r);
+      EXPECT_NEAR(pushed.x(), -100.0 * 0.3 * r, 0.03 * 100.0 * 0.3 * r) << "towards the axis";
+      EXPECT_NEAR(pushed.z(), 0.0, 1e-9 * 100.0 * r);
+      int n_contacts = -1;
+      EXPECT_EQ(mesh_force(*mesh, outside, r, &n_contacts).norm(), 0.0);
+      EXPECT_EQ(n_contacts, 0);
+      const dem::Vector near_cap(0.2e-3, 0.5e-3 - 0.7 * r, 0);
+      EXPECT_NEAR(mesh_force(*mesh, near_cap, r).y(), -100.0 * 0.3 * r, 1e-9 * 100.0 * r);
+    }
+}
+
+TEST(TriangleMesh, ASphereDrivenThroughTheShellIsNotPushedOutAndCountsAsLost)
+{
+  // A 10 um sphere flies at 2 m/s radially out of a 1 mm drum's mesh (no
+  // gravity), 1 um short of the shell, 8 um a step: after one step its centre
+  // is 2 um behind the shell, the sphere still overlapping it by 3 um. A
+  // two-sided mesh then pushed it further out (at the seed's stiffness by
+  // hundreds of m/s); the one-sided one exerts nothing, so it leaves at its
+  // speed, and the run counts it as lost.
+  const double radius = 1e-3, r = 5e-6;
+  dem::ParticleSet particles;
+  particles.add(dem::Vector(radius - r - 1e-6, 0, 0), r, 3500);
+  particles.velocity[0] = dem::Vector(2.0, 0, 0);
+  dem::Walls walls;
+  walls.mesh = dem::TriangleMesh::drum(radius, 1e-3, 24, true);
+  walls.mesh->face_the_axis();
+  walls.containment_radius = radius;
+  walls.containment_half_length = 0.5e-3;
+  dem::SimulationSettings settings;
+  settings.time_step = 4e-6;
+  settings.gravity = dem::Vector::Zero();
+  settings.skin = 3e-6;
+  dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+  for (int step = 0; step < 20; ++step)
+    simulation.step();
+  const dem::ParticleSet &after = simulation.particles();
+  EXPECT_GT(after.position[0].x(), radius + r) << "it crossed the shell";
+  EXPECT_LE(after.velocity[0].x(), 2.0 * (1 + 1e-12)) << "pushed out";
+  EXPECT_EQ(simulation.n_lost_particles(), 1);
 }
 
 TEST(TriangleMesh, ReadsAsciiStlWeldingSharedVerticesAndRefusesBadFiles)

@@ -151,8 +151,10 @@ TEST(ObliqueImpact, TheSeedsPairsFollowTheLawAtTheCasesTimeStep)
             EXPECT_NEAR(engine.normal_restitution, law.normal_restitution, 0.02)
                 << describe(impact);
             if (degrees > 0)
-              EXPECT_NEAR(engine.tangential_restitution, law.tangential_restitution, 0.05)
-                  << describe(impact);
+              {
+                EXPECT_NEAR(engine.tangential_restitution, law.tangential_restitution, 0.05)
+                    << describe(impact);
+              }
             EXPECT_NEAR(engine.spin, law.spin, 0.05) << describe(impact);
           }
       }
