@@ -191,7 +191,7 @@ namespace dem
           else
             {
               double low = 0, high = end;
-              for (int k = 0; k < 40; ++k)
+              for (int k = 0; k < 24; ++k)
                 {
                   const double middle = 0.5 * (low + high);
                   (sliding_velocity(middle).dot(direction) > 0 ? low : high) = middle;
@@ -325,6 +325,57 @@ namespace dem
       return {normal_force, tangential_force, sliding};
     }
 
+    /// The first step of a contact that formed within it, tau = delta / |u_n|
+    /// before the sample (u_n the drift's approach velocity), from the linear
+    /// law's exact solution for the pair alone (onset_flow): the overlap that
+    /// its dashpot let through (@p overlap_correction, to be taken back by the
+    /// caller), the normal impulse that makes the next drift velocity the
+    /// exact one at tau + dt / 2, with the other forces' push over that time,
+    /// and the tangential motion (tangential_onset). Out of line: it runs for
+    /// new contacts only.
+    struct ExactOnset
+    {
+      double normal_impulse = 0;     ///< along the normal, before the clip at - f_spring dt
+      double overlap_correction = 0; ///< <= 0
+      TangentialOnset tangential;    ///< tangential.exact: @p impulse is the whole impulse
+      Vector impulse = Vector::Zero();
+    };
+    [[gnu::noinline]] ExactOnset exact_onset(const ContactLaw &law, double dt, double gamma_n,
+                                             double gamma_t, double normal_mass,
+                                             double tangential_mass, const Vector &normal,
+                                             double overlap, double approach,
+                                             double normal_spring_force,
+                                             const Vector &applied_tangential_spring_force,
+                                             const Vector &velocity, const Vector &acceleration)
+    {
+      ExactOnset result;
+      const double normal_velocity = velocity.dot(normal);
+      const Vector tangential_velocity = velocity - normal_velocity * normal;
+      const double full_normal_acceleration = acceleration.dot(normal);
+      const double tau = std::min(overlap / approach, dt);
+      const double beta = 0.5 * gamma_n / normal_mass;
+      const double omega_squared = law.normal_stiffness / normal_mass;
+      result.overlap_correction =
+          std::min(0.0, approach * onset_flow(beta, omega_squared, tau).overlap - overlap);
+      // The other forces on the pair push it on meanwhile, undamped.
+      const double others = full_normal_acceleration - normal_spring_force / normal_mass;
+      result.normal_impulse =
+          normal_mass *
+          (-approach * onset_flow(beta, omega_squared, tau + 0.5 * dt).rate +
+           others * (tau + 0.5 * dt) - 0.5 * dt * full_normal_acceleration - normal_velocity);
+      const Vector full_tangential_acceleration = acceleration - full_normal_acceleration * normal;
+      result.tangential = tangential_onset(
+          law, dt, gamma_n, gamma_t, normal_mass, tangential_mass, approach, tau,
+          tangential_velocity - 0.5 * dt * full_tangential_acceleration,
+          full_tangential_acceleration - applied_tangential_spring_force / tangential_mass);
+      if (result.tangential.exact)
+        result.impulse =
+            std::max(result.normal_impulse, -normal_spring_force * dt) * normal +
+            tangential_mass * (result.tangential.drift_velocity -
+                               0.5 * dt * full_tangential_acceleration - tangential_velocity);
+      return result;
+    }
+
     /// The implicit dashpot impulse of one contact on its first body over dt:
     /// the relative normal and tangential velocities decay by
     /// exp(-gamma dt / m) (m the pair's effective mass for that direction),
@@ -369,56 +420,36 @@ namespace dem
       const double normal_acceleration = creep_share * full_normal_acceleration;
       const Vector tangential_acceleration =
           creep_share * (acceleration - full_normal_acceleration * normal);
-      // A new contact's normal motion since it formed, tau = delta / |u_n|
-      // before the sample (u_n the drift's velocity), is the linear law's
-      // exact solution for the pair alone: the overlap that its dashpot let
-      // through (the caller moves the bodies apart by the difference) and
-      // the drift velocity of the next half step. Without a dashpot the
+      // A contact that formed within this step by the drift (not one met with
+      // a deeper overlap, as on a mesh facet's edge) takes its first step
+      // from the law's closed form (exact_onset). Without a dashpot the
       // kicks' own onset stands, which keeps the springs' energy.
       overlap_correction = 0;
-      bool exact_onset = false;
-      double onset_normal_impulse = 0;
       const double approach = -(normal_velocity - 0.5 * dt * full_normal_acceleration);
-      // Only a contact that formed within this step by the drift (not one
-      // met with a deeper overlap, as on a mesh facet's edge) has that past.
+      bool exact_normal = false;
+      double onset_normal_impulse = 0;
       if (new_contact && approach > 0 && gamma_n > 0 && overlap > 0 &&
-          overlap <= (1 + 1e-6) * approach * dt)
+          overlap <= (1 + 1e-6) * approach * dt) [[unlikely]]
         {
-          const double tau = std::min(overlap / approach, dt);
-          const double beta = 0.5 * gamma_n / normal_mass;
-          const double omega_squared = law.normal_stiffness / normal_mass;
-          overlap_correction =
-              std::min(0.0, approach * onset_flow(beta, omega_squared, tau).overlap - overlap);
-          // The other forces on the pair push it on meanwhile, undamped.
-          const double others = full_normal_acceleration - normal_spring_force / normal_mass;
-          onset_normal_impulse =
-              normal_mass *
-              (-approach * onset_flow(beta, omega_squared, tau + 0.5 * dt).rate +
-               others * (tau + 0.5 * dt) - 0.5 * dt * full_normal_acceleration - normal_velocity);
-          exact_onset = true;
-          const Vector full_tangential_acceleration =
-              acceleration - full_normal_acceleration * normal;
-          const TangentialOnset tangential = tangential_onset(
-              law, dt, gamma_n, gamma_t, normal_mass, tangential_mass, approach, tau,
-              tangential_velocity - 0.5 * dt * full_tangential_acceleration,
-              full_tangential_acceleration - applied_tangential_spring_force / tangential_mass);
-          if (tangential.exact)
+          const ExactOnset onset_step =
+              exact_onset(law, dt, gamma_n, gamma_t, normal_mass, tangential_mass, normal,
+                          overlap, approach, normal_spring_force,
+                          applied_tangential_spring_force, velocity, acceleration);
+          overlap_correction = onset_step.overlap_correction;
+          if (onset_step.tangential.exact)
             {
-              const double normal_impulse =
-                  std::max(onset_normal_impulse, -normal_spring_force * dt);
-              history = tangential.history;
-              sliding = tangential.sliding;
-              return normal_impulse * normal +
-                     tangential_mass * (tangential.drift_velocity -
-                                        0.5 * dt * full_tangential_acceleration -
-                                        tangential_velocity);
+              history = onset_step.tangential.history;
+              sliding = onset_step.tangential.sliding;
+              return onset_step.impulse;
             }
+          exact_normal = true;
+          onset_normal_impulse = onset_step.normal_impulse;
         }
       const Vector tangential_spring_force = -law.tangential_stiffness * history;
       // The capped total forces with the dashpots acting for @p damped_time.
       auto total_forces = [&](double damped_time, double &normal_force, Vector &tangential_force) {
         const double normal_impulse = std::max(
-            exact_onset
+            exact_normal
                 ? onset_normal_impulse
                 : normal_mass * dashpot_velocity_change(gamma_n * damped_time / normal_mass,
                                                         normal_velocity, dt * normal_acceleration),
