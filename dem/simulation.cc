@@ -1,5 +1,7 @@
 #include <dem/simulation.h>
 
+#include <dem/contact_history.h>
+
 #include <algorithm>
 #include <cmath>
 #include <omp.h>
@@ -11,20 +13,6 @@ namespace dem
 {
   namespace
   {
-    /// Keeps a tangential displacement in the current tangent plane as the
-    /// pair rolls: drop its normal part and restore its length.
-    [[gnu::always_inline]] inline Vector rotate_into_tangent_plane(const Vector &history,
-                                                                   const Vector &normal)
-    {
-      const double length_squared = history.squaredNorm();
-      if (length_squared == 0)
-        return history;
-      Vector in_plane = history - history.dot(normal) * normal;
-      const double in_plane_squared = in_plane.squaredNorm();
-      return in_plane_squared > 0 ? Vector(in_plane * std::sqrt(length_squared / in_plane_squared))
-                                  : Vector::Zero();
-    }
-
     /// How a contact's first force sample accounts for the part of a step
     /// before the contact formed.
     ///
@@ -278,15 +266,16 @@ namespace dem
     [[gnu::always_inline]] inline ContactForces
     contact_forces(const ContactLaw &law, double dt, double normal_mass, double gamma_n,
                    double gamma_t, bool new_contact, bool was_sliding, const Vector &normal,
-                   double overlap, const Vector &velocity, Vector &history)
+                   double overlap, const Vector &velocity, const Vector &frame_rotation,
+                   Vector &history)
     {
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
 
       const Onset onset(new_contact, overlap, normal_velocity, dt);
       double normal_force = law.normal_stiffness * overlap;
-      history =
-          rotate_into_tangent_plane(history, normal) + onset.history_time * tangential_velocity;
+      history = rotate_into_tangent_plane(turned_with_frame(history, frame_rotation), normal) +
+                onset.history_time * tangential_velocity;
       Vector tangential_force = -law.tangential_stiffness * history;
       if constexpr (integration == DashpotIntegration::implicit_update)
         {
@@ -633,6 +622,9 @@ namespace dem
     const std::vector<Vector> &contact_angular_velocity =
         integration_ == DashpotIntegration::explicit_update ? predicted_angular_velocity
                                                             : set.angular_velocity;
+    // The walls turn with the drum about +y: a wall contact's frame turns at
+    // the mean of the particle's spin and the drum's.
+    const Vector wall_spin(0, boundary.angular_velocity, 0);
     std::size_t n_touching_pairs = 0;
     std::size_t n_touching_walls = 0;
     std::size_t n_sliding = 0;
@@ -706,7 +698,9 @@ namespace dem
             const ContactForces forces = contact_forces<integration_>(
                 law, dt, normal_mass, law.normal_damping_of(normal_mass),
                 law.tangential_damping_of(normal_mass), new_contact,
-                (pair_flags[c] & sliding_flag) != 0, normal, overlap, velocity, pair_history[c]);
+                (pair_flags[c] & sliding_flag) != 0, normal, overlap, velocity,
+                Vector(half_dt * (contact_angular_velocity[i] + contact_angular_velocity[j])),
+                pair_history[c]);
             pair_load[c] = {forces.normal * normal + forces.tangential,
                             -normal.cross(forces.tangential), lever_i, lever_j};
             pair_flags[c] = touching_flag | (forces.sliding ? sliding_flag : 0) |
@@ -789,7 +783,8 @@ namespace dem
               const ContactForces forces = contact_forces<integration_>(
                   law, dt, normal_mass, law.normal_damping_of(normal_mass),
                   law.tangential_damping_of(normal_mass), new_contact, slot.sliding, contact.normal,
-                  contact.overlap, velocity, slot.history);
+                  contact.overlap, velocity,
+                  Vector(half_dt * (contact_angular_velocity[i] + wall_spin)), slot.history);
               slot.sliding = forces.sliding;
 
               force += forces.normal * contact.normal + forces.tangential;

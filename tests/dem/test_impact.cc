@@ -3,6 +3,7 @@
 // against a fine-step integration of the law written apart from the engine's
 // code (tests/support/impact_reference.h).
 
+#include <dem/contact_history.h>
 #include <tests/support/impact_reference.h>
 
 #include <gtest/gtest.h>
@@ -216,6 +217,39 @@ TEST(ObliqueImpact, AngularMomentumIsConservedThroughTheContact)
       EXPECT_LT((after - before).norm(), 1e-10 * before.norm())
           << "before " << before.transpose() << ", after " << after.transpose();
     }
+}
+
+TEST(TangentialHistory, TurnsWithAPairTurnedRigidly)
+{
+  // A preloaded contact whose pair turns rigidly at omega (both spins omega,
+  // the line of centres turning with them), stepped as the force stage steps
+  // it (turned with the mean spin, then kept in the tangent plane of the
+  // turned normal): after 2,000 steps of 5e-5 rad, 0.1 rad in all, about an
+  // axis across the normal and the preload and along neither, its spring
+  // holds the exact rotation of its preload, R(omega t) xi_0, to 1e-10
+  // relative. The projection alone, without the turn, misses it by O(angle^2)
+  // a step across the normal and loses the twist about it.
+  const Vector omega = Vector(0.3, -1.1, 0.7).normalized() * 1e3; // rad/s
+  const double dt = 5e-8;
+  const Vector n0 = Vector(1, 0.2, -0.4).normalized();
+  Vector xi0 = Vector(0.1, 1, 0.3);
+  xi0 = 2e-9 * (xi0 - xi0.dot(n0) * n0).normalized();
+  auto exact = [&](const Vector &v, double t) {
+    const double angle = omega.norm() * t;
+    const Vector k = omega.normalized();
+    return Vector(v * std::cos(angle) + k.cross(v) * std::sin(angle) +
+                  k * k.dot(v) * (1 - std::cos(angle)));
+  };
+  Vector xi = xi0, projected_only = xi0;
+  for (int step = 1; step <= 2000; ++step)
+    {
+      const Vector n = exact(n0, step * dt);
+      xi = dem::rotate_into_tangent_plane(dem::turned_with_frame(xi, dt * omega), n);
+      projected_only = dem::rotate_into_tangent_plane(projected_only, n);
+    }
+  const Vector expected = exact(xi0, 2000 * dt);
+  EXPECT_LT((xi - expected).norm(), 1e-10 * xi0.norm());
+  EXPECT_GT((projected_only - expected).norm(), 1e-3 * xi0.norm()) << "the turn matters";
 }
 
 TEST(PeakOverlap, IsTheDeepestOfEveryStepSinceItWasLastTaken)
