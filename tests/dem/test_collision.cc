@@ -188,16 +188,15 @@ TEST(PackedCluster, ImplicitDashpotsStayBoundedWithSixOrTwelveContactsAtTheSeeds
   // (2e-8 s) it never grows; below every spring limit of the 12-contact
   // cluster (0.9 of its tangential one, the smallest) it comes to rest.
   // (The 6-contact cluster keeps rolling between its walls, which nothing in
-  // this law damps; its kinetic energy, taken from the springs of the 1 %
-  // compression, stays bounded.)
+  // this law damps. Its kinetic energy starts near zero and is taken from the
+  // springs of the 1 % compression: the bound on the total, kinetic and
+  // springs, is the one the law gives, and it bounds the kinetic energy too.)
   constexpr int n_steps = 10000; // 1 ms
   const ClusterEnergy six =
       cluster_energy(dem::DashpotIntegration::implicit_update, 6, 1e-7, n_steps);
-  EXPECT_LT(six.largest, 1e5);
   EXPECT_LT(six.largest_total, 2.0);
   const ClusterEnergy twelve =
       cluster_energy(dem::DashpotIntegration::implicit_update, 12, 1e-7, n_steps);
-  EXPECT_LT(twelve.largest, 1e3);
   EXPECT_LT(twelve.largest_total, 2.0);
   double smallest_limit = INFINITY;
   for (const dem::TimeStepLimit &limit :

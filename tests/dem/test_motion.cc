@@ -258,6 +258,61 @@ TEST(TurningDrum, SphereTurningWithTheDrumNeverSlipsOnItsWall)
     }
 }
 
+TEST(TurningDrum, AnEndCapCarriesASphereRoundWithoutSlip)
+{
+  // Gravity along the axis presses a 50 um sphere onto the end cap, which
+  // turns with the drum at 50 rad/s; the sphere starts in rigid rotation with
+  // it, 0.5 mm from the axis, its spin locked at the drum's (free, the torque
+  // of the friction at its contact would set it rolling, as a ball on a
+  // turntable does). Friction must hold it there: the centripetal
+  // force, m omega^2 rho (a quarter of mu m g), comes from the contact's
+  // tangential spring, whose stretch points at the axis and so turns with the
+  // cap about the contact's normal. A cap that did not turn with the shell,
+  // or a spring that kept its direction in the lab, would let the sphere
+  // slip: over a whole turn no contact slides and its velocity stays the
+  // cap's, on a flat lateral wall and on the mesh's end-cap fan alike.
+  for (const bool meshed : {false, true})
+    {
+      const double diameter = 50e-6, omega = 50.0, rho = 0.5e-3, half_length = 0.2e-3;
+      // At its resting overlap m g / k_n.
+      const double weight = density * M_PI / 6 * std::pow(diameter, 3) * 9.81;
+      const dem::Vector x(rho, -half_length + 0.5 * diameter - weight / 100, 0);
+      dem::ParticleSet particles;
+      particles.add(x, 0.5 * diameter, density);
+      particles.velocity[0] = dem::Vector(omega * x.z(), 0, -omega * x.x());
+      particles.angular_velocity[0] = dem::Vector(0, omega, 0);
+      particles.inverse_inertia[0] = 0;
+      dem::Walls walls;
+      if (meshed)
+        {
+          walls.mesh = dem::TriangleMesh::drum(1e-3, 2 * half_length, 96, true);
+          walls.mesh->face_the_axis();
+        }
+      else
+        {
+          walls.cylinder = dem::CylinderWall{1e-3};
+          walls.planes.push_back({dem::Vector(0, -half_length, 0), dem::Vector(0, 1, 0)});
+        }
+      walls.angular_velocity = omega;
+      auto settings = seed_settings(5e-8, diameter);
+      settings.gravity = dem::Vector(0, -9.81, 0);
+      dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+      std::size_t sliding_steps = 0;
+      while (simulation.time() < 2 * M_PI / omega)
+        {
+          simulation.step();
+          sliding_steps += simulation.contact_statistics().n_sliding;
+        }
+      const auto &p = simulation.particles();
+      const dem::Vector cap_velocity(omega * p.position[0].z(), 0, -omega * p.position[0].x());
+      EXPECT_EQ(sliding_steps, 0u) << (meshed ? "mesh" : "plane");
+      EXPECT_LT((p.velocity[0] - cap_velocity).norm(), 1e-3 * omega * rho)
+          << (meshed ? "mesh" : "plane");
+      EXPECT_NEAR(std::hypot(p.position[0].x(), p.position[0].z()), rho, 1e-3 * rho)
+          << (meshed ? "mesh" : "plane");
+    }
+}
+
 TEST(StaticColumn, EachOverlapCarriesTheWeightAboveIt)
 {
   // Ten 10 um spheres stacked on a floor under gravity, the seed's law: at
