@@ -266,11 +266,11 @@ TEST(TurningDrum, AnEndCapCarriesASphereRoundWithoutSlip)
   // of the friction at its contact would set it rolling, as a ball on a
   // turntable does). Friction must hold it there: the centripetal
   // force, m omega^2 rho (a quarter of mu m g), comes from the contact's
-  // tangential spring, whose stretch points at the axis and so turns with the
-  // cap about the contact's normal. A cap that did not turn with the shell,
-  // or a spring that kept its direction in the lab, would let the sphere
-  // slip: over a whole turn no contact slides and its velocity stays the
-  // cap's, on a flat lateral wall and on the mesh's end-cap fan alike.
+  // tangential spring, whose stretch points at the axis and turns with the
+  // cap. A cap that did not turn with the shell would drag the sphere's
+  // contact at omega rho: over a whole turn no contact slides and the
+  // sphere's velocity stays the cap's, on a flat lateral wall and on the
+  // mesh's end-cap fan alike.
   for (const bool meshed : {false, true})
     {
       const double diameter = 50e-6, omega = 50.0, rho = 0.5e-3, half_length = 0.2e-3;
