@@ -5,6 +5,7 @@
 #include <dem/hdf5_file.h>
 #include <dem/input_error.h>
 #include <dem/lammps_data.h>
+#include <dem/particle_xdmf.h>
 
 #include <algorithm>
 #include <cmath>
@@ -381,7 +382,7 @@ namespace coupling
     }
 
     /// The layout of dem::DrumRun's snapshots (docs/output_format.md), with
-    /// particles/id added.
+    /// particles/id and particles/index added.
     void write_snapshot(const fs::path &path, const ImportedSnapshot &snapshot, double time,
                         double drum_angle)
     {
@@ -389,6 +390,9 @@ namespace coupling
       fs::create_directories(path.parent_path());
       dem::Hdf5Writer file(path);
       file.write("particles/id", snapshot.dump->id);
+      std::vector<std::int64_t> index(n);
+      std::iota(index.begin(), index.end(), 0);
+      file.write("particles/index", index);
       file.write("particles/position", flat(snapshot.position), {n, 3});
       file.write("particles/velocity", flat(snapshot.velocity), {n, 3});
       file.write("particles/angular_velocity", flat(snapshot.angular_velocity), {n, 3});
@@ -735,6 +739,7 @@ namespace coupling
     attach_contacts(dumps, frame, snapshots);
     const nlohmann::json written =
         write_snapshots(snapshots, case_parameters, parameters.time_step, destination);
+    dem::write_particles_xdmf(destination);
 
     std::size_t n_contacts = 0;
     for (const nlohmann::json &snapshot : written)

@@ -186,6 +186,7 @@ namespace coupling
                                                        "stress_yy_profile.csv",
                                                        "stress_rr_profile.csv",
                                                        "velocity_fields.h5",
+                                                       "particles.xdmf",
                                                        "snapshots",
                                                        "plots",
                                                        "fields",

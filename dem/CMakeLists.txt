@@ -10,6 +10,7 @@ add_library(dem
   neighbor_search.cc
   parameters.cc
   particle_set.cc
+  particle_xdmf.cc
   progress_reporter.cc
   simulation.cc
   simulation_checkpoint.cc

@@ -1,5 +1,6 @@
 #include <dem/atomic_file.h>
 #include <dem/drum_run.h>
+#include <dem/particle_xdmf.h>
 
 #include <chrono>
 #include <cmath>
@@ -88,6 +89,9 @@ namespace dem
       const std::size_t n = p.size();
       std::filesystem::create_directories(path.parent_path());
       Hdf5Writer file(path);
+      std::vector<std::int64_t> index(n);
+      std::iota(index.begin(), index.end(), 0);
+      file.write("particles/index", index);
       file.write("particles/position", vectors(p.position), {n, 3});
       file.write("particles/velocity", vectors(p.velocity), {n, 3});
       file.write("particles/angular_velocity", vectors(p.angular_velocity), {n, 3});
@@ -111,6 +115,21 @@ namespace dem
       file.write("contacts/point", vectors(point), {point.size(), 3});
       file.write("contacts/force", vectors(force), {force.size(), 3});
       file.write("contacts/branch", vectors(branch), {branch.size(), 3});
+      // The network as lines between particle centres, for particles.xdmf:
+      // pairs that touch across the ends of a periodic axis are left out,
+      // since their line would cross the drum.
+      std::vector<std::int64_t> pairs;
+      std::vector<Vector> pair_force;
+      for (const auto &contact : contacts)
+        if (contact.j >= 0 &&
+            (p.position[contact.i] - p.position[contact.j] - contact.branch).norm() <
+                p.radius[contact.i] + p.radius[contact.j])
+          {
+            pairs.insert(pairs.end(), {std::int64_t(contact.i), std::int64_t(contact.j)});
+            pair_force.push_back(contact.force);
+          }
+      file.write("contacts/particle_pairs", pairs, {pair_force.size(), 2});
+      file.write("contacts/particle_pair_force", vectors(pair_force), {pair_force.size(), 3});
       file.write_attribute("/", "time_s", engine.time());
       file.write_attribute("/", "step", engine.step_count());
       file.write_attribute("/", "rotations", rotations);
@@ -404,6 +423,8 @@ namespace dem
       control.on_set_up();
     if (!control.resume)
       remove_old_snapshots(control.output_directory / "snapshots");
+    else // the index of the snapshots kept, whatever the stopped run had written of it
+      write_particles_xdmf(control.output_directory);
     write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
     const double dt = simulation.time_step;
@@ -543,11 +564,15 @@ namespace dem
                 write_snapshot(control.output_directory / "snapshots" /
                                    (snapshot_name(part, k) + ".h5"),
                                engine, rotations);
+                write_particles_xdmf(control.output_directory);
                 for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
                   lagged.emplace(engine.step_count() + j * lag_steps, PendingLag{part, j});
               }
             if (engine.step_count() - state.rotation_start >= rotation_steps)
-              write_snapshot(control.output_directory / "particles.h5", engine, rotations);
+              {
+                write_snapshot(control.output_directory / "particles.h5", engine, rotations);
+                write_particles_xdmf(control.output_directory);
+              }
           }
         // A stop at the wall-time limit, or asked for by a signal, checkpoints here.
         result.stopped_at_wall_time = elapsed() >= control.max_wall_time;

@@ -247,6 +247,19 @@ namespace dem
       }
   }
 
+  std::vector<std::size_t> Hdf5Reader::shape(const std::string &name) const
+  {
+    const std::string where = describe(path, name);
+    if (!exists(name))
+      throw std::runtime_error("dataset " + where + " does not exist");
+    Handle dataset(H5Dopen2(handle, name.c_str(), H5P_DEFAULT), H5Dclose,
+                   "cannot open dataset " + where);
+    Handle space(H5Dget_space(dataset), H5Sclose, "H5Dget_space");
+    std::vector<hsize_t> dims(std::max(H5Sget_simple_extent_ndims(space), 0));
+    H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    return std::vector<std::size_t>(dims.begin(), dims.end());
+  }
+
   template <typename T>
   Hdf5Dataset<T> Hdf5Reader::read(const std::string &name) const
   {

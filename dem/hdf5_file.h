@@ -79,6 +79,9 @@ namespace dem
 
     bool exists(const std::string &name) const;
 
+    /// The extent of each dimension of dataset @p name, without reading it.
+    std::vector<std::size_t> shape(const std::string &name) const;
+
     template <typename T>
     Hdf5Dataset<T> read(const std::string &name) const;
 
