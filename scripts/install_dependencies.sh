@@ -12,6 +12,8 @@ packages=(
   numdiff                 # application tests compare outputs with it
   python3-matplotlib      # plots, run as /usr/bin/python3
   python3-h5py            # the plots read the HDF5 fields
+  python3-paraview        # a test reads particles.xdmf with ParaView's XDMF reader (python3-vtk9
+                          # lacks it, and the two packages conflict)
 )
 
 missing=()

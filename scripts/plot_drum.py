@@ -9,6 +9,8 @@ then a rename). The seed's figure each one corresponds to is in its title.
 Needs numpy, matplotlib and h5py (Debian: python3-matplotlib, python3-h5py).
 """
 
+import glob
+import json
 import os
 import sys
 
@@ -17,6 +19,8 @@ import matplotlib
 matplotlib.use("Agg")
 import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
+from matplotlib.patches import Circle, Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
 
@@ -171,6 +175,68 @@ def stress_profiles(output, plots):
     save(figure, plots, "stress_profiles.png")
 
 
+def particle_snapshot(path):
+    """Positions, size classes and N_r of a particle snapshot."""
+    with h5py.File(path, "r") as snapshot:
+        return (snapshot["particles/position"][()], snapshot["particles/radius"][()],
+                snapshot["particles/size_class"][()], float(snapshot.attrs["rotations"]))
+
+
+def bed_snapshots(output):
+    """The first snapshot (N_r = 0) and the last one (particles.h5 at the end
+    of the rotation, else the latest snapshot), or None where there is none."""
+    paths = glob.glob(os.path.join(output, "snapshots", "rotation_*.h5"))
+    snapshots = sorted((particle_snapshot(path) for path in paths), key=lambda s: s[3])
+    end = os.path.join(output, "particles.h5")
+    last = particle_snapshot(end) if os.path.exists(end) else (
+        snapshots[-1] if snapshots else None)
+    return (snapshots[0] if snapshots else None), last
+
+
+def bed_by_size(output, plots):
+    """The bed at the first snapshot and at the end, projected on the X-Z
+    cross-section (seen from -y, the nearest particles in front), each
+    particle a disc of its diameter coloured by its size class."""
+    first, last = bed_snapshots(output)
+    if first is None or last is None:
+        return
+    table = os.path.join(output, "sample_distribution.csv")
+    if os.path.exists(table):
+        diameters = np.atleast_1d(read_csv(table)["diameter_m"])
+    else:  # a stored or imported run: the classes' largest diameters in the snapshot
+        radius, size_class = first[1], first[2]
+        diameters = np.array([2 * radius[size_class == k].max(initial=0)
+                              for k in range(size_class.max() + 1)])
+    colours = plt.cm.viridis(np.linspace(0, 1, len(diameters)))
+    drum_radius = None
+    try:
+        with open(os.path.join(output, "summary.json")) as handle:
+            drum_radius = 0.5e3 * json.load(handle)["dem"]["drum"]["diameter_m"]
+    except (OSError, KeyError, TypeError, ValueError):
+        pass
+    figure, axes = plt.subplots(1, 2, figsize=(11, 5.5), sharex=True, sharey=True)
+    for axes_k, (position, radius, size_class, rotations), when in (
+            (axes[0], first, "first snapshot"), (axes[1], last, "end")):
+        position, radius = 1e3 * position, 1e3 * radius  # [mm]
+        order = np.argsort(-position[:, 1])
+        axes_k.add_collection(EllipseCollection(
+            2 * radius[order], 2 * radius[order], 0, units="xy", offsets=position[order][:, [0, 2]],
+            offset_transform=axes_k.transData, facecolors=colours[size_class[order]],
+            edgecolors="k", linewidths=0.2))
+        reach = np.max(np.abs(position[:, [0, 2]]) + radius[:, None])
+        if drum_radius:
+            axes_k.add_patch(Circle((0, 0), drum_radius, fill=False, color="0.4"))
+            reach = max(reach, drum_radius)
+        axes_k.set(xlim=(-1.05 * reach, 1.05 * reach), ylim=(-1.05 * reach, 1.05 * reach),
+                   aspect="equal", xlabel="x [mm]", title=f"{when}, N_r = {rotations:.3g}")
+    axes[0].set_ylabel("z [mm]")
+    axes[1].legend(handles=[Patch(facecolor=colours[k], edgecolor="k",
+                                  label=f"class {k}: d = {d * 1e6:.0f} um")
+                            for k, d in enumerate(diameters)], fontsize=8, loc="upper right")
+    figure.suptitle("The bed by size class, cross-section (X-Z) projection")
+    save(figure, plots, "bed_by_size.png")
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -178,6 +244,7 @@ def main():
     plots = os.path.join(output, "plots")
     os.makedirs(plots, exist_ok=True)
     sample_distribution(output, plots)
+    bed_by_size(output, plots)
     if os.path.exists(os.path.join(output, "observables.csv")):
         time_series(output, plots)
         trajectories(output, plots)

@@ -30,6 +30,7 @@ endfunction()
 
 drum_add_test(test_dem_io LABEL unit LIBRARIES dem SOURCES
   dem/test_atomic_file.cc dem/test_hdf5_file.cc dem/test_lammps_data.cc dem/test_parameters.cc
+  dem/test_particle_xdmf.cc
   dem/test_progress_reporter.cc)
 
 drum_add_test(test_dem_physics LABEL physics LIBRARIES dem SOURCES
@@ -63,6 +64,15 @@ drum_add_test(test_run_case_cli LABEL case LIBRARIES dem nlohmann_json::nlohmann
 target_compile_definitions(test_run_case_cli PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_cli run_case)
+
+# particles.xdmf read back as ParaView reads it (VTK's XDMF 3 reader, from
+# python3-paraview) against the snapshots, after a short DEM run.
+add_test(NAME RunCaseParticlesXdmf.ParaViewReadsTheParticlesOverTime
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/test_particles_xdmf.py"
+    $<TARGET_FILE:run_case> "${CMAKE_SOURCE_DIR}/cases/drum_alpha5"
+    "${CMAKE_CURRENT_BINARY_DIR}/particles_xdmf")
+set_tests_properties(RunCaseParticlesXdmf.ParaViewReadsTheParticlesOverTime PROPERTIES
+  LABELS case ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 300)
 
 # LAMMPS/LIGGGHTS text dumps: the reader; run_case --mode fit on the stored
 # dump and on the stored output of this project's DEM; the DEM's lagged snapshots.

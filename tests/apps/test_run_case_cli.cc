@@ -569,12 +569,12 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
         "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
-        "snapshots/rotation_0_3.h5"})
+        "snapshots/rotation_0_3.h5", "particles.xdmf"})
     EXPECT_GT(fs::file_size(work / "run" / file), 100u) << file;
   EXPECT_EQ(summary["plots"], "done");
   for (const std::string figure :
-       {"sample_distribution", "slope", "active_passive", "zones", "mixing_indices", "trajectories",
-        "velocity_xz", "velocity_yz", "forces", "forces_axial", "stress_profiles"})
+       {"sample_distribution", "bed_by_size", "slope", "active_passive", "zones", "mixing_indices",
+        "trajectories", "velocity_xz", "velocity_yz", "forces", "forces_axial", "stress_profiles"})
     EXPECT_TRUE(fs::is_regular_file(work / "run" / "plots" / (figure + ".png"))) << figure;
   // One row per output of the rotation (0.0025 s of a 0.079 s period).
   const std::string series = read_file(work / "run" / "observables.csv");
@@ -865,7 +865,7 @@ TEST(RunCaseRestart, StopAtTheWallTimeLimitThenResumeWritesWhatAnUninterruptedRu
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
         "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
-        "snapshots/rotation_0_3.h5"})
+        "snapshots/rotation_0_3.h5", "particles.xdmf"})
     EXPECT_EQ(read_file(work / "parts" / file), read_file(work / "whole" / file)) << file;
   const auto whole = nlohmann::json::parse(read_file(work / "whole" / "summary.json"));
   const auto parts = nlohmann::json::parse(read_file(work / "parts" / "summary.json"));
@@ -903,7 +903,7 @@ TEST(RunCaseRestart, ARunKilledAfterACheckpointResumesToTheSameEnd)
   for (const std::string file :
        {"observables.csv", "trajectories.csv", "forces_by_diameter.csv", "stress_yy_profile.csv",
         "stress_rr_profile.csv", "velocity_fields.h5", "particles.h5", "snapshots/rotation_0_0.h5",
-        "snapshots/rotation_0_3.h5"})
+        "snapshots/rotation_0_3.h5", "particles.xdmf"})
     EXPECT_EQ(read_file(work / "killed" / file), read_file(work / "whole" / file)) << file;
 }
 
