@@ -555,7 +555,7 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   // v / omega exp(-zeta / sqrt(1 - zeta^2) atan(sqrt(1 - zeta^2) / zeta)),
   // about 10 % of d_min; the settling bed and the turning one measure 2.5 to
   // 3.3 % (their peak changes with the last digits of a run).
-  const double drum_diameter = summary["drum"]["diameter_m"].get<double>();
+  const double drum_diameter = dem["drum"]["diameter_m"].get<double>();
   const double heaviest = 3500 * M_PI / 6 * std::pow(50e-6, 3);
   const double omega = std::sqrt(1.0 / heaviest);
   const double zeta = 5e-6 / (2 * std::sqrt(heaviest * 1.0));
