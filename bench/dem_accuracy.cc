@@ -119,23 +119,10 @@ int main(int argc, char **argv)
     out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
            "then over 16 contact onsets within a step: largest |e_n - reference|, largest "
            "|e_t - reference|, largest |spin - reference|\n";
-    struct SeedPair
-    {
-      const char *name;
-      double first, second, zeta;
-    };
-    const std::array<SeedPair, 4> pairs{{{"10-10 um", 10e-6, 10e-6, 2.61},
-                                         {"10-50 um", 10e-6, 50e-6, 1.85},
-                                         {"10 um-wall", 10e-6, 0.0, 1.85},
-                                         {"50-50 um", 50e-6, 50e-6, 0.234}}};
-    for (const SeedPair &pair : pairs)
+    for (const dem::SeedPair &pair : dem::seed_pairs())
       for (double degrees : {0.0, 15.0, 30.0, 45.0, 60.0})
         {
-          dem::Impact impact;
-          impact.first_diameter = pair.first;
-          impact.second_diameter = pair.second;
-          impact.damping_ratio = pair.zeta;
-          impact.angle = degrees * M_PI / 180;
+          dem::Impact impact = pair.impact_at(degrees);
           const dem::ImpactOutcome exact = reference::reference_impact(impact, 20000);
           const std::array<double, 3> expected{exact.normal_restitution,
                                                exact.tangential_restitution, exact.spin};
@@ -158,7 +145,7 @@ int main(int argc, char **argv)
                   }
                 out << (integration == dem::DashpotIntegration::explicit_update ? "explicit"
                                                                                 : "implicit")
-                    << ", " << pair.name << ", " << pair.zeta << ", " << degrees << ", " << steps;
+                    << ", " << pair.name << ", " << pair.damping_ratio << ", " << degrees << ", " << steps;
                 for (double value : expected)
                   out << ", " << value;
                 for (double value : deviation)
@@ -176,26 +163,13 @@ int main(int argc, char **argv)
     out << "# steps per contact of the 10-10 um pair (dt = t_c / N), pair, its steps per "
            "contact, largest |e_n - reference|, largest |e_t - reference|, largest "
            "|spin - reference| over 0-60 deg and 16 onsets (implicit dashpots)\n";
-    struct SeedPair
-    {
-      const char *name;
-      double first, second, zeta, steps_ratio;
-    };
-    const std::array<SeedPair, 4> pairs{{{"10-10 um", 10e-6, 10e-6, 2.61, 1.0},
-                                         {"10-50 um", 10e-6, 50e-6, 1.85, std::sqrt(250.0 / 126)},
-                                         {"10 um-wall", 10e-6, 0.0, 1.85, std::sqrt(2.0)},
-                                         {"50-50 um", 50e-6, 50e-6, 0.234, std::sqrt(125.0)}}};
     for (double smallest_steps : {3.0, 5.0, 7.5, 10.0})
-      for (const SeedPair &pair : pairs)
+      for (const dem::SeedPair &pair : dem::seed_pairs())
         {
           std::array<double, 3> deviation{0, 0, 0};
           for (double degrees : {0.0, 15.0, 30.0, 45.0, 60.0})
             {
-              dem::Impact impact;
-              impact.first_diameter = pair.first;
-              impact.second_diameter = pair.second;
-              impact.damping_ratio = pair.zeta;
-              impact.angle = degrees * M_PI / 180;
+              dem::Impact impact = pair.impact_at(degrees);
               const dem::ImpactOutcome exact = reference::reference_impact(impact, 20000);
               const std::array<double, 3> expected{exact.normal_restitution,
                                                    exact.tangential_restitution, exact.spin};

@@ -58,6 +58,26 @@ namespace dem
     return result;
   }
 
+  Impact SeedPair::impact_at(double degrees) const
+  {
+    Impact impact;
+    impact.first_diameter = first_diameter;
+    impact.second_diameter = second_diameter;
+    impact.damping_ratio = damping_ratio;
+    impact.angle = degrees * M_PI / 180;
+    return impact;
+  }
+
+  const std::array<SeedPair, 4> &seed_pairs()
+  {
+    static const std::array<SeedPair, 4> pairs{
+        {{"10-10 um", 10e-6, 10e-6, 2.61, 1.0},
+         {"10-50 um", 10e-6, 50e-6, 1.85, std::sqrt(250.0 / 126)},
+         {"10 um-wall", 10e-6, 0.0, 1.85, std::sqrt(2.0)},
+         {"50-50 um", 50e-6, 50e-6, 0.234, std::sqrt(125.0)}}};
+    return pairs;
+  }
+
   ImpactOutcome simulate_impact(DashpotIntegration integration, const Impact &impact)
   {
     using impact_law::friction_coefficient, impact_law::normal_stiffness, impact_law::speed,

@@ -2,6 +2,7 @@
 
 #include <dem/simulation.h>
 
+#include <array>
 #include <cstdint>
 
 namespace dem
@@ -39,6 +40,26 @@ namespace dem
     /// force evaluation that sees it.
     double onset_phase = 0.5;
   };
+
+  /// One of the seed's pairs at alpha = 5 as an impact: its diameters, the
+  /// damping ratio that the seed's constant gamma gives it, and the steps per
+  /// contact that one time step gives it relative to the 10-10 um pair,
+  /// sqrt(m* / m*(10-10 um)).
+  struct SeedPair
+  {
+    const char *name;
+    double first_diameter;
+    double second_diameter; ///< 0: a flat wall
+    double damping_ratio;
+    double steps_ratio;
+
+    /// Its impact at @p degrees from the line of centres (the other fields
+    /// Impact's defaults).
+    Impact impact_at(double degrees) const;
+  };
+
+  /// 10-10 um (zeta 2.61), 10-50 um and 10 um on a wall (1.85), 50-50 um (0.234).
+  const std::array<SeedPair, 4> &seed_pairs();
 
   /// The rebound, measured along the line of centres n and the tangent t of
   /// the approach (t the direction of the approach velocity's part normal to n).

@@ -1,4 +1,5 @@
 #include <dem/atomic_file.h>
+#include <tests/support/scratch_files.h>
 
 #include <gtest/gtest.h>
 
@@ -9,21 +10,8 @@ namespace
 {
   namespace fs = std::filesystem;
 
-  std::string read_file(const fs::path &path)
-  {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
-
-  fs::path fresh_directory(const std::string &name)
-  {
-    const fs::path directory = fs::temp_directory_path() / ("drum_test_" + name);
-    fs::remove_all(directory);
-    fs::create_directories(directory);
-    return directory;
-  }
+  using testing_support::read_file;
+  using testing_support::fresh_directory;
 } // namespace
 
 TEST(AtomicFile, ReplacesTheFileOnlyOnCommit)

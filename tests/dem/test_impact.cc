@@ -127,21 +127,10 @@ TEST(ObliqueImpact, TheSeedsPairsFollowTheLawAtTheCasesTimeStep)
   // gamma, every contact's restitution follows the law's fine-step
   // integration at every onset within a step: e_n within 0.02, e_t and spin
   // within 0.05.
-  struct SeedPair
-  {
-    double first, second, zeta, steps_ratio;
-  };
-  for (const SeedPair &pair : {SeedPair{10e-6, 10e-6, 2.61, 1.0},
-                               SeedPair{10e-6, 50e-6, 1.85, std::sqrt(250.0 / 126)},
-                               SeedPair{10e-6, 0.0, 1.85, std::sqrt(2.0)},
-                               SeedPair{50e-6, 50e-6, 0.234, std::sqrt(125.0)}})
+  for (const dem::SeedPair &pair : dem::seed_pairs())
     for (double degrees : {0.0, 15.0, 30.0, 45.0, 60.0})
       {
-        dem::Impact impact;
-        impact.first_diameter = pair.first;
-        impact.second_diameter = pair.second;
-        impact.damping_ratio = pair.zeta;
-        impact.angle = degrees * M_PI / 180;
+        dem::Impact impact = pair.impact_at(degrees);
         const dem::ImpactOutcome law = reference_impact(impact, 20000);
         impact.steps_per_contact = 7.5 * pair.steps_ratio;
         for (int phase = 0; phase < 16; ++phase)

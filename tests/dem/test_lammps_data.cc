@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <tests/support/input_error.h>
+#include <tests/support/scratch_files.h>
 
 #include <cmath>
 #include <fstream>
@@ -13,13 +14,7 @@ namespace
   namespace fs = std::filesystem;
   using testing_support::input_error_of;
 
-  fs::path fresh_directory(const std::string &name)
-  {
-    const fs::path directory = fs::temp_directory_path() / ("drum_test_" + name);
-    fs::remove_all(directory);
-    fs::create_directories(directory);
-    return directory;
-  }
+  using testing_support::fresh_directory;
 
   fs::path write_file(const fs::path &path, const std::string &text)
   {

@@ -1,5 +1,6 @@
 #include <dem/hdf5_file.h>
 #include <dem/particle_xdmf.h>
+#include <tests/support/scratch_files.h>
 
 #include <gtest/gtest.h>
 
@@ -10,21 +11,8 @@ namespace
 {
   namespace fs = std::filesystem;
 
-  std::string read_file(const fs::path &path)
-  {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
-
-  fs::path fresh_directory(const std::string &name)
-  {
-    const fs::path directory = fs::temp_directory_path() / ("drum_test_" + name);
-    fs::remove_all(directory);
-    fs::create_directories(directory);
-    return directory;
-  }
+  using testing_support::read_file;
+  using testing_support::fresh_directory;
 
   /// A snapshot of @p n particles at @p step, with @p n_pairs touching pairs.
   void write_snapshot(const fs::path &path, std::size_t n, std::int64_t step, double rotations,
