@@ -113,6 +113,13 @@ namespace coupling
     enter("DEM");
     add("Time step", simulation.time_step, "s", simulation.time_step_range,
         "Time step dt of the particle integrator (seed: 1e-7 s).");
+    add("Contact model", simulation.contact.contact_model, dem::contact_model_names,
+        "linear: the seed's linear spring-dashpot, k_n and k_t with the dashpots below; "
+        "hertz-mindlin: Hertz's normal force 4/3 E* sqrt(R*) delta^(3/2), Mindlin's no-slip "
+        "tangential stiffness 8 G* sqrt(R* delta) and dashpots that give every pair the "
+        "restitution coefficient below at every impact velocity (Young's modulus, Poisson's "
+        "ratio and Restitution coefficient; the stiffnesses, dampings and the damping model "
+        "are then not used).");
     add("Normal stiffness", simulation.contact.normal_stiffness, "N/m",
         simulation.contact.stiffness_range, "Normal spring constant k_n (seed: 100 N/m).");
     add("Tangential stiffness", simulation.contact.tangential_stiffness, "N/m",
@@ -140,8 +147,23 @@ namespace coupling
         "gamma_t/gamma_n above.");
     add("Restitution coefficient", simulation.contact.restitution_coefficient, "1",
         simulation.contact.restitution_range,
-        "Normal restitution of every pair with the restitution damping model, for the clipped "
-        "spring-dashpot (the contact ends when the force reaches zero).");
+        "Normal restitution of every pair with the restitution damping model or Hertz-Mindlin, "
+        "for the clipped force (the contact ends when the force reaches zero).");
+    add("Young's modulus", simulation.contact.young_modulus, "Pa",
+        simulation.contact.young_modulus_range,
+        "E of particles and walls, one material (Hertz-Mindlin); the default gives a 10 um "
+        "pair at an overlap of 1 % of its diameter the tangent stiffness 100 N/m, the seed's "
+        "k_n.");
+    add("Poisson's ratio", simulation.contact.poisson_ratio, "1",
+        simulation.contact.poisson_ratio_range, "nu of particles and walls (Hertz-Mindlin).");
+    add("Class pair coefficients", simulation.contact.class_pair_coefficients,
+        "Contact parameters of particular pairs of size classes, in place of the values above "
+        "for those contacts: entries separated by ';', each 'A B: key value, key value' with A "
+        "and B size classes counted from 0 (the smallest) or 'wall', keys among normal "
+        "stiffness, tangential stiffness, normal damping, tangential damping, friction "
+        "coefficient, restitution coefficient, young's modulus, poisson's ratio. Example: "
+        "'0 4: friction coefficient 0.3; 0 wall: friction coefficient 0.6'. Empty: every pair "
+        "the same.");
     add("Allow unstable time step", simulation.allow_unstable_time_step,
         "Run even when the time step exceeds a stability limit that would refuse it (to study "
         "the failure); the run reports the limits it exceeded.");
@@ -538,6 +560,7 @@ namespace coupling
     sample.validate();
     drum.validate();
     simulation.validate();
+    simulation.contact.validate(static_cast<int>(sample.n_size_classes));
     output.validate();
     observables.validate();
     coarse_graining.validate();

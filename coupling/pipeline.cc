@@ -84,7 +84,8 @@ namespace coupling
       // that --validate refuses it as the run would.
       dem::check_time_step(
           dem::time_step_limits(parameters.simulation.contact, parameters.sample.minimum_diameter,
-                                parameters.simulation.density),
+                                parameters.simulation.density,
+                                parameters.simulation.maximum_overlap),
           parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step,
           parameters.simulation.allow_beyond_cluster_limits);
     }

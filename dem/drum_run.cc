@@ -374,7 +374,8 @@ namespace dem
     result.geometry = drum_geometry(sample, drum);
     Walls walls = drum_walls(result.geometry, simulation);
 
-    result.limits = time_step_limits(simulation.contact, d_min, simulation.density);
+    result.limits = time_step_limits(simulation.contact, d_min, simulation.density,
+                                     simulation.maximum_overlap);
     result.warnings =
         check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step,
                         simulation.allow_beyond_cluster_limits);

@@ -1,5 +1,9 @@
 #include <dem/parameters.h>
 
+#include <dem/input_error.h>
+
+#include <cctype>
+
 #include <sstream>
 
 namespace dem
@@ -72,7 +76,59 @@ namespace dem
     require_in_range("Observables/Surface fit share", surface_fit_share, surface_fit_share_range);
   }
 
-  void ContactParameters::validate() const
+  namespace
+  {
+    /// The parameters that a class-pair entry may set: key, member, range.
+    struct ContactKey
+    {
+      const char *key;
+      double ContactParameters::*member;
+      const Range *range;
+    };
+    const ContactKey contact_keys[] = {
+        {"normal stiffness", &ContactParameters::normal_stiffness,
+         &ContactParameters::stiffness_range},
+        {"tangential stiffness", &ContactParameters::tangential_stiffness,
+         &ContactParameters::stiffness_range},
+        {"normal damping", &ContactParameters::normal_damping, &ContactParameters::damping_range},
+        {"tangential damping", &ContactParameters::tangential_damping,
+         &ContactParameters::damping_range},
+        {"friction coefficient", &ContactParameters::friction_coefficient,
+         &ContactParameters::friction_coefficient_range},
+        {"restitution coefficient", &ContactParameters::restitution_coefficient,
+         &ContactParameters::restitution_range},
+        {"young's modulus", &ContactParameters::young_modulus,
+         &ContactParameters::young_modulus_range},
+        {"poisson's ratio", &ContactParameters::poisson_ratio,
+         &ContactParameters::poisson_ratio_range},
+    };
+
+    const ContactKey *find_contact_key(const std::string &key)
+    {
+      for (const ContactKey &candidate : contact_keys)
+        if (key == candidate.key)
+          return &candidate;
+      return nullptr;
+    }
+  } // namespace
+
+  std::vector<std::string> contact_parameter_keys()
+  {
+    std::vector<std::string> keys;
+    for (const ContactKey &candidate : contact_keys)
+      keys.emplace_back(candidate.key);
+    return keys;
+  }
+
+  void ContactParameters::set(const std::string &key, double value)
+  {
+    const ContactKey *found = find_contact_key(key);
+    if (!found)
+      throw InputError("DEM/Class pair coefficients: unknown key '" + key + "'");
+    this->*(found->member) = value;
+  }
+
+  void ContactParameters::validate(int n_classes) const
   {
     require_in_range("DEM/Normal stiffness", normal_stiffness, stiffness_range);
     require_in_range("DEM/Tangential stiffness", tangential_stiffness, stiffness_range);
@@ -80,6 +136,101 @@ namespace dem
     require_in_range("DEM/Tangential damping", tangential_damping, damping_range);
     require_in_range("DEM/Friction coefficient", friction_coefficient, friction_coefficient_range);
     require_in_range("DEM/Restitution coefficient", restitution_coefficient, restitution_range);
+    require_in_range("DEM/Young's modulus", young_modulus, young_modulus_range);
+    require_in_range("DEM/Poisson's ratio", poisson_ratio, poisson_ratio_range);
+    for (const ClassPairEntry &entry : parse_class_pairs(class_pair_coefficients))
+      {
+        const std::string where = "DEM/Class pair coefficients, entry '" +
+                                  std::to_string(entry.first) + " " +
+                                  (entry.second == ClassPairEntry::wall
+                                       ? std::string("wall")
+                                       : std::to_string(entry.second)) +
+                                  ": " + entry.key + "'";
+        if (n_classes > 0 && (entry.first >= n_classes || entry.second >= n_classes))
+          throw InputError(where + " names a size class beyond the case's " +
+                           std::to_string(n_classes) +
+                           " (Sample/Number of size classes; classes count from 0)");
+        require_in_range(where, entry.value, *find_contact_key(entry.key)->range);
+      }
+  }
+
+  std::vector<ClassPairEntry> parse_class_pairs(const std::string &text)
+  {
+    std::vector<ClassPairEntry> entries;
+    std::istringstream all(text);
+    std::string item;
+    while (std::getline(all, item, ';'))
+      {
+        if (item.find_first_not_of(" \t") == std::string::npos)
+          continue;
+        const std::string shown = "DEM/Class pair coefficients: entry '" + item + "'";
+        const auto colon = item.find(':');
+        if (colon == std::string::npos)
+          throw InputError(shown + " has no ':' (write 'A B: key value, key value', A and B "
+                                   "size classes from 0 or 'wall')");
+        std::istringstream classes(item.substr(0, colon));
+        std::string first, second, extra;
+        if (!(classes >> first >> second) || (classes >> extra))
+          throw InputError(shown + ": before ':' two size classes (from 0) or a class and "
+                                   "'wall'");
+        auto class_of = [&](const std::string &word) {
+          if (word == "wall")
+            return int(ClassPairEntry::wall);
+          std::size_t used = 0;
+          int value = -1;
+          try
+            {
+              value = std::stoi(word, &used);
+            }
+          catch (const std::exception &)
+            {
+            }
+          if (used != word.size() || value < 0)
+            throw InputError(shown + ": '" + word + "' is neither a size class (0, 1, ...) nor 'wall'");
+          return value;
+        };
+        int a = class_of(first), b = class_of(second);
+        if (a == ClassPairEntry::wall)
+          std::swap(a, b);
+        if (a == ClassPairEntry::wall)
+          throw InputError(shown + ": a wall with a wall has no contacts");
+        std::istringstream settings(item.substr(colon + 1));
+        std::string setting;
+        while (std::getline(settings, setting, ','))
+          {
+            const auto last = setting.find_last_not_of(" \t");
+            const auto value_start = setting.find_last_of(" \t", last);
+            const auto key_start = setting.find_first_not_of(" \t");
+            if (last == std::string::npos || value_start == std::string::npos ||
+                value_start < key_start)
+              throw InputError(shown + ": '" + setting + "' is not 'key value'");
+            std::string key = setting.substr(key_start, value_start - key_start);
+            key.erase(key.find_last_not_of(" \t") + 1);
+            for (char &c : key)
+              c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+            if (!find_contact_key(key))
+              {
+                std::string allowed;
+                for (const ContactKey &candidate : contact_keys)
+                  allowed += std::string(allowed.empty() ? "" : ", ") + candidate.key;
+                throw InputError(shown + ": unknown key '" + key + "' (allowed: " + allowed + ")");
+              }
+            const std::string number = setting.substr(value_start + 1, last - value_start);
+            std::size_t used = 0;
+            double value = 0;
+            try
+              {
+                value = std::stod(number, &used);
+              }
+            catch (const std::exception &)
+              {
+              }
+            if (used != number.size())
+              throw InputError(shown + ": '" + number + "' is not a number");
+            entries.push_back({a, b, key, value});
+          }
+      }
+    return entries;
   }
 
   void SimulationParameters::validate() const

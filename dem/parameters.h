@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace dem
 {
@@ -133,13 +134,39 @@ namespace dem
   inline constexpr EnumNames<DampingModel, 2> damping_model_names{
       {{DampingModel::absolute, "absolute"}, {DampingModel::restitution, "restitution"}}};
 
-  /// The seed's linear spring-dashpot law with Coulomb friction (Table 1).
+  /// The contact law's force model.
+  enum class ContactModel
+  {
+    linear,       ///< the seed's linear spring-dashpot with a tangential spring
+    hertz_mindlin ///< Hertz's normal force, Mindlin's no-slip tangential stiffness
+  };
+  inline constexpr EnumNames<ContactModel, 2> contact_model_names{
+      {{ContactModel::linear, "linear"}, {ContactModel::hertz_mindlin, "hertz-mindlin"}}};
+
+  /// One entry of DEM/Class pair coefficients: the value of one contact
+  /// parameter for the contacts between two size classes, or a class and
+  /// the walls.
+  struct ClassPairEntry
+  {
+    static constexpr int wall = -1;
+    int first;  ///< size class, 0 the smallest
+    int second; ///< size class, or wall
+    std::string key;
+    double value;
+  };
+
+  /// The contact law with Coulomb friction: the seed's linear spring-dashpot
+  /// (Table 1), or Hertz-Mindlin.
   struct ContactParameters
   {
     static constexpr Range stiffness_range{0, std::numeric_limits<double>::max(), true};
     static constexpr Range damping_range{0};
     static constexpr Range friction_coefficient_range{0, 10};
     static constexpr Range restitution_range{0, 1, true};
+    static constexpr Range young_modulus_range{0, 1e13, true};
+    static constexpr Range poisson_ratio_range{-1, 0.5, true};
+
+    ContactModel contact_model = ContactModel::linear;
 
     double normal_stiffness = 100;     ///< k_n [N/m]
     double tangential_stiffness = 80;  ///< k_t [N/m]
@@ -148,10 +175,30 @@ namespace dem
     double friction_coefficient = 0.5; ///< mu
     DashpotIntegration dashpot_integration = DashpotIntegration::implicit_update;
     DampingModel damping_model = DampingModel::absolute;
-    double restitution_coefficient = 0.5; ///< e of every pair (restitution model)
+    double restitution_coefficient = 0.5; ///< e of every pair (restitution model, Hertz-Mindlin)
+    /// E [Pa] of particles and walls (Hertz-Mindlin): a 10 um pair at an overlap
+    /// of 1 % of its diameter then has the seed's 100 N/m as its tangent stiffness.
+    double young_modulus = 1.8e8;
+    double poisson_ratio = 0.3;           ///< nu (Hertz-Mindlin)
+    /// Values for particular pairs of size classes (DEM/Class pair
+    /// coefficients, parse_class_pairs): "0 4: friction coefficient 0.3; 0 wall: ...".
+    std::string class_pair_coefficients;
 
-    void validate() const;
+    /// Sets the parameter that the class-pair key @p key names.
+    void set(const std::string &key, double value);
+    /// Checks every value, the class-pair entries with them, the class
+    /// indices below @p n_classes (0: not checked).
+    void validate(int n_classes = 0) const;
   };
+
+  /// Parses DEM/Class pair coefficients: entries separated by ';', each
+  /// `A B: key value, key value` with A and B size classes (0 the smallest)
+  /// or `wall`, the keys those of contact_parameter_keys. Throws InputError
+  /// naming the entry and what is wrong.
+  std::vector<ClassPairEntry> parse_class_pairs(const std::string &text);
+
+  /// The contact parameters a class-pair entry may set, as it names them.
+  std::vector<std::string> contact_parameter_keys();
 
   /// Everything the DEM engine needs besides the sample and the drum.
   struct SimulationParameters

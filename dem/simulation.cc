@@ -146,12 +146,14 @@ namespace dem
       Vector history = Vector::Zero();        ///< xi at the sample, tau after the onset
       Vector drift_velocity = Vector::Zero(); ///< u_t at tau + dt / 2
     };
-    inline TangentialOnset tangential_onset(const ContactLaw &law, double dt, double gamma_n,
-                                            double gamma_t, double normal_mass,
-                                            double tangential_mass, double approach, double tau,
+    inline TangentialOnset tangential_onset(const ContactCoefficients &law, double dt,
+                                            double normal_mass, double tangential_mass,
+                                            double approach, double tau,
                                             const Vector &onset_velocity, const Vector &others)
     {
       const double mu = law.friction_coefficient;
+      const double gamma_n = law.normal_damping;
+      const double gamma_t = law.tangential_damping;
       const double beta_n = 0.5 * gamma_n / normal_mass;
       const double omega_n_squared = law.normal_stiffness / normal_mass;
       const double beta_t = 0.5 * gamma_t / tangential_mass;
@@ -264,16 +266,17 @@ namespace dem
     /// mu k_n delta and its history reset here.
     template <DashpotIntegration integration>
     [[gnu::always_inline]] inline ContactForces
-    contact_forces(const ContactLaw &law, double dt, double normal_mass, double gamma_n,
-                   double gamma_t, bool new_contact, bool was_sliding, const Vector &normal,
-                   double overlap, const Vector &velocity, const Vector &frame_rotation,
-                   Vector &history)
+    contact_forces(const ContactCoefficients &law, double dt, double normal_mass, bool new_contact,
+                   bool was_sliding, const Vector &normal, double overlap, const Vector &velocity,
+                   const Vector &frame_rotation, Vector &history)
     {
+      const double gamma_n = law.normal_damping;
+      const double gamma_t = law.tangential_damping;
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
 
       const Onset onset(new_contact, overlap, normal_velocity, dt);
-      double normal_force = law.normal_stiffness * overlap;
+      double normal_force = law.normal_spring_force(overlap);
       history = rotate_into_tangent_plane(turned_with_frame(history, frame_rotation), normal) +
                 onset.history_time * tangential_velocity;
       Vector tangential_force = -law.tangential_stiffness * history;
@@ -329,9 +332,9 @@ namespace dem
       TangentialOnset tangential;    ///< tangential.exact: @p impulse is the whole impulse
       Vector impulse = Vector::Zero();
     };
-    [[gnu::noinline]] ExactOnset exact_onset(const ContactLaw &law, double dt, double gamma_n,
-                                             double gamma_t, double normal_mass,
-                                             double tangential_mass, const Vector &normal,
+    [[gnu::noinline]] ExactOnset exact_onset(const ContactCoefficients &law, double dt,
+                                             double normal_mass, double tangential_mass,
+                                             const Vector &normal,
                                              double overlap, double approach,
                                              double normal_spring_force,
                                              const Vector &applied_tangential_spring_force,
@@ -342,7 +345,7 @@ namespace dem
       const Vector tangential_velocity = velocity - normal_velocity * normal;
       const double full_normal_acceleration = acceleration.dot(normal);
       const double tau = std::min(overlap / approach, dt);
-      const double beta = 0.5 * gamma_n / normal_mass;
+      const double beta = 0.5 * law.normal_damping / normal_mass;
       const double omega_squared = law.normal_stiffness / normal_mass;
       result.overlap_correction =
           std::min(0.0, approach * onset_flow(beta, omega_squared, tau).overlap - overlap);
@@ -354,7 +357,7 @@ namespace dem
            others * (tau + 0.5 * dt) - 0.5 * dt * full_normal_acceleration - normal_velocity);
       const Vector full_tangential_acceleration = acceleration - full_normal_acceleration * normal;
       result.tangential = tangential_onset(
-          law, dt, gamma_n, gamma_t, normal_mass, tangential_mass, approach, tau,
+          law, dt, normal_mass, tangential_mass, approach, tau,
           tangential_velocity - 0.5 * dt * full_tangential_acceleration,
           full_tangential_acceleration - applied_tangential_spring_force / tangential_mass);
       if (result.tangential.exact)
@@ -396,13 +399,16 @@ namespace dem
     /// the next drift velocities the exact ones. Where the step does not
     /// resolve the dashpots, this first fraction of a contact decides its
     /// restitution (docs/dem.md, "At the time steps in use").
-    Vector dashpot_impulse(const ContactLaw &law, double dt, double gamma_n, double gamma_t,
-                           double normal_mass, double tangential_mass, bool new_contact,
-                           const Vector &normal, double overlap, double normal_spring_force,
-                           const Vector &applied_tangential_spring_force, const Vector &velocity,
-                           const Vector &acceleration, double creep_share, Vector &history,
-                           bool &sliding, double &overlap_correction)
+    template <bool closed_form_onset>
+    Vector dashpot_impulse(const ContactCoefficients &law, double dt, double normal_mass,
+                           double tangential_mass, bool new_contact, const Vector &normal,
+                           double overlap, const Vector &applied_tangential_spring_force,
+                           const Vector &velocity, const Vector &acceleration, double creep_share,
+                           Vector &history, bool &sliding, double &overlap_correction)
     {
+      const double gamma_n = law.normal_damping;
+      const double gamma_t = law.tangential_damping;
+      const double normal_spring_force = law.normal_spring_force(overlap);
       const double normal_velocity = velocity.dot(normal);
       const Vector tangential_velocity = velocity - normal_velocity * normal;
       const double full_normal_acceleration = acceleration.dot(normal);
@@ -417,12 +423,12 @@ namespace dem
       const double approach = -(normal_velocity - 0.5 * dt * full_normal_acceleration);
       bool exact_normal = false;
       double onset_normal_impulse = 0;
-      if (new_contact && approach > 0 && gamma_n > 0 && overlap > 0 &&
+      if (closed_form_onset && new_contact && approach > 0 && gamma_n > 0 && overlap > 0 &&
           overlap <= (1 + 1e-6) * approach * dt) [[unlikely]]
         {
           const ExactOnset onset_step =
-              exact_onset(law, dt, gamma_n, gamma_t, normal_mass, tangential_mass, normal,
-                          overlap, approach, normal_spring_force,
+              exact_onset(law, dt, normal_mass, tangential_mass, normal, overlap, approach,
+                          normal_spring_force,
                           applied_tangential_spring_force, velocity, acceleration);
           overlap_correction = onset_step.overlap_correction;
           if (onset_step.tangential.exact)
@@ -488,7 +494,9 @@ namespace dem
   Simulation::Simulation(ParticleSet particles, Walls walls, const SimulationSettings &settings)
       : set(std::move(particles))
       , boundary(std::move(walls))
-      , law(settings.contact)
+      , law(settings.contact, set.size() == 0 ? 1
+                                              : 1 + *std::max_element(set.size_class.begin(),
+                                                                      set.size_class.end()))
       , integration(settings.contact.dashpot_integration)
       , gravity(settings.gravity)
       , dt(settings.time_step)
@@ -509,33 +517,31 @@ namespace dem
     sphere.resize(set.size());
     for (std::size_t i = 0; i < set.size(); ++i)
       refresh_sphere(i);
-    switch (law.damping_model)
-      {
-      case DampingModel::absolute:
-        integration == DashpotIntegration::explicit_update
-            ? compute_forces<DashpotIntegration::explicit_update, DampingModel::absolute>(false)
-            : compute_forces<DashpotIntegration::implicit_update, DampingModel::absolute>(false);
-        break;
-      case DampingModel::restitution:
-        integration == DashpotIntegration::explicit_update
-            ? compute_forces<DashpotIntegration::explicit_update, DampingModel::restitution>(false)
-            : compute_forces<DashpotIntegration::implicit_update, DampingModel::restitution>(false);
-        break;
-      }
+    with_integrator([this](auto integration_, auto law_) {
+      compute_forces<decltype(integration_)::value, decltype(law_)>(false);
+    });
+  }
+
+  template <typename Work>
+  void Simulation::with_integrator(Work &&work)
+  {
+    law.dispatch([&](auto law_) {
+      if (integration == DashpotIntegration::explicit_update)
+        work(std::integral_constant<DashpotIntegration, DashpotIntegration::explicit_update>{},
+             law_);
+      else
+        work(std::integral_constant<DashpotIntegration, DashpotIntegration::implicit_update>{},
+             law_);
+    });
   }
 
   void Simulation::step()
   {
-    // The one run-time choice of the contact model per step; inside, every
-    // branch on the model is resolved at compile time.
-    if (law.damping_model == DampingModel::absolute)
-      integration == DashpotIntegration::explicit_update
-          ? advance<DashpotIntegration::explicit_update, DampingModel::absolute>()
-          : advance<DashpotIntegration::implicit_update, DampingModel::absolute>();
-    else
-      integration == DashpotIntegration::explicit_update
-          ? advance<DashpotIntegration::explicit_update, DampingModel::restitution>()
-          : advance<DashpotIntegration::implicit_update, DampingModel::restitution>();
+    // The one run-time choice of the law and the dashpots per step; inside,
+    // every branch on them is resolved at compile time.
+    with_integrator([this](auto integration_, auto law_) {
+      advance<decltype(integration_)::value, decltype(law_)>();
+    });
   }
 
   inline bool Simulation::displacement_exceeds_half_skin(std::size_t i) const
@@ -547,7 +553,7 @@ namespace dem
                 limit);
   }
 
-  template <DashpotIntegration integration_, DampingModel damping>
+  template <DashpotIntegration integration_, typename Law>
   void Simulation::advance()
   {
     const std::size_t n = set.size();
@@ -598,9 +604,9 @@ namespace dem
     if (n_moved_far > 0 && non_finite_state().empty())
       rebuild_neighbors();
 
-    compute_forces<integration_, damping>(true);
+    compute_forces<integration_, Law>(true);
     if constexpr (integration_ == DashpotIntegration::implicit_update)
-      apply_dashpot_impulses<damping>();
+      apply_dashpot_impulses<Law>();
 
     // The rare particle outside is logged in index order, whatever the threads.
     if (n_outside > 0)
@@ -608,7 +614,7 @@ namespace dem
         count_lost(i);
   }
 
-  template <DashpotIntegration integration_, DampingModel damping>
+  template <DashpotIntegration integration_, typename Law>
   void Simulation::compute_forces(bool finish_step)
   {
     const std::size_t n = set.size();
@@ -696,8 +702,7 @@ namespace dem
             const double normal_mass = 1.0 / inverse_mass;
             const bool new_contact = !(pair_flags[c] & touching_flag);
             const ContactForces forces = contact_forces<integration_>(
-                law, dt, normal_mass, law.normal_damping_of(normal_mass),
-                law.tangential_damping_of(normal_mass), new_contact,
+                pair_law<Law>(i, j, normal_mass, overlap), dt, normal_mass, new_contact,
                 (pair_flags[c] & sliding_flag) != 0, normal, overlap, velocity,
                 Vector(half_dt * (contact_angular_velocity[i] + contact_angular_velocity[j])),
                 pair_history[c]);
@@ -781,9 +786,8 @@ namespace dem
                   boundary.velocity_at(set.position[i] - lever * contact.normal);
               const double normal_mass = set.mass[i];
               const ContactForces forces = contact_forces<integration_>(
-                  law, dt, normal_mass, law.normal_damping_of(normal_mass),
-                  law.tangential_damping_of(normal_mass), new_contact, slot.sliding, contact.normal,
-                  contact.overlap, velocity,
+                  wall_law<Law>(i, contact.overlap), dt, normal_mass, new_contact, slot.sliding,
+                  contact.normal, contact.overlap, velocity,
                   Vector(half_dt * (contact_angular_velocity[i] + wall_spin)), slot.history);
               slot.sliding = forces.sliding;
 
@@ -825,7 +829,7 @@ namespace dem
       peak = {largest.overlap, largest.particle, n_steps};
   }
 
-  template <DampingModel damping>
+  template <typename Law>
   void Simulation::apply_dashpot_impulses()
   {
     // Contact after contact (Gauss-Seidel: pairs column by column in the
@@ -834,16 +838,15 @@ namespace dem
     // here joins the sliding count.
     // applied_force: the contact's spring forces that the half kicks apply
     // (pair_load or the wall state).
-    auto impulse_of = [&](const Vector &normal, double overlap, double normal_mass,
-                          double tangential_mass, bool new_contact, const Vector &velocity,
-                          const Vector &acceleration, double creep_share,
-                          const Vector &applied_force, Vector &history, bool &sliding,
-                          double &overlap_correction) {
-      return dashpot_impulse(law, dt, law.normal_damping_of(normal_mass),
-                             law.tangential_damping_of(normal_mass), normal_mass, tangential_mass,
-                             new_contact, normal, overlap, law.normal_stiffness * overlap,
-                             applied_force - applied_force.dot(normal) * normal, velocity,
-                             acceleration, creep_share, history, sliding, overlap_correction);
+    auto impulse_of = [&](const ContactCoefficients &coefficients, const Vector &normal,
+                          double overlap, double normal_mass, double tangential_mass,
+                          bool new_contact, const Vector &velocity, const Vector &acceleration,
+                          double creep_share, const Vector &applied_force, Vector &history,
+                          bool &sliding, double &overlap_correction) {
+      return dashpot_impulse<Law::closed_form_onset>(
+          coefficients, dt, normal_mass, tangential_mass, new_contact, normal, overlap,
+          applied_force - applied_force.dot(normal) * normal, velocity, acceleration, creep_share,
+          history, sliding, overlap_correction);
     };
     auto apply_to_pair = [&](std::uint32_t c, auto periodic) {
       const std::uint32_t i = pairs[c].first;
@@ -874,10 +877,10 @@ namespace dem
                                    load.lever_second * set.inverse_inertia[j] * set.torque[j])
                                       .cross(normal);
       double overlap_correction;
-      const Vector impulse =
-          impulse_of(normal, overlap, 1.0 / inverse_mass, tangential_mass,
-                     pair_flags[c] & new_contact_flag, velocity, acceleration, 1.0 / sharing,
-                     load.force, pair_history[c], sliding, overlap_correction);
+      const Vector impulse = impulse_of(
+          pair_law<Law>(i, j, 1.0 / inverse_mass, overlap), normal, overlap, 1.0 / inverse_mass,
+          tangential_mass, pair_flags[c] & new_contact_flag, velocity, acceleration,
+          1.0 / sharing, load.force, pair_history[c], sliding, overlap_correction);
       // The exact onset's shift only where the pair is alone, as its closed
       // form assumes (in a packed cluster beyond its spring limits, moving
       // bodies apart in the middle of their neighbours feeds the vibration).
@@ -925,7 +928,8 @@ namespace dem
               state.lever * (set.inverse_inertia[i] * set.torque[i]).cross(state.normal);
           double overlap_correction;
           const Vector impulse = impulse_of(
-              state.normal, state.overlap, set.mass[i], tangential_mass, state.new_contact,
+              wall_law<Law>(i, state.overlap), state.normal, state.overlap, set.mass[i],
+              tangential_mass, state.new_contact,
               velocity, acceleration, 1.0 / std::max<int>(1, contact_count[i]), state.force,
               wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding,
               overlap_correction);
@@ -1196,20 +1200,33 @@ namespace dem
         energy.rotational += 0.5 * set.angular_velocity[i].squaredNorm() / set.inverse_inertia[i];
         energy.gravitational -= set.mass[i] * gravity.dot(set.position[i]);
       }
-    auto add_springs = [&](double overlap, const Vector &history) {
-      energy.normal_spring += 0.5 * law.normal_stiffness * overlap * overlap;
-      energy.tangential_spring += 0.5 * law.tangential_stiffness * history.squaredNorm();
-    };
-    for (std::size_t c = 0; c < pairs.size(); ++c)
-      if (pair_flags[c] & touching_flag)
-        add_springs(
-            set.radius[pairs[c].first] + set.radius[pairs[c].second] -
-                pair_offset(c, set.position[pairs[c].first], set.position[pairs[c].second]).norm(),
-            pair_history[c]);
-    for (std::size_t i = 0; i < set.size(); ++i)
-      for (int k = 0; k < wall_contact_count[i]; ++k)
-        add_springs(wall_state[i * std::size_t(wall_slots) + k].overlap,
-                    wall_slot[i * std::size_t(wall_slots) + k].history);
+    law.dispatch([&](auto law_) {
+      using Law = decltype(law_);
+      auto add_springs = [&](const ContactCoefficients &coefficients, double overlap,
+                             const Vector &history) {
+        energy.normal_spring +=
+            Law::normal_energy_share * coefficients.normal_stiffness * overlap * overlap;
+        energy.tangential_spring +=
+            0.5 * coefficients.tangential_stiffness * history.squaredNorm();
+      };
+      for (std::size_t c = 0; c < pairs.size(); ++c)
+        if (pair_flags[c] & touching_flag)
+          {
+            const std::uint32_t i = pairs[c].first, j = pairs[c].second;
+            const double overlap =
+                set.radius[i] + set.radius[j] - pair_offset(c, set.position[i], set.position[j]).norm();
+            add_springs(pair_law<Law>(i, j, 1.0 / (set.inverse_mass[i] + set.inverse_mass[j]),
+                                      overlap),
+                        overlap, pair_history[c]);
+          }
+      for (std::size_t i = 0; i < set.size(); ++i)
+        for (int k = 0; k < wall_contact_count[i]; ++k)
+          {
+            const double overlap = wall_state[i * std::size_t(wall_slots) + k].overlap;
+            add_springs(wall_law<Law>(i, overlap), overlap,
+                        wall_slot[i * std::size_t(wall_slots) + k].history);
+          }
+    });
     return energy;
   }
 

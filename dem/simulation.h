@@ -179,16 +179,37 @@ namespace dem
     void read_checkpoint(const Hdf5Reader &file, const std::string &group);
 
   private:
-    template <DashpotIntegration integration, DampingModel damping>
+    /// Calls @p work(integration, law) with this run's dashpot integration
+    /// (a std::integral_constant) and law type (ContactLaw::dispatch).
+    template <typename Work>
+    void with_integrator(Work &&work);
+
+    template <DashpotIntegration integration, typename Law>
     void advance();
 
     /// The forces and torques at the new positions and predicted velocities;
     /// with @p finish_step also the second half kick.
-    template <DashpotIntegration integration, DampingModel damping>
+    template <DashpotIntegration integration, typename Law>
     void compute_forces(bool finish_step);
 
-    template <DampingModel damping>
+    template <typename Law>
     void apply_dashpot_impulses();
+
+    /// The law of a contact between particles @p i and @p j at @p overlap.
+    template <typename Law>
+    [[gnu::always_inline]] ContactCoefficients pair_law(std::size_t i, std::size_t j,
+                                                        double reduced_mass, double overlap) const
+    {
+      return Law::at(law.pair<Law::class_pairs>(set.size_class[i], set.size_class[j]), reduced_mass,
+                     {set.radius[i], set.radius[j]}, overlap);
+    }
+    /// The law of a contact of particle @p i with a wall at @p overlap.
+    template <typename Law>
+    [[gnu::always_inline]] ContactCoefficients wall_law(std::size_t i, double overlap) const
+    {
+      return Law::at(law.wall<Law::class_pairs>(set.size_class[i]), set.mass[i],
+                     {set.radius[i], 0.0}, overlap);
+    }
 
     /// Whether the particle loops run on OpenMP threads: below 1,000
     /// particles a step is too short for a parallel region to pay.

@@ -13,16 +13,45 @@ namespace dem
     {
       return density * M_PI / 6 * std::pow(diameter, 3);
     }
+
+    /// The smallest class's pair and wall coefficients at @p overlap, with
+    /// the tangent normal stiffness df_n/d(delta) in place of the secant one.
+    struct SmallestContacts
+    {
+      ContactCoefficients pair;
+      ContactCoefficients wall;
+    };
+    SmallestContacts smallest_contacts(const ContactParameters &contact, double diameter,
+                                       double density, double overlap)
+    {
+      const ContactLaw law(contact, 1);
+      const double mass = sphere_mass(diameter, density);
+      return law.dispatch([&](auto law_) {
+        using Law = decltype(law_);
+        SmallestContacts result{
+            Law::at(law.pair(0, 0), 0.5 * mass, {0.5 * diameter, 0.5 * diameter}, overlap),
+            Law::at(law.wall(0), mass, {0.5 * diameter, 0.0}, overlap)};
+        // Hertz: f_n = K delta^(3/2), tangent 3/2 of the secant.
+        const double tangent = Law::closed_form_onset ? 1.0 : 1.5;
+        result.pair.normal_stiffness *= tangent;
+        result.wall.normal_stiffness *= tangent;
+        return result;
+      });
+    }
   } // namespace
 
   std::vector<TimeStepLimit> time_step_limits(const ContactParameters &contact,
-                                              double smallest_diameter, double density)
+                                              double smallest_diameter, double density,
+                                              double largest_overlap_share)
   {
     const double mass = sphere_mass(smallest_diameter, density);
     const double pair_mass = 0.5 * mass;
-    const double k_n = contact.normal_stiffness;
-    const double k_t = contact.tangential_stiffness;
-    const ContactLaw law(contact);
+    const SmallestContacts smallest =
+        smallest_contacts(contact, smallest_diameter, density,
+                          largest_overlap_share * smallest_diameter);
+    const double k_n = smallest.pair.normal_stiffness;
+    const double k_n_wall = smallest.wall.normal_stiffness;
+    const double k_t = smallest.pair.tangential_stiffness;
     const bool explicit_dashpots =
         contact.dashpot_integration == DashpotIntegration::explicit_update;
 
@@ -30,7 +59,7 @@ namespace dem
         {"normal_spring_pair", "normal spring of the smallest pair, 2 sqrt(m*/k_n)",
          2 * std::sqrt(pair_mass / k_n), true},
         {"normal_spring_wall", "normal spring of the smallest particle on a wall, 2 sqrt(m/k_n)",
-         2 * std::sqrt(mass / k_n), true},
+         2 * std::sqrt(mass / k_n_wall), true},
         {"tangential_spring_pair",
          "tangential spring of the smallest pair with rotation, 2 sqrt((2/7) m*/k_t)",
          2 * std::sqrt(2.0 / 7.0 * pair_mass / k_t), true},
@@ -54,8 +83,8 @@ namespace dem
          "2 sqrt(m/(28 k_t))",
          2 * std::sqrt(mass / (28 * k_t)), true, true, true},
     };
-    const double gamma_n = law.normal_damping_of(pair_mass);
-    const double gamma_t = law.tangential_damping_of(pair_mass);
+    const double gamma_n = smallest.pair.normal_damping;
+    const double gamma_t = smallest.pair.tangential_damping;
     limits.push_back(
         {"normal_dashpot_pair", "explicit normal dashpot of the smallest pair, 2 m*/gamma_n",
          gamma_n > 0 ? 2 * pair_mass / gamma_n : INFINITY, explicit_dashpots, explicit_dashpots});
@@ -106,6 +135,22 @@ namespace dem
                                                double time_step)
   {
     const double mass = sphere_mass(smallest_diameter, density);
+    if (contact.contact_model == ContactModel::hertz_mindlin)
+      {
+        // The undamped contact that reaches the overlap of the seed's rigidity
+        // criterion: delta_max^(5/2) = 15 m* v^2 / (16 E* sqrt(R*)).
+        const PairCoefficients pair = pair_coefficients(contact);
+        const double deepest = 0.01 * smallest_diameter;
+        auto steps = [&](double reduced_mass, double effective_radius) {
+          const double v =
+              std::sqrt(16 * pair.effective_young_modulus * std::sqrt(effective_radius) *
+                        std::pow(deepest, 2.5) / (15 * reduced_mass));
+          return hertz_contact_time(pair.effective_young_modulus, effective_radius, reduced_mass,
+                                    v) /
+                 time_step;
+        };
+        return {steps(0.5 * mass, 0.25 * smallest_diameter), steps(mass, 0.5 * smallest_diameter)};
+      }
     auto steps = [&](double reduced_mass) {
       return M_PI * std::sqrt(reduced_mass / contact.normal_stiffness) / time_step;
     };

@@ -28,8 +28,12 @@ namespace dem
   /// rotation, effective mass 2/7 m*, dt < 2 sqrt(2/7 m*/k_t), and of the
   /// clusters, whose eigenvalue grows by z/3 as the normal one does; and, for
   /// explicit dashpots, dt < 2 m*/gamma_n and dt < 2 (2/7) m*/gamma_t.
+  /// With Hertz-Mindlin the stiffnesses and dashpots are those at the
+  /// largest overlap a run allows, @p largest_overlap_share of d_min
+  /// (DEM/Maximum overlap): k_n the tangent stiffness 2 E* sqrt(R* delta).
   std::vector<TimeStepLimit> time_step_limits(const ContactParameters &contact,
-                                              double smallest_diameter, double density);
+                                              double smallest_diameter, double density,
+                                              double largest_overlap_share = 0.1);
 
   /// Throws InputError if dt exceeds a refusing limit: the message names the
   /// limit, its value, dt and the remedies. Returns the warnings for the
@@ -40,7 +44,9 @@ namespace dem
                                            bool allow_beyond_cluster_limits);
 
   /// Steps per contact time t_c = pi sqrt(m*/k_n) of the smallest pair and of
-  /// the smallest particle on a wall (the undamped linear spring's).
+  /// the smallest particle on a wall (the undamped linear spring's); with
+  /// Hertz-Mindlin the undamped contact time (hertz_contact_time) of an
+  /// impact whose deepest overlap is 1 % of d_min, the seed's rigidity limit.
   struct ContactResolution
   {
     double pair;

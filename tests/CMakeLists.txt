@@ -35,6 +35,7 @@ drum_add_test(test_dem_io LABEL unit LIBRARIES dem SOURCES
 
 drum_add_test(test_dem_physics LABEL physics LIBRARIES dem SOURCES
   dem/test_collision.cc dem/test_impact.cc dem/test_motion.cc dem/test_contact_detection.cc
+  dem/test_hertz_mindlin.cc
   dem/test_drum_setup.cc dem/test_checkpoint.cc dem/test_contact_records.cc
   dem/test_drum_observables.cc)
 

@@ -128,3 +128,25 @@ TEST(CaseParameters, MarkdownListsEveryParameterWithUnitAndRange)
         "| `Dashpot integration` | `implicit` | - | explicit|implicit |"})
     EXPECT_NE(text.find(expected), std::string::npos) << expected;
 }
+
+TEST(CaseParameters, TheContactLawAndItsClassPairsAreSetInTheFile)
+{
+  coupling::CaseParameters parameters;
+  parameters.parse_file(write_prm("case_law", "subsection DEM\n"
+                                              "  set Contact model = hertz-mindlin\n"
+                                              "  set Young's modulus = 2e8\n"
+                                              "  set Poisson's ratio = 0.25\n"
+                                              "  set Class pair coefficients = 0 4: friction "
+                                              "coefficient 0.3; 1 wall: restitution "
+                                              "coefficient 0.7\n"
+                                              "end\n"));
+  EXPECT_EQ(parameters.simulation.contact.contact_model, dem::ContactModel::hertz_mindlin);
+  EXPECT_EQ(parameters.simulation.contact.young_modulus, 2e8);
+  EXPECT_EQ(parameters.simulation.contact.poisson_ratio, 0.25);
+  EXPECT_NO_THROW(parameters.validate());
+  // Five classes (the default): class 5 does not exist.
+  parameters.parse_override("DEM/Class pair coefficients=0 5: friction coefficient 0.3");
+  const std::string message = input_error_of([&] { parameters.validate(); });
+  EXPECT_NE(message.find("DEM/Class pair coefficients"), std::string::npos) << message;
+  EXPECT_NE(message.find("Sample/Number of size classes"), std::string::npos) << message;
+}

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -249,4 +250,77 @@ TEST(RestitutionDamping, EveryPairBouncesWithTheSetRestitution)
   const auto &v = simulation.particles().velocity;
   EXPECT_NEAR((v[1].x() - v[0].x()) / 0.05, 0.5, 0.005) << "10 um pair";
   EXPECT_NEAR((v[3].x() - v[2].x()) / 0.05, 0.5, 0.005) << "50 um pair";
+}
+
+namespace
+{
+  /// A chain collision: three 10 um spheres in a line along x, the second
+  /// and the third touching at rest, the first coming in at 0.05 m/s with
+  /// damping ratio @p zeta (k_n = 100 N/m) at @p steps_per_contact steps per
+  /// t_c = pi sqrt(m*/k_n). The spheres are numbered from the left or, with
+  /// @p reversed, from the right, which reverses the order of the contacts
+  /// in the implicit dashpot pass. Returns the velocities along x after the
+  /// collision, from the left.
+  std::array<double, 3> chain_collision(dem::DashpotIntegration integration, double zeta,
+                                        double steps_per_contact, bool reversed)
+  {
+    const double r = 5e-6, speed = 0.05, k = 100;
+    const double x[3] = {-2 * r - 2e-3 * r, 0, 2 * r};
+    dem::ParticleSet particles;
+    for (int k_index = 0; k_index < 3; ++k_index)
+      particles.add(dem::Vector(x[reversed ? 2 - k_index : k_index], 0, 0), r, 3500);
+    particles.velocity[reversed ? 2 : 0] = dem::Vector(speed, 0, 0);
+    const double reduced_mass = 0.5 * particles.mass[0];
+    dem::SimulationSettings settings;
+    settings.time_step = M_PI * std::sqrt(reduced_mass / k) / steps_per_contact;
+    settings.contact.normal_damping = 2 * zeta * std::sqrt(reduced_mass * k);
+    settings.contact.tangential_damping = settings.contact.normal_damping;
+    settings.contact.dashpot_integration = integration;
+    settings.gravity = dem::Vector::Zero();
+    settings.skin = 0.3 * 2 * r;
+    dem::Simulation simulation(std::move(particles), dem::Walls{}, settings);
+    for (int step = 0; step < 30 * steps_per_contact; ++step)
+      simulation.step();
+    std::array<double, 3> result;
+    for (int k_index = 0; k_index < 3; ++k_index)
+      result[k_index] = simulation.particles().velocity[reversed ? 2 - k_index : k_index].x();
+    return result;
+  }
+
+  /// The largest difference of the chain's outcome between the two orders,
+  /// over the approach speed.
+  double order_difference(dem::DashpotIntegration integration, double zeta, double steps)
+  {
+    const auto forward = chain_collision(integration, zeta, steps, false);
+    const auto backward = chain_collision(integration, zeta, steps, true);
+    double largest = 0;
+    for (int k = 0; k < 3; ++k)
+      largest = std::max(largest, std::abs(forward[k] - backward[k]) / 0.05);
+    return largest;
+  }
+} // namespace
+
+TEST(ContactOrder, TheImplicitPassDependsOnTheContactOrderAtFirstOrderInTheStepOnly)
+{
+  // The dashpot impulses go contact after contact (Gauss-Seidel), so a body
+  // with two contacts sees the second one's impulse after the first's. Each
+  // impulse is O(z) with z = gamma dt / m*, so the order changes a step by
+  // O(z^2) of the relative velocity, a contact of N steps by O(z^2 N) = O(dt):
+  // first order in the step, to zero as the step is refined. The explicit
+  // dashpots take all forces at once: no dependence at all.
+  for (const double zeta : {0.234, 2.6})
+    {
+      EXPECT_LT(order_difference(dem::DashpotIntegration::explicit_update, zeta, 50), 1e-12);
+      const double coarse = order_difference(dem::DashpotIntegration::implicit_update, zeta, 50);
+      const double fine = order_difference(dem::DashpotIntegration::implicit_update, zeta, 200);
+      // Order 1: a quarter of the step, a quarter of the difference (within 30 %).
+      EXPECT_NEAR(coarse / fine, 4.0, 1.2) << "zeta " << zeta << ": " << coarse << ", " << fine;
+      EXPECT_LT(fine, 0.01) << "zeta " << zeta;
+      // The bound at the cases' 7.5 steps per contact (docs/dem.md): 3 % of
+      // the approach speed for the seed's smallest pair (measured 2.6 %),
+      // 0.5 % for its largest (0.36 %).
+      EXPECT_LT(order_difference(dem::DashpotIntegration::implicit_update, zeta, 7.5),
+                zeta > 1 ? 0.03 : 0.005)
+          << "zeta " << zeta;
+    }
 }
