@@ -19,21 +19,11 @@ namespace coupling
 
     nlohmann::json row_summary(const dem::ObservableRow &row)
     {
-      return {{"rotations", number(row.rotations)},
-              {"beta_from_vertical_deg", number(row.beta_from_vertical)},
-              {"beta_from_horizontal_deg", number(row.beta_from_horizontal)},
-              {"surface_rms_deviation_d_max", number(row.surface_rms_deviation)},
-              {"active_share", number(row.active_share)},
-              {"passive_share", number(row.passive_share)},
-              {"zone_A_share", number(row.axial_share[0])},
-              {"zone_B_share", number(row.axial_share[1])},
-              {"zone_C_share", number(row.axial_share[2])},
-              {"zone_D_share", number(row.radial_share)},
-              {"lacey_index", number(row.lacey_index)},
-              {"relative_standard_deviation", number(row.relative_standard_deviation)},
-              {"danckwerts_intensity", number(row.danckwerts_intensity)},
-              {"particles_per_mixing_cell", number(row.mixing_cell_particles)},
-              {"radial_segregation_index", number(row.radial_segregation_index)}};
+      nlohmann::json summary;
+      for (const dem::ObservableColumn &column : dem::observable_columns())
+        if (column.json_key)
+          summary[column.json_key] = number(column.get(row));
+      return summary;
     }
 
     /// The last sample, the averages over the window, and the flow regime:

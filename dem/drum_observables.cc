@@ -14,62 +14,21 @@ namespace dem
     constexpr double bulk_solid_fraction = 0.6;
     constexpr int n_force_components = 5; // f_x, f_z, f_r, f_y left, f_y right
 
-    // The columns of observables.csv, and the order of a row in a checkpoint.
-    constexpr const char *row_header =
-        "# step, time [s], rotations [1], beta from vertical [deg], beta from horizontal [deg], "
-        "surface rms deviation [d_max], surface largest deviation [d_max], active share n+ [1], "
-        "passive share n- [1], zone A [1], zone B [1], zone C [1], zone D [1], Lacey index [1], "
-        "relative standard deviation [1], Danckwerts intensity [1], mixing cell size [m], "
-        "particles per mixing cell [1], radial segregation index [1], centroid x [m], "
-        "centroid z [m]";
-
-    std::vector<double> values_of(const ObservableRow &row, double cell_size)
+    /// The values of @p row in the order of observable_columns().
+    std::vector<double> values_of(const ObservableRow &row)
     {
-      return {double(row.step),
-              row.time,
-              row.rotations,
-              row.beta_from_vertical,
-              row.beta_from_horizontal,
-              row.surface_rms_deviation,
-              row.surface_largest_deviation,
-              row.active_share,
-              row.passive_share,
-              row.axial_share[0],
-              row.axial_share[1],
-              row.axial_share[2],
-              row.radial_share,
-              row.lacey_index,
-              row.relative_standard_deviation,
-              row.danckwerts_intensity,
-              cell_size,
-              row.mixing_cell_particles,
-              row.radial_segregation_index,
-              row.centroid_x,
-              row.centroid_z};
+      std::vector<double> values;
+      for (const ObservableColumn &column : observable_columns())
+        values.push_back(column.get(row));
+      return values;
     }
-    constexpr std::size_t n_row_values = 21;
 
-    ObservableRow row_of(const double *v)
+    ObservableRow row_of(const double *values)
     {
       ObservableRow row;
-      row.step = std::llround(v[0]);
-      row.time = v[1];
-      row.rotations = v[2];
-      row.beta_from_vertical = v[3];
-      row.beta_from_horizontal = v[4];
-      row.surface_rms_deviation = v[5];
-      row.surface_largest_deviation = v[6];
-      row.active_share = v[7];
-      row.passive_share = v[8];
-      row.axial_share = {v[9], v[10], v[11]};
-      row.radial_share = v[12];
-      row.lacey_index = v[13];
-      row.relative_standard_deviation = v[14];
-      row.danckwerts_intensity = v[15];
-      row.mixing_cell_particles = v[17];
-      row.radial_segregation_index = v[18];
-      row.centroid_x = v[19];
-      row.centroid_z = v[20];
+      const auto &columns = observable_columns();
+      for (std::size_t a = 0; a < columns.size(); ++a)
+        columns[a].set(row, values[a]);
       return row;
     }
 
@@ -122,6 +81,58 @@ namespace dem
       });
     }
   } // namespace
+
+  namespace
+  {
+    template <double ObservableRow::*member>
+    ObservableColumn column(const char *header, const char *json_key)
+    {
+      return {header, json_key, [](const ObservableRow &row) { return row.*member; },
+              [](ObservableRow &row, double value) { row.*member = value; }};
+    }
+
+    template <int zone>
+    ObservableColumn axial_column(const char *header, const char *json_key)
+    {
+      return {header, json_key, [](const ObservableRow &row) { return row.axial_share[zone]; },
+              [](ObservableRow &row, double value) { row.axial_share[zone] = value; }};
+    }
+  } // namespace
+
+  const std::vector<ObservableColumn> &observable_columns()
+  {
+    using R = ObservableRow;
+    static const std::vector<ObservableColumn> columns{
+        {"step", nullptr, [](const R &row) { return double(row.step); },
+         [](R &row, double value) { row.step = std::llround(value); }},
+        column<&R::time>("time [s]", nullptr),
+        column<&R::rotations>("rotations [1]", "rotations"),
+        column<&R::beta_from_vertical>("beta from vertical [deg]", "beta_from_vertical_deg"),
+        column<&R::beta_from_horizontal>("beta from horizontal [deg]",
+                                         "beta_from_horizontal_deg"),
+        column<&R::surface_rms_deviation>("surface rms deviation [d_max]",
+                                          "surface_rms_deviation_d_max"),
+        column<&R::surface_largest_deviation>("surface largest deviation [d_max]", nullptr),
+        column<&R::active_share>("active share n+ [1]", "active_share"),
+        column<&R::passive_share>("passive share n- [1]", "passive_share"),
+        axial_column<0>("zone A [1]", "zone_A_share"),
+        axial_column<1>("zone B [1]", "zone_B_share"),
+        axial_column<2>("zone C [1]", "zone_C_share"),
+        column<&R::radial_share>("zone D [1]", "zone_D_share"),
+        column<&R::lacey_index>("Lacey index [1]", "lacey_index"),
+        column<&R::relative_standard_deviation>("relative standard deviation [1]",
+                                                "relative_standard_deviation"),
+        column<&R::danckwerts_intensity>("Danckwerts intensity [1]", "danckwerts_intensity"),
+        column<&R::mixing_cell_size>("mixing cell size [m]", nullptr),
+        column<&R::mixing_cell_particles>("particles per mixing cell [1]",
+                                          "particles_per_mixing_cell"),
+        column<&R::radial_segregation_index>("radial segregation index [1]",
+                                             "radial_segregation_index"),
+        column<&R::centroid_x>("centroid x [m]", nullptr),
+        column<&R::centroid_z>("centroid z [m]", nullptr),
+    };
+    return columns;
+  }
 
   DrumObservables::DrumObservables(const DrumGeometry &geometry, const SizeClasses &classes,
                                    const ObservableParameters &parameters, double rotations)
@@ -369,6 +380,7 @@ namespace dem
     ObservableRow row;
     row.step = simulation.step_count();
     row.time = simulation.time();
+    row.mixing_cell_size = cell_size;
     row.rotations = rotations;
 
     const Surface surface = fit_free_surface(particles, contact_count);
@@ -496,11 +508,12 @@ namespace dem
 
   ObservableRow DrumObservables::window_average() const
   {
+    const std::size_t n_row_values = observable_columns().size();
     std::vector<double> sum(n_row_values, 0.0), count(n_row_values, 0.0);
     for (const auto &row : series)
       if (row.rotations >= averaging_from)
         {
-          const std::vector<double> values = values_of(row, cell_size);
+          const std::vector<double> values = values_of(row);
           for (std::size_t a = 0; a < n_row_values; ++a)
             if (std::isfinite(values[a]))
               {
@@ -554,12 +567,15 @@ namespace dem
 
   void DrumObservables::write_files(const std::filesystem::path &directory) const
   {
-    write_csv(directory / "observables.csv", row_header, [&](std::ostream &out) {
+    std::string header = "#";
+    for (const ObservableColumn &column : observable_columns())
+      header += std::string(header.size() > 1 ? ", " : " ") + column.header;
+    write_csv(directory / "observables.csv", header, [&](std::ostream &out) {
       for (const auto &row : series)
         {
-          const std::vector<double> values = values_of(row, cell_size);
+          const std::vector<double> values = values_of(row);
           out << row.step;
-          for (std::size_t a = 1; a < n_row_values; ++a)
+          for (std::size_t a = 1; a < values.size(); ++a)
             out << ", " << Number{values[a]};
           out << '\n';
         }
@@ -653,9 +669,9 @@ namespace dem
   {
     std::vector<double> rows;
     for (const auto &row : series)
-      for (double value : values_of(row, cell_size))
+      for (double value : values_of(row))
         rows.push_back(value);
-    file.write(group + "/rows", rows, {series.size(), n_row_values});
+    file.write(group + "/rows", rows, {series.size(), observable_columns().size()});
     file.write(group + "/trajectory", trajectory);
     file.write(group + "/tracked", tracked);
     file.write(group + "/tracked_class", tracked_class);
@@ -679,6 +695,7 @@ namespace dem
     };
     const std::vector<double> rows = file.read<double>(group + "/rows").values;
     series.clear();
+    const std::size_t n_row_values = observable_columns().size();
     for (std::size_t r = 0; r + n_row_values <= rows.size(); r += n_row_values)
       series.push_back(row_of(&rows[r]));
     trajectory = file.read<double>(group + "/trajectory").values;

@@ -32,11 +32,25 @@ namespace dem
     double lacey_index = 0;               ///< 0 segregated, 1 random mixture
     double relative_standard_deviation = 0;
     double danckwerts_intensity = 0;     ///< 1 segregated, 0 perfectly mixed
+    double mixing_cell_size = 0;         ///< side of the mixing cells [m]
     double mixing_cell_particles = 0;    ///< mean particles per sampled mixing cell
     double radial_segregation_index = 0; ///< (<rho>_large - <rho>_small) / <rho>, rho to centroid
     double centroid_x = 0;               ///< the bed's centroid in X-Z [m]
     double centroid_z = 0;
   };
+
+  /// One column of the observables' time series: its header in
+  /// observables.csv, its key in summary.json (nullptr: not there), and its
+  /// value in a row. observable_columns() is the one list of them, which the
+  /// CSV file, the checkpoint, the window averages and the JSON all follow.
+  struct ObservableColumn
+  {
+    const char *header;
+    const char *json_key;
+    double (*get)(const ObservableRow &);
+    void (*set)(ObservableRow &, double);
+  };
+  const std::vector<ObservableColumn> &observable_columns();
 
   /// Time averages over the averaging window, per size class.
   struct ClassForces
