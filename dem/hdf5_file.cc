@@ -1,5 +1,7 @@
 #include <dem/hdf5_file.h>
 
+#include <dem/input_error.h>
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -67,6 +69,31 @@ namespace dem
       (void)silenced;
     }
 
+    /// A file that HDF5 (1.10) fails to flush, a full disk, stays in its table
+    /// of open files even after H5Fclose, pointing at memory already freed;
+    /// the library's shutdown at exit (or at MPI_Finalize, where it was
+    /// started after MPI) then closes it again and crashes, instead of the
+    /// program ending with its error message. So the library starts at load
+    /// time, before MPI, without a shutdown at exit: every file of this
+    /// project is closed by its reader or writer, so the shutdown has nothing
+    /// to do but free memory.
+    const bool hdf5_started_without_shutdown = [] {
+      H5dont_atexit();
+      H5open();
+      return true;
+    }();
+
+    /// What a write that failed says: the file and the space left beside it,
+    /// as a full disk is the usual cause.
+    std::string write_failure(const std::string &what, const std::filesystem::path &file)
+    {
+      std::error_code error;
+      const auto space = std::filesystem::space(file.parent_path(), error);
+      if (error)
+        return what;
+      return what + " (" + std::to_string(space.available / 1024) + " KiB free on its file system)";
+    }
+
     std::string describe(const std::filesystem::path &path, const std::string &name)
     {
       return path.string() + ":" + name;
@@ -117,7 +144,12 @@ namespace dem
       : file(path)
   {
     silence_hdf5_error_stack();
-    handle = H5Fcreate(file.temporary_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    (void)hdf5_started_without_shutdown;
+    // Closing the file closes whatever is still open in it, so that an error
+    // half-way through a write leaves no identifier open.
+    Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "H5Pcreate");
+    check(H5Pset_fclose_degree(access, H5F_CLOSE_STRONG), "H5Pset_fclose_degree");
+    handle = H5Fcreate(file.temporary_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
     if (handle < 0)
       throw std::runtime_error("cannot create HDF5 file " + file.temporary_path().string());
   }
@@ -173,7 +205,7 @@ namespace dem
                               dataset_properties, H5P_DEFAULT),
                    H5Dclose, "cannot create dataset " + where);
     check(H5Dwrite(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-          "cannot write dataset " + where);
+          write_failure("cannot write dataset " + where, file.temporary_path()));
     dataset_checksums[relative_name(name)] = dataset_checksum(relative_name(name), values);
   }
 
@@ -210,8 +242,12 @@ namespace dem
 
   void Hdf5Writer::commit()
   {
-    check(H5Fflush(handle, H5F_SCOPE_GLOBAL), "cannot flush " + file.temporary_path().string());
-    close();
+    check(H5Fflush(handle, H5F_SCOPE_GLOBAL),
+          write_failure("cannot flush " + file.temporary_path().string(), file.temporary_path()));
+    const herr_t closed = H5Fclose(handle);
+    handle = -1;
+    check(closed,
+          write_failure("cannot close " + file.temporary_path().string(), file.temporary_path()));
     file.commit();
   }
 
@@ -219,12 +255,12 @@ namespace dem
       : path(path)
   {
     silence_hdf5_error_stack();
+    (void)hdf5_started_without_shutdown;
     if (!std::filesystem::exists(path))
-      throw std::runtime_error("HDF5 file " + path.string() + " does not exist");
+      throw InputError("HDF5 file " + path.string() + " does not exist");
     handle = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (handle < 0)
-      throw std::runtime_error("cannot open " + path.string() +
-                               " as HDF5 (truncated or not an HDF5 file)");
+      throw InputError("cannot open " + path.string() + " as HDF5 (truncated or not an HDF5 file)");
   }
 
   Hdf5Reader::~Hdf5Reader()
@@ -251,7 +287,7 @@ namespace dem
   {
     const std::string where = describe(path, name);
     if (!exists(name))
-      throw std::runtime_error("dataset " + where + " does not exist");
+      throw InputError("dataset " + where + " does not exist");
     Handle dataset(H5Dopen2(handle, name.c_str(), H5P_DEFAULT), H5Dclose,
                    "cannot open dataset " + where);
     Handle space(H5Dget_space(dataset), H5Sclose, "H5Dget_space");
@@ -265,15 +301,14 @@ namespace dem
   {
     const std::string where = describe(path, name);
     if (!exists(name))
-      throw std::runtime_error("dataset " + where + " does not exist");
+      throw InputError("dataset " + where + " does not exist");
     Handle dataset(H5Dopen2(handle, name.c_str(), H5P_DEFAULT), H5Dclose,
                    "cannot open dataset " + where);
     Handle stored_type(H5Dget_type(dataset), H5Tclose, "H5Dget_type");
     const H5T_class_t expected = std::is_floating_point_v<T> ? H5T_FLOAT : H5T_INTEGER;
     if (H5Tget_class(stored_type) != expected)
-      throw std::runtime_error("dataset " + where + " does not hold " +
-                               (std::is_floating_point_v<T> ? "floating-point" : "integer") +
-                               " values");
+      throw InputError("dataset " + where + " does not hold " +
+                       (std::is_floating_point_v<T> ? "floating-point" : "integer") + " values");
     Handle space(H5Dget_space(dataset), H5Sclose, "H5Dget_space");
     const int rank = H5Sget_simple_extent_ndims(space);
     std::vector<hsize_t> dims(std::max(rank, 0));
@@ -283,8 +318,8 @@ namespace dem
     result.shape.assign(dims.begin(), dims.end());
     result.values.resize(
         std::accumulate(dims.begin(), dims.end(), std::size_t(1), std::multiplies<std::size_t>()));
-    check(H5Dread(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, result.values.data()),
-          "cannot read dataset " + where);
+    if (H5Dread(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, result.values.data()) < 0)
+      throw InputError("cannot read dataset " + where + " (a damaged file)");
     return result;
   }
 
@@ -295,14 +330,14 @@ namespace dem
     Handle target(H5Oopen(handle, object.c_str(), H5P_DEFAULT), H5Oclose,
                   "cannot open " + describe(path, object));
     if (H5Aexists(target, name.c_str()) <= 0)
-      throw std::runtime_error("attribute " + where + " does not exist");
+      throw InputError("attribute " + where + " does not exist");
     Handle attribute(H5Aopen(target, name.c_str(), H5P_DEFAULT), H5Aclose,
                      "cannot open attribute " + where);
     Handle stored_type(H5Aget_type(attribute), H5Tclose, "H5Aget_type");
     if constexpr (std::is_same_v<T, std::string>)
       {
         if (H5Tget_class(stored_type) != H5T_STRING)
-          throw std::runtime_error("attribute " + where + " is not a string");
+          throw InputError("attribute " + where + " is not a string");
         std::string value(H5Tget_size(stored_type), '\0');
         check(H5Aread(attribute, stored_type, value.data()), "cannot read attribute " + where);
         value.resize(value.find_last_not_of('\0') + 1);
@@ -312,7 +347,7 @@ namespace dem
       {
         const H5T_class_t expected = std::is_floating_point_v<T> ? H5T_FLOAT : H5T_INTEGER;
         if (H5Tget_class(stored_type) != expected)
-          throw std::runtime_error("attribute " + where + " has another type");
+          throw InputError("attribute " + where + " has another type");
         T value{};
         check(H5Aread(attribute, native_type<T>(), &value), "cannot read attribute " + where);
         return value;

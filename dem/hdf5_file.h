@@ -65,9 +65,11 @@ namespace dem
     std::map<std::string, std::uint64_t> dataset_checksums; ///< by name
   };
 
-  /// Reads datasets and attributes of an HDF5 file. Every error (missing file,
-  /// missing dataset, wrong element type) is a std::runtime_error naming the
-  /// file and the object.
+  /// Reads datasets and attributes of an HDF5 file. Every error of the file's
+  /// (missing file, a file cut short or not HDF5, missing dataset, wrong
+  /// element type, unreadable values) is an InputError naming the file and
+  /// the object: the files read are the user's input (--from, --resume),
+  /// and this project writes its own atomically, never half.
   class Hdf5Reader
   {
   public:

@@ -85,6 +85,14 @@ target_compile_definitions(test_run_case_stored_runs PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_stored_runs run_case)
 
+# Bad input the user can fix (exit status 2, naming the file or the parameter)
+# and a full disk (exit status 1 with the message).
+drum_add_test(test_run_case_user_input LABEL case LIBRARIES nlohmann_json::nlohmann_json
+  SOURCES apps/test_run_case_user_input.cc)
+target_compile_definitions(test_run_case_user_input PRIVATE
+  RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_run_case_user_input run_case)
+
 # compare_runs: the comparison stage's measures between two runs' series.
 add_test(NAME compare_runs_measures
   COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/test_compare_runs.py"

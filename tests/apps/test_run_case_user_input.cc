@@ -1,0 +1,151 @@
+// Bad input that the user can fix ends run_case with exit status 2 and a
+// message that names the file (and the line, where it has lines) or a
+// parameter that exists; a failure that is not the input's (a full disk)
+// ends it with exit status 1 and its message, never with a crash.
+
+#include <tests/support/run_case_process.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+
+namespace
+{
+  namespace fs = std::filesystem;
+
+  const fs::path case_alpha5 = fs::path(SOURCE_DIR) / "cases" / "drum_alpha5";
+  const fs::path stored_run = fs::path(SOURCE_DIR) / "tests" / "data" / "dem_alpha5_n1000_seed1";
+
+  using test_support::Result;
+  using test_support::run_case;
+
+  fs::path fresh_directory(const std::string &name)
+  {
+    return test_support::fresh_directory("drum_user_input_" + name);
+  }
+
+  std::string read_file(const fs::path &path)
+  {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+  /// The number of the first line of drum_alpha5's case.prm that holds @p needle.
+  int line_of(const std::string &needle)
+  {
+    std::istringstream text(read_file(case_alpha5 / "case.prm"));
+    std::string line;
+    for (int number = 1; std::getline(text, line); ++number)
+      if (line.find(needle) != std::string::npos)
+        return number;
+    return -1;
+  }
+
+  /// A copy of drum_alpha5 in @p work/case whose case.prm is @p text.
+  fs::path case_with_text(const fs::path &work, const std::string &text)
+  {
+    const fs::path directory = work / "case";
+    fs::copy(case_alpha5, directory, fs::copy_options::recursive);
+    std::ofstream(directory / "case.prm", std::ios::trunc) << text;
+    return directory;
+  }
+
+  /// A copy of the stored DEM run in @p work/run.
+  fs::path copy_of_stored_run(const fs::path &work)
+  {
+    const fs::path copy = work / "run";
+    fs::copy(stored_run, copy, fs::copy_options::recursive);
+    return copy;
+  }
+
+  /// @p file cut to half its size, as a copy that stopped half-way leaves it.
+  void truncate_to_half(const fs::path &file)
+  {
+    fs::resize_file(file, fs::file_size(file) / 2);
+  }
+
+  void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
+  {
+    EXPECT_EQ(result.status, 2) << result.output;
+    EXPECT_NE(result.output.find("run_case: error: "), std::string::npos) << result.output;
+    for (const auto &part : message_parts)
+      EXPECT_NE(result.output.find(part), std::string::npos)
+          << "missing '" << part << "' in: " << result.output;
+  }
+
+  const std::string fit_from = " --mode fit --preset ci --quiet --from run --output out";
+} // namespace
+
+// A later stage reads the files of an earlier run (--from): one cut short
+// is the user's to replace, named, not a failure of the program.
+TEST(RunCaseUserInput, ATruncatedParticleSnapshotIsRefusedNamingIt)
+{
+  const fs::path work = fresh_directory("truncated_snapshot");
+  const fs::path run = copy_of_stored_run(work);
+  truncate_to_half(run / "snapshots" / "rotation_0_2.h5");
+  expect_refused(run_case("'" + case_alpha5.string() + "'" + fit_from, work),
+                 {"run/snapshots/rotation_0_2.h5", "truncated"});
+}
+
+TEST(RunCaseUserInput, ATruncatedLaggedSnapshotIsRefusedNamingIt)
+{
+  const fs::path work = fresh_directory("truncated_lagged");
+  const fs::path run = copy_of_stored_run(work);
+  for (const auto &entry : fs::directory_iterator(run / "snapshots" / "lagged"))
+    truncate_to_half(entry.path());
+  const Result result = run_case("'" + case_alpha5.string() + "'" + fit_from, work);
+  expect_refused(result, {"run/snapshots/lagged/rotation_", "_lag_1.h5", "truncated"});
+}
+
+TEST(RunCaseUserInput, ATruncatedCrossSectionIsRefusedNamingIt)
+{
+  const fs::path work = fresh_directory("truncated_cross_section");
+  const fs::path run = copy_of_stored_run(work);
+  fs::create_directories(run / "fields");
+  fs::copy_file(run / "particles.h5", run / "fields" / "cross_section.h5");
+  truncate_to_half(run / "fields" / "cross_section.h5");
+  expect_refused(run_case("'" + case_alpha5.string() +
+                              "' --mode continuum --preset ci --quiet --from run --output out",
+                          work),
+                 {"run/fields/cross_section.h5", "truncated"});
+}
+
+// A full disk while the DEM writes its checkpoint: exit status 1 with the
+// message, not a crash in HDF5's clean-up at exit. The disk is a tmpfs of
+// 160 KiB in a mount namespace of the test's own (unshare), big enough for
+// the text files before the first checkpoint, too small for it.
+TEST(RunCaseUserInput, AFullDiskEndsWithExitStatusOneAndTheMessage)
+{
+  const fs::path work = fresh_directory("full_disk");
+  if (std::system("unshare --mount --map-root-user true > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "no mount namespace here (unshare --mount --map-root-user)";
+  fs::create_directories(work / "disk");
+  const std::string command =
+      "cd '" + work.string() +
+      "' && unshare --mount --map-root-user sh -c \"mount -t tmpfs -o size=160k tmpfs disk && '" +
+      RUN_CASE_EXECUTABLE + "' '" + case_alpha5.string() +
+      "' --mode dem --preset ci --quiet --set 'Output/Checkpoint interval=0' --output disk/out\" "
+      "2>&1";
+  FILE *pipe = ::popen(command.c_str(), "r");
+  std::string output;
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe))
+    output.append(buffer, n);
+  const int status = ::pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status)) << output;
+  EXPECT_EQ(WEXITSTATUS(status), 1) << output;
+  EXPECT_NE(output.find("run_case: failed: "), std::string::npos) << output;
+  EXPECT_NE(output.find("checkpoint.h5"), std::string::npos) << output;
+  EXPECT_NE(output.find("KiB free"), std::string::npos) << output;
+}
