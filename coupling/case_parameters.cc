@@ -3,8 +3,10 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/utilities.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -36,6 +38,65 @@ namespace coupling
       for (const auto &part : parts)
         joined += (joined.empty() ? "" : separator) + part;
       return joined;
+    }
+
+    std::string trim(const std::string &text)
+    {
+      const auto first = text.find_first_not_of(" \t\r");
+      const auto last = text.find_last_not_of(" \t\r");
+      return first == std::string::npos ? "" : text.substr(first, last - first + 1);
+    }
+
+    bool starts_with_word(const std::string &line, const std::string &word)
+    {
+      return line.size() > word.size() && line.rfind(word, 0) == 0 && line[word.size()] == ' ';
+    }
+
+    /// The "set" lines of a parameter file, read as ParameterHandler reads
+    /// them (comments after '#', lines joined at a trailing backslash, "subsection"
+    /// and "end" in either case), keyed "Section/Name". deal.II keeps the
+    /// last of two lines that set one parameter without a word, so that the
+    /// first, which the user may be looking at, is silently void: refused
+    /// here, naming both lines. Returns the number of "set" lines.
+    std::size_t refuse_repeated_keys(const std::string &text, const std::string &source)
+    {
+      std::istringstream input(text);
+      std::vector<std::string> sections;
+      std::map<std::string, int> first_line; // by key
+      std::size_t n_set = 0;
+      std::string physical;
+      for (int number = 1; std::getline(input, physical); ++number)
+        {
+          const int line_number = number;
+          std::string line = physical;
+          while (!trim(line).empty() && trim(line).back() == '\\' && std::getline(input, physical))
+            {
+              line = trim(line);
+              line.pop_back();
+              line += physical;
+              ++number;
+            }
+          line = line.substr(0, line.find('#'));
+          std::replace(line.begin(), line.end(), '\t', ' ');
+          line = trim(line);
+          if (starts_with_word(line, "subsection") || starts_with_word(line, "SUBSECTION"))
+            sections.push_back(trim(line.substr(10)));
+          else if ((line == "end" || line == "END") && !sections.empty())
+            sections.pop_back();
+          else if (starts_with_word(line, "set") || starts_with_word(line, "SET"))
+            {
+              ++n_set;
+              const std::string name = trim(line.substr(4, line.find('=') - 4));
+              const std::string key = join(sections, "/") + (sections.empty() ? "" : "/") + name;
+              const auto [earlier, first] = first_line.emplace(key, line_number);
+              if (!first)
+                throw dem::InputError("Line <" + std::to_string(earlier->second) + "> and line <" +
+                                      std::to_string(line_number) + "> of file <" + source +
+                                      ">: both set " + key +
+                                      "; the last would silently replace the first: give it once");
+            }
+        }
+      return n_set;
     }
   } // namespace
 
@@ -278,7 +339,8 @@ namespace coupling
         "particles') times g: where |grad p| is far below it, e is the surface's normal.");
     add("Closure", continuum.closure, closure_names,
         "polydisperse: w_k = S gammadot ln(d_k / dbar) (Schlick et al. 2016), corrected so "
-        "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes; per "
+        "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes (Sample/Number "
+        "of size classes = 2); per "
         "class: w_k = S gammadot (p_k - sum_j c_j p_j), ln d_k replaced by a profile p_k, the "
         "kinematic fit's class by class (with Model coefficients = case, Class segregation "
         "profile), scaled so that p_last - p_first = ln(d_last / d_first).");
@@ -502,12 +564,17 @@ namespace coupling
       }
   }
 
-  void CaseParameters::parse_file(const std::filesystem::path &file)
+  std::size_t CaseParameters::parse_file(const std::filesystem::path &file)
   {
     std::ifstream input(file);
     if (!input)
       throw dem::InputError("cannot read parameter file " + file.string());
-    parse(input, file.string());
+    std::ostringstream text;
+    text << input.rdbuf();
+    const std::size_t n_set = refuse_repeated_keys(text.str(), file.string());
+    std::istringstream parsed(text.str());
+    parse(parsed, file.string());
+    return n_set;
   }
 
   void CaseParameters::parse_override(const std::string &assignment)
@@ -543,6 +610,15 @@ namespace coupling
     coarse_graining.validate();
     continuum.validate();
     lammps_dump.validate();
+    // The bidisperse closure is a law of two classes; the solver would refuse
+    // it later without naming what the user set.
+    if (continuum.closure == continuum::SegregationClosure::bidisperse &&
+        sample.n_size_classes != 2)
+      throw dem::InputError("Continuum/Closure = bidisperse needs two size classes, and "
+                            "Sample/Number of size classes = " +
+                            std::to_string(sample.n_size_classes) +
+                            ": set Sample/Number of size classes = 2, or Continuum/Closure = "
+                            "polydisperse or per class");
     const auto profile_values = static_cast<std::int64_t>(continuum.class_profile.size());
     if (continuum.closure == continuum::SegregationClosure::per_class &&
         continuum.coefficients == CoefficientSource::case_values &&
@@ -604,7 +680,10 @@ namespace coupling
     out << "# Parameters of a case\n\n"
         << "Generated by `run_case --print-parameters`; do not edit by hand.\n"
         << "Set them in `CASE_DIR/case.prm`, in a preset `CASE_DIR/presets/NAME.prm`, or on the\n"
-        << "command line with `--set \"Section/Name=value\"`. SI units throughout.\n";
+        << "command line with `--set \"Section/Name=value\"`. SI units throughout.\n"
+        << "A file that sets one parameter twice is refused (exit status 2), naming both lines,\n"
+        << "as is a `case.prm` that sets none; a preset or `--set` may set again what\n"
+        << "`case.prm` sets.\n";
     std::vector<std::string> printed_section;
     for (const auto &entry : entries)
       {

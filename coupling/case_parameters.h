@@ -60,10 +60,11 @@ namespace coupling
     ContinuumParameters continuum;
     LammpsDumpParameters lammps_dump;
 
-    /// Reads a parameter file. Throws dem::InputError naming the file, the
-    /// line and the parameter for an unknown name, a malformed line or a
-    /// value outside its range.
-    void parse_file(const std::filesystem::path &file);
+    /// Reads a parameter file and returns the number of its "set" lines.
+    /// Throws dem::InputError naming the file, the line and the parameter
+    /// for an unknown name, a malformed line, a value outside its range or
+    /// a parameter set twice (naming both lines).
+    std::size_t parse_file(const std::filesystem::path &file);
 
     /// Applies one override "Section/Subsection/Name=value".
     void parse_override(const std::string &assignment);

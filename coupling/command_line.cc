@@ -61,11 +61,15 @@ with a checkpoint; 1 any other failure (a file system or library error).
 
   namespace
   {
-    /// The value after option @p index, or an error naming the option.
+    /// The value after option @p index, or an error naming the option. An
+    /// empty value (--output "", a variable that was not set) means none of
+    /// them, and would otherwise fall back to a default folder unnoticed.
     const std::string &value_of(const std::vector<std::string> &arguments, std::size_t &index)
     {
       if (index + 1 >= arguments.size())
         throw dem::InputError("option " + arguments[index] + " needs a value");
+      if (arguments[index + 1].empty())
+        throw dem::InputError("option " + arguments[index] + " needs a value, not an empty one");
       return arguments[++index];
     }
 

@@ -60,7 +60,13 @@ namespace coupling
       const fs::path case_file = case_directory / "case.prm";
       if (!fs::is_regular_file(case_file))
         throw dem::InputError("case folder " + line.case_directory + " has no case.prm");
-      parameters.parse_file(case_file);
+      // A case file that sets nothing (empty, or cut off) would run the
+      // defaults without a word: refused.
+      if (parameters.parse_file(case_file) == 0)
+        throw dem::InputError(case_file.string() +
+                              " sets no parameter (it is empty or holds only comments): a case "
+                              "needs its parameters, for example Sample/Number of particles; see "
+                              "cases/drum_alpha5/case.prm");
 
       if (!line.preset.empty())
         {

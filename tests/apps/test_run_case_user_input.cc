@@ -87,6 +87,57 @@ namespace
   const std::string fit_from = " --mode fit --preset ci --quiet --from run --output out";
 } // namespace
 
+// deal.II keeps the last of two lines that set one parameter without a word.
+TEST(RunCaseUserInput, AParameterSetTwiceIsRefusedNamingTheFileBothLinesAndTheKey)
+{
+  const fs::path work = fresh_directory("twice");
+  const std::string original = read_file(case_alpha5 / "case.prm");
+  const int first = line_of("Number of particles");
+  const int n_lines = static_cast<int>(std::count(original.begin(), original.end(), '\n'));
+  const fs::path directory =
+      case_with_text(work, original + "subsection Sample\n  set Number of particles = 700\nend\n");
+  expect_refused(run_case("'" + directory.string() + "' --validate", work),
+                 {(directory / "case.prm").string(), "Line <" + std::to_string(first) + ">",
+                  "line <" + std::to_string(n_lines + 2) + ">", "Sample/Number of particles"});
+  // A preset or --set that sets it again is what they are for.
+  EXPECT_EQ(run_case("'" + case_alpha5.string() +
+                         "' --validate --preset ci --set 'Sample/Number of particles=700'",
+                     work)
+                .status,
+            0);
+}
+
+TEST(RunCaseUserInput, AnEmptyCaseFileIsRefused)
+{
+  const fs::path work = fresh_directory("empty_case");
+  for (const std::string text : {"", "# only a comment\n\n"})
+    {
+      fs::remove_all(work / "case");
+      const fs::path directory = case_with_text(work, text);
+      expect_refused(run_case("'" + directory.string() + "' --validate", work),
+                     {(directory / "case.prm").string(), "sets no parameter"});
+    }
+}
+
+TEST(RunCaseUserInput, AnEmptyOptionValueIsRefused)
+{
+  const fs::path work = fresh_directory("empty_output");
+  const std::string c = "'" + case_alpha5.string() + "' --mode dem --preset ci";
+  expect_refused(run_case(c + " --output ''", work), {"--output", "empty"});
+  expect_refused(run_case(c + " --preset ''", work), {"--preset", "empty"});
+  EXPECT_TRUE(fs::is_empty(work));
+}
+
+TEST(RunCaseUserInput, TheBidisperseClosureWithFiveClassesIsRefusedNamingBothParameters)
+{
+  const fs::path work = fresh_directory("bidisperse");
+  const std::string c =
+      "'" + case_alpha5.string() + "' --validate --preset ci --set 'Continuum/Closure=bidisperse'";
+  expect_refused(run_case(c, work),
+                 {"Continuum/Closure = bidisperse", "Sample/Number of size classes = 5"});
+  EXPECT_EQ(run_case(c + " --set 'Sample/Number of size classes=2'", work).status, 0);
+}
+
 // A later stage reads the files of an earlier run (--from): one cut short
 // is the user's to replace, named, not a failure of the program.
 TEST(RunCaseUserInput, ATruncatedParticleSnapshotIsRefusedNamingIt)
