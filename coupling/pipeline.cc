@@ -17,16 +17,19 @@
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
 #include <dem/stability.h>
+#include <dem/walls.h>
 
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <functional>
 #include <iomanip>
+#include <random>
 #include <sstream>
 
 #include <omp.h>
@@ -51,8 +54,10 @@ namespace coupling
       return names;
     }
 
-    /// Reads case.prm, then the preset, then the overrides, and checks the result.
-    void load_case(const CommandLine &line, CaseParameters &parameters)
+    /// Reads case.prm, then the preset, then the overrides, and checks the
+    /// result. Returns the warnings of the DEM's stability limits (a time
+    /// step allowed beyond some), which the DEM stage prints as it starts.
+    std::vector<std::string> load_case(const CommandLine &line, CaseParameters &parameters)
     {
       const fs::path case_directory(line.case_directory);
       if (!fs::is_directory(case_directory))
@@ -88,11 +93,25 @@ namespace coupling
       parameters.validate();
       // A time step above a refusing stability limit is bad input too, so
       // that --validate refuses it as the run would.
-      dem::check_time_step(
+      return dem::check_time_step(
           dem::time_step_limits(parameters.simulation.contact, parameters.sample.minimum_diameter,
                                 parameters.simulation.density),
           parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step,
           parameters.simulation.allow_beyond_cluster_limits);
+    }
+
+    /// What the DEM stage refuses at its set-up, before it writes anything:
+    /// a drum that cannot hold its sample (dem::fill_drum, as the run calls
+    /// it) or a wall mesh file it cannot read. --validate runs it for the
+    /// modes with a DEM stage, so that "valid" means the run starts.
+    void check_dem_set_up(const CaseParameters &parameters)
+    {
+      dem::DrumGeometry geometry = dem::drum_geometry(parameters.sample, parameters.drum);
+      const dem::Walls walls = dem::drum_walls(geometry, parameters.simulation);
+      std::mt19937_64 random(static_cast<std::uint64_t>(parameters.sample.random_seed));
+      const dem::SampleSizes sizes = dem::sample_sizes(parameters.sample, random);
+      dem::fill_drum(sizes, geometry, dem::wall_inner_radius(walls), parameters.simulation.density,
+                     random);
     }
 
     std::string case_name(const CommandLine &line)
@@ -492,6 +511,31 @@ namespace coupling
       return kinematic["class_segregation_lengths_m"].get<std::vector<double>>();
     }
 
+    /// The continuum runs with S >= 0 only, the inverse fit starts from S > 0:
+    /// a kinematic S below is a result of the DEM data that the continuum
+    /// cannot use. Refused, saying what happened and which parameter lets
+    /// the run go on without it.
+    void refuse_negative_segregation_length(CoefficientSource coefficients, double s,
+                                            const fs::path &output)
+    {
+      const bool inverse = coefficients == CoefficientSource::inverse_fit;
+      // (A fit without data gives no number; the continuum then takes the case's.)
+      if (coefficients == CoefficientSource::case_values || !std::isfinite(s) || s > 0 ||
+          (s == 0 && !inverse))
+        return;
+      std::ostringstream text;
+      text << "the kinematic fit gave a segregation length S = " << s
+           << " m (fit.kinematic.segregation_length_m; its data in " << (output / "fit").string()
+           << "): in these snapshots the large particles do not move towards the free surface "
+              "relative to the small ones, and the continuum"
+           << (inverse ? "'s inverse fit cannot start from S <= 0" : " cannot run with S < 0")
+           << " (Continuum/Model coefficients = "
+           << dem::to_string(coefficient_source_names, coefficients)
+           << "); set Continuum/Model coefficients = case to run with Continuum/Segregation "
+              "coefficient instead, or fit a longer DEM run (Drum/Rotations)";
+      throw dem::InputError(text.str());
+    }
+
     /// The kinematic fit, then (with Continuum/Model coefficients = inverse
     /// fit) the inverse fit from its S and A (the case's A where there is
     /// no positive kinematic one).
@@ -508,6 +552,9 @@ namespace coupling
       inputs.density =
           dem_run_of(line, summary)["parameters"].at("DEM").at("Density").get<double>();
       nlohmann::json fit = run_fit_stage(inputs, output);
+      refuse_negative_segregation_length(parameters.continuum.coefficients,
+                                         fit["kinematic"]["segregation_length_m"].get<double>(),
+                                         output);
       if (parameters.continuum.coefficients == CoefficientSource::inverse_fit)
         {
           start_mpi_and_petsc();
@@ -902,9 +949,15 @@ namespace coupling
             parameters.print_markdown(out);
             return success;
           }
-        load_case(line, parameters);
+        const std::vector<std::string> warnings = load_case(line, parameters);
         if (line.validate_only)
           {
+            if (line.mode == Mode::full || line.mode == Mode::dem)
+              {
+                check_dem_set_up(parameters);
+                for (const std::string &warning : warnings)
+                  err << "run_case: warning: " << warning << '\n';
+              }
             out << "# Case " << case_name(line) << ": parameters as resolved"
                 << (line.preset.empty() ? "" : " with preset " + line.preset) << " and "
                 << line.overrides.size() << " override(s)\n";

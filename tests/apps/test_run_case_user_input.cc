@@ -128,6 +128,19 @@ TEST(RunCaseUserInput, AnEmptyOptionValueIsRefused)
   EXPECT_TRUE(fs::is_empty(work));
 }
 
+// --validate says "valid" only for what the run then starts.
+TEST(RunCaseUserInput, ValidateRefusesADrumTooSmallForItsParticlesAsTheRunDoes)
+{
+  const fs::path work = fresh_directory("small_drum");
+  const std::string c =
+      "'" + case_alpha5.string() + "' --mode dem --preset ci --set 'Drum/Diameter=2e-4'";
+  const Result validated = run_case(c + " --validate", work);
+  expect_refused(validated, {"cannot hold", "Drum/Diameter", "Sample/Filling degree"});
+  EXPECT_EQ(validated.output.find("is valid"), std::string::npos) << validated.output;
+  expect_refused(run_case(c + " --quiet --output out", work), {"cannot hold", "Drum/Diameter"});
+  EXPECT_FALSE(fs::exists(work / "out"));
+}
+
 TEST(RunCaseUserInput, TheBidisperseClosureWithFiveClassesIsRefusedNamingBothParameters)
 {
   const fs::path work = fresh_directory("bidisperse");
@@ -136,6 +149,40 @@ TEST(RunCaseUserInput, TheBidisperseClosureWithFiveClassesIsRefusedNamingBothPar
   expect_refused(run_case(c, work),
                  {"Continuum/Closure = bidisperse", "Sample/Number of size classes = 5"});
   EXPECT_EQ(run_case(c + " --set 'Sample/Number of size classes=2'", work).status, 0);
+}
+
+// The warnings a run prints as it starts (a time step beyond the packed
+// clusters' spring limits, allowed) are on the console of --validate too.
+TEST(RunCaseUserInput, ValidatePrintsTheStabilityWarningsOfTheRun)
+{
+  const fs::path work = fresh_directory("validate_warnings");
+  const Result result = run_case("'" + case_alpha5.string() +
+                                     "' --validate --set 'DEM/Time step=1e-7'"
+                                     " --set 'DEM/Allow time step beyond cluster limits=true'",
+                                 work);
+  EXPECT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("run_case: warning: "), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("packed cluster"), std::string::npos) << result.output;
+}
+
+// A kinematic fit whose S comes out negative (here: the stored run with its
+// size classes' diameters listed largest first, so that the small particles
+// pass for the large ones) is a result the continuum cannot run with: said
+// so, naming the parameter that lets the run go on.
+TEST(RunCaseUserInput, ANegativeFittedSegregationLengthNamesTheParameterToChange)
+{
+  const fs::path work = fresh_directory("negative_s");
+  const fs::path run = copy_of_stored_run(work);
+  nlohmann::json summary = test_support::read_json(run / "summary.json");
+  auto &diameters = summary["dem"]["size_classes"]["diameter_m"];
+  std::reverse(diameters.begin(), diameters.end());
+  std::ofstream(run / "summary.json", std::ios::trunc) << summary.dump(2);
+  const Result result = run_case("'" + case_alpha5.string() + "'" + fit_from +
+                                     " --set 'Continuum/Model coefficients=kinematic fit'",
+                                 work);
+  expect_refused(result, {"segregation length S = -", "Continuum/Model coefficients = case",
+                          "Continuum/Segregation coefficient"});
+  EXPECT_EQ(result.output.find("Continuum/Segregation length"), std::string::npos) << result.output;
 }
 
 // A later stage reads the files of an earlier run (--from): one cut short
