@@ -17,6 +17,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <string>
 
 namespace
 {
@@ -26,11 +27,30 @@ namespace
   }
 } // namespace
 
+namespace
+{
+  const char *const usage =
+      "usage: compare_runs REFERENCE OTHER\n"
+      "\n"
+      "How OTHER's zone D share and radial segregation index follow REFERENCE's, by the\n"
+      "measures of run_case's comparison stage, as JSON on standard output. Each argument\n"
+      "is a run folder (its observables.csv is read) or a series file: a DEM's\n"
+      "observables.csv, a fit run's comparison/*.csv, or a continuum's zone_shares.csv.\n"
+      "\n"
+      "exit status: 0 done; 2 bad input (a missing file or column, a cell that is not a\n"
+      "number, a truncated row).\n";
+} // namespace
+
 int main(int argc, char **argv)
 {
+  if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h"))
+    {
+      std::cout << usage;
+      return coupling::success;
+    }
   if (argc != 3)
     {
-      std::cerr << "usage: compare_runs REFERENCE OTHER (run folders or series files)\n";
+      std::cerr << usage;
       return coupling::bad_input;
     }
   try

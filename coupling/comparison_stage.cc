@@ -1,5 +1,7 @@
 #include <coupling/comparison_stage.h>
 
+#include <dem/input_error.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -164,6 +166,45 @@ namespace coupling
     return values[i - 1] + share * (values[i] - values[i - 1]);
   }
 
+  namespace
+  {
+    /// One row of numbers of a series file. A cell that is not a number, or
+    /// a row with fewer cells than the header names (a run cut off while
+    /// writing it, a file cut short), is refused with the file, the line
+    /// and the column, so that the user finds it.
+    std::vector<double> parse_row(const std::string &line, const fs::path &csv,
+                                  std::size_t line_number, const std::vector<std::string> &names)
+    {
+      const std::string where = csv.string() + ": line " + std::to_string(line_number);
+      std::vector<double> values;
+      std::istringstream row(line);
+      for (std::string cell; std::getline(row, cell, ',');)
+        {
+          const std::string column =
+              ", column " + std::to_string(values.size() + 1) +
+              (values.size() < names.size() ? " (" + names[values.size()] + ")" : "");
+          std::size_t used = 0;
+          double value = 0;
+          try
+            {
+              value = std::stod(cell, &used);
+            }
+          catch (const std::exception &)
+            {
+              used = 0;
+            }
+          if (used == 0 || cell.find_first_not_of(" \t\r", used) != std::string::npos)
+            throw dem::InputError(where + column + ": '" + cell + "' is not a number");
+          values.push_back(value);
+        }
+      if (values.size() < names.size())
+        throw dem::InputError(where + ": " + std::to_string(values.size()) +
+                              " values where the header names " + std::to_string(names.size()) +
+                              " (a truncated row)");
+      return values;
+    }
+  } // namespace
+
   ShareSeries read_share_series(const fs::path &csv)
   {
     std::ifstream in(csv);
@@ -193,14 +234,13 @@ namespace coupling
                                                            find({"zone C", "zone_C_share"})}};
     const bool has_axial = axial[0] && axial[1] && axial[2];
     ShareSeries series;
+    std::size_t line_number = 1;
     for (std::string line; std::getline(in, line);)
       {
-        std::vector<double> values;
-        std::istringstream row(line);
-        for (std::string value; std::getline(row, value, ',');)
-          values.push_back(std::stod(value));
-        if (values.size() < names.size())
+        ++line_number;
+        if (line.find_first_not_of(" \t\r") == std::string::npos)
           continue;
+        const std::vector<double> values = parse_row(line, csv, line_number, names);
         series.rotations.push_back(values[rotations]);
         series.zone_d.push_back(values[zone_d]);
         series.radial_index.push_back(values[radial]);

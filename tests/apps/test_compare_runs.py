@@ -53,6 +53,35 @@ class CompareRuns(unittest.TestCase):
         without_columns = compare(STORED_RUN, STORED_RUN / "parameters.prm")
         self.assertEqual(without_columns.returncode, 2)
 
+    def test_help_is_exit_status_0(self):
+        result = compare("--help")
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("usage: compare_runs REFERENCE OTHER", result.stdout)
+
+    def test_a_cell_that_is_not_a_number_is_named(self):
+        with tempfile.TemporaryDirectory() as folder:
+            lines = (STORED_RUN / "observables.csv").read_text().splitlines()
+            values = lines[2].split(", ")
+            values[1] = "0.0x5"
+            broken = pathlib.Path(folder) / "observables.csv"
+            broken.write_text("\n".join(lines[:2] + [", ".join(values)] + lines[3:]) + "\n")
+            result = compare(STORED_RUN, broken)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn(f"{broken}: line 3, column 2 (time): '", result.stderr)
+        self.assertIn("0.0x5' is not a number", result.stderr)
+        self.assertNotIn("stod", result.stderr)
+
+    def test_a_truncated_row_is_refused(self):
+        with tempfile.TemporaryDirectory() as folder:
+            text = (STORED_RUN / "observables.csv").read_text()
+            cut = pathlib.Path(folder) / "observables.csv"
+            cut.write_text(text[: len(text) - len(text.splitlines()[-1]) // 2 - 1])
+            result = compare(STORED_RUN, cut)
+        self.assertEqual(result.returncode, 2)
+        n_lines = len(text.splitlines())
+        self.assertIn(f"{cut}: line {n_lines}:", result.stderr)
+        self.assertIn("truncated row", result.stderr)
+
 
 if __name__ == "__main__":
     unittest.main(argv=sys.argv[:1])
