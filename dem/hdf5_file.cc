@@ -204,7 +204,8 @@ namespace dem
     Handle dataset(H5Dcreate2(handle, name.c_str(), native_type<T>(), space, link_properties,
                               dataset_properties, H5P_DEFAULT),
                    H5Dclose, "cannot create dataset " + where);
-    check(H5Dwrite(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+    if (H5Dwrite(dataset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+      throw std::runtime_error(
           write_failure("cannot write dataset " + where, file.temporary_path()));
     dataset_checksums[relative_name(name)] = dataset_checksum(relative_name(name), values);
   }
@@ -242,12 +243,13 @@ namespace dem
 
   void Hdf5Writer::commit()
   {
-    check(H5Fflush(handle, H5F_SCOPE_GLOBAL),
-          write_failure("cannot flush " + file.temporary_path().string(), file.temporary_path()));
+    const std::string name = file.temporary_path().string();
+    if (H5Fflush(handle, H5F_SCOPE_GLOBAL) < 0)
+      throw std::runtime_error(write_failure("cannot flush " + name, file.temporary_path()));
     const herr_t closed = H5Fclose(handle);
     handle = -1;
-    check(closed,
-          write_failure("cannot close " + file.temporary_path().string(), file.temporary_path()));
+    if (closed < 0)
+      throw std::runtime_error(write_failure("cannot close " + name, file.temporary_path()));
     file.commit();
   }
 
