@@ -14,10 +14,10 @@
 
 #include <deal.II/base/mpi.h>
 #include <dem/atomic_file.h>
+#include <dem/drum_run.h>
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
 #include <dem/stability.h>
-#include <dem/walls.h>
 
 #include <algorithm>
 #include <array>
@@ -29,7 +29,6 @@
 #include <fstream>
 #include <functional>
 #include <iomanip>
-#include <random>
 #include <sstream>
 
 #include <omp.h>
@@ -54,10 +53,8 @@ namespace coupling
       return names;
     }
 
-    /// Reads case.prm, then the preset, then the overrides, and checks the
-    /// result. Returns the warnings of the DEM's stability limits (a time
-    /// step allowed beyond some), which the DEM stage prints as it starts.
-    std::vector<std::string> load_case(const CommandLine &line, CaseParameters &parameters)
+    /// Reads case.prm, then the preset, then the overrides, and checks the result.
+    void load_case(const CommandLine &line, CaseParameters &parameters)
     {
       const fs::path case_directory(line.case_directory);
       if (!fs::is_directory(case_directory))
@@ -93,25 +90,33 @@ namespace coupling
       parameters.validate();
       // A time step above a refusing stability limit is bad input too, so
       // that --validate refuses it as the run would.
-      return dem::check_time_step(
+      dem::check_time_step(
           dem::time_step_limits(parameters.simulation.contact, parameters.sample.minimum_diameter,
                                 parameters.simulation.density),
           parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step,
           parameters.simulation.allow_beyond_cluster_limits);
     }
 
-    /// What the DEM stage refuses at its set-up, before it writes anything:
-    /// a drum that cannot hold its sample (dem::fill_drum, as the run calls
-    /// it) or a wall mesh file it cannot read. --validate runs it for the
-    /// modes with a DEM stage, so that "valid" means the run starts.
+    /// The DEM stage's own set-up, up to where it would start writing: the
+    /// drum and its walls (a wall mesh file read), the stability limits, a
+    /// periodic slice's length, the sample placed in the drum (one too small
+    /// for it is refused), with the warnings the run prints. --validate runs
+    /// it for the modes with a DEM stage, so that "valid" means the run starts.
     void check_dem_set_up(const CaseParameters &parameters)
     {
-      dem::DrumGeometry geometry = dem::drum_geometry(parameters.sample, parameters.drum);
-      const dem::Walls walls = dem::drum_walls(geometry, parameters.simulation);
-      std::mt19937_64 random(static_cast<std::uint64_t>(parameters.sample.random_seed));
-      const dem::SampleSizes sizes = dem::sample_sizes(parameters.sample, random);
-      dem::fill_drum(sizes, geometry, dem::wall_inner_radius(walls), parameters.simulation.density,
-                     random);
+      struct SetUpAccepted
+      {
+      };
+      dem::DrumRunControl control;
+      control.on_set_up = [] { throw SetUpAccepted{}; };
+      try
+        {
+          dem::run_drum(parameters.sample, parameters.drum, parameters.simulation,
+                        parameters.observables, parameters.output.interval, control);
+        }
+      catch (const SetUpAccepted &)
+        {
+        }
     }
 
     std::string case_name(const CommandLine &line)
@@ -949,15 +954,11 @@ namespace coupling
             parameters.print_markdown(out);
             return success;
           }
-        const std::vector<std::string> warnings = load_case(line, parameters);
+        load_case(line, parameters);
         if (line.validate_only)
           {
             if (line.mode == Mode::full || line.mode == Mode::dem)
-              {
-                check_dem_set_up(parameters);
-                for (const std::string &warning : warnings)
-                  err << "run_case: warning: " << warning << '\n';
-              }
+              check_dem_set_up(parameters);
             out << "# Case " << case_name(line) << ": parameters as resolved"
                 << (line.preset.empty() ? "" : " with preset " + line.preset) << " and "
                 << line.overrides.size() << " override(s)\n";

@@ -139,6 +139,13 @@ TEST(RunCaseUserInput, ValidateRefusesADrumTooSmallForItsParticlesAsTheRunDoes)
   EXPECT_EQ(validated.output.find("is valid"), std::string::npos) << validated.output;
   expect_refused(run_case(c + " --quiet --output out", work), {"cannot hold", "Drum/Diameter"});
   EXPECT_FALSE(fs::exists(work / "out"));
+  // The other refusal of the DEM's set-up: a periodic slice shorter than
+  // the reach of a pair of the largest particles.
+  expect_refused(run_case("'" + case_alpha5.string() +
+                              "' --mode dem --preset ci --set 'DEM/Axial boundary=periodic'"
+                              " --set 'Drum/Length=8e-5' --validate",
+                          work),
+                 {"DEM/Axial boundary = periodic", "Drum/Length"});
 }
 
 TEST(RunCaseUserInput, TheBidisperseClosureWithFiveClassesIsRefusedNamingBothParameters)
@@ -161,7 +168,7 @@ TEST(RunCaseUserInput, ValidatePrintsTheStabilityWarningsOfTheRun)
                                      " --set 'DEM/Allow time step beyond cluster limits=true'",
                                  work);
   EXPECT_EQ(result.status, 0) << result.output;
-  EXPECT_NE(result.output.find("run_case: warning: "), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("warning: "), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("packed cluster"), std::string::npos) << result.output;
 }
 
