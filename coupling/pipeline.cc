@@ -14,6 +14,7 @@
 
 #include <deal.II/base/mpi.h>
 #include <dem/atomic_file.h>
+#include <dem/drum_run.h>
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
 #include <dem/stability.h>
@@ -21,6 +22,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <ctime>
@@ -60,7 +62,13 @@ namespace coupling
       const fs::path case_file = case_directory / "case.prm";
       if (!fs::is_regular_file(case_file))
         throw dem::InputError("case folder " + line.case_directory + " has no case.prm");
-      parameters.parse_file(case_file);
+      // A case file that sets nothing (empty, or cut off) would run the
+      // defaults without a word: refused.
+      if (parameters.parse_file(case_file) == 0)
+        throw dem::InputError(case_file.string() +
+                              " sets no parameter (it is empty or holds only comments): a case "
+                              "needs its parameters, for example Sample/Number of particles; see "
+                              "cases/drum_alpha5/case.prm");
 
       if (!line.preset.empty())
         {
@@ -88,6 +96,28 @@ namespace coupling
                                 parameters.simulation.maximum_overlap),
           parameters.simulation.time_step, parameters.simulation.allow_unstable_time_step,
           parameters.simulation.allow_beyond_cluster_limits);
+    }
+
+    /// The DEM stage's own set-up, up to where it would start writing: the
+    /// drum and its walls (a wall mesh file read), the stability limits, a
+    /// periodic slice's length, the sample placed in the drum (one too small
+    /// for it is refused), with the warnings the run prints. --validate runs
+    /// it for the modes with a DEM stage, so that "valid" means the run starts.
+    void check_dem_set_up(const CaseParameters &parameters)
+    {
+      struct SetUpAccepted
+      {
+      };
+      dem::DrumRunControl control;
+      control.on_set_up = [] { throw SetUpAccepted{}; };
+      try
+        {
+          dem::run_drum(parameters.sample, parameters.drum, parameters.simulation,
+                        parameters.observables, parameters.output.interval, control);
+        }
+      catch (const SetUpAccepted &)
+        {
+        }
     }
 
     std::string case_name(const CommandLine &line)
@@ -487,6 +517,31 @@ namespace coupling
       return kinematic["class_segregation_lengths_m"].get<std::vector<double>>();
     }
 
+    /// The continuum runs with S >= 0 only, the inverse fit starts from S > 0:
+    /// a kinematic S below is a result of the DEM data that the continuum
+    /// cannot use. Refused, saying what happened and which parameter lets
+    /// the run go on without it.
+    void refuse_negative_segregation_length(CoefficientSource coefficients, double s,
+                                            const fs::path &output)
+    {
+      const bool inverse = coefficients == CoefficientSource::inverse_fit;
+      // (A fit without data gives no number; the continuum then takes the case's.)
+      if (coefficients == CoefficientSource::case_values || !std::isfinite(s) || s > 0 ||
+          (s == 0 && !inverse))
+        return;
+      std::ostringstream text;
+      text << "the kinematic fit gave a segregation length S = " << s
+           << " m (fit.kinematic.segregation_length_m; its data in " << (output / "fit").string()
+           << "): in these snapshots the large particles do not move towards the free surface "
+              "relative to the small ones, and the continuum"
+           << (inverse ? "'s inverse fit cannot start from S <= 0" : " cannot run with S < 0")
+           << " (Continuum/Model coefficients = "
+           << dem::to_string(coefficient_source_names, coefficients)
+           << "); set Continuum/Model coefficients = case to run with Continuum/Segregation "
+              "coefficient instead, or fit a longer DEM run (Drum/Rotations)";
+      throw dem::InputError(text.str());
+    }
+
     /// The kinematic fit, then (with Continuum/Model coefficients = inverse
     /// fit) the inverse fit from its S and A (the case's A where there is
     /// no positive kinematic one).
@@ -503,6 +558,9 @@ namespace coupling
       inputs.density =
           dem_run_of(line, summary)["parameters"].at("DEM").at("Density").get<double>();
       nlohmann::json fit = run_fit_stage(inputs, output);
+      refuse_negative_segregation_length(parameters.continuum.coefficients,
+                                         fit["kinematic"]["segregation_length_m"].get<double>(),
+                                         output);
       if (parameters.continuum.coefficients == CoefficientSource::inverse_fit)
         {
           start_mpi_and_petsc();
@@ -900,6 +958,8 @@ namespace coupling
         load_case(line, parameters);
         if (line.validate_only)
           {
+            if (line.mode == Mode::full || line.mode == Mode::dem)
+              check_dem_set_up(parameters);
             out << "# Case " << case_name(line) << ": parameters as resolved"
                 << (line.preset.empty() ? "" : " with preset " + line.preset) << " and "
                 << line.overrides.size() << " override(s)\n";
