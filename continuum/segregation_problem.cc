@@ -154,14 +154,14 @@ namespace continuum
 
   void SegregationParameters::validate() const
   {
-    require(!diameters.empty(), "Continuum/Number of size classes", 0, "[1, inf)");
+    require(!diameters.empty(), "Sample/Number of size classes", 0, "[1, inf)");
     for (const double d : diameters)
-      require(d > 0, "Continuum/Diameters", d, "(0, inf) m");
+      require(d > 0, "the class diameters (Sample/Minimum diameter, Sample/Size ratio)", d, "(0, inf) m");
     if (closure == SegregationClosure::bidisperse)
       {
-        require(diameters.size() == 2, "Continuum/Number of size classes", diameters.size(),
+        require(diameters.size() == 2, "Sample/Number of size classes", diameters.size(),
                 "[2, 2] for the bidisperse closure");
-        require(diameters[1] > diameters[0], "Continuum/Diameters (large, second)", diameters[1],
+        require(diameters[1] > diameters[0], "the large class's diameter (Sample/Size ratio)", diameters[1],
                 "(d_small, inf) for the bidisperse closure");
       }
     if (closure == SegregationClosure::per_class)
@@ -176,23 +176,23 @@ namespace continuum
                 class_profile.back() - class_profile.front(),
                 "nonzero, with two classes of different diameters at least");
       }
-    require(segregation_length >= 0, "Continuum/Segregation length", segregation_length,
+    require(segregation_length >= 0, "the segregation length S (Continuum/Segregation coefficient, or the fit's)", segregation_length,
             "[0, inf) m");
     require(diffusion_coefficient >= 0, "Continuum/Diffusion coefficient", diffusion_coefficient,
             "[0, inf)");
     require(minimum_diffusivity >= 0, "Continuum/Minimum diffusivity", minimum_diffusivity,
             "[0, inf) m^2/s");
-    require(maximum_viscosity_coefficient >= 0, "Continuum/Maximum viscosity coefficient",
+    require(maximum_viscosity_coefficient >= 0, "SegregationParameters::maximum_viscosity_coefficient",
             maximum_viscosity_coefficient, "[0, inf)");
-    require(residual_viscosity_coefficient >= 0, "Continuum/Residual viscosity coefficient",
+    require(residual_viscosity_coefficient >= 0, "SegregationParameters::residual_viscosity_coefficient",
             residual_viscosity_coefficient, "[0, inf)");
     require(degree >= 1 && degree <= 4, "Continuum/Element degree", degree, "[1, 4]");
     require(time_step > 0, "Continuum/Time step", time_step, "(0, inf) s");
     require(nonlinear_tolerance > 0, "Continuum/Nonlinear tolerance", nonlinear_tolerance,
             "(0, inf)");
-    require(max_nonlinear_iterations >= 1, "Continuum/Maximum nonlinear iterations",
+    require(max_nonlinear_iterations >= 1, "SegregationParameters::max_nonlinear_iterations",
             max_nonlinear_iterations, "[1, inf)");
-    require(linear_tolerance > 0 && linear_tolerance < 1, "Continuum/Linear tolerance",
+    require(linear_tolerance > 0 && linear_tolerance < 1, "SegregationParameters::linear_tolerance",
             linear_tolerance, "(0, 1)");
     require(newton_forcing_term > 0 && newton_forcing_term < 1, "Continuum/Newton forcing term",
             newton_forcing_term, "(0, 1)");

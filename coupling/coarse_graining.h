@@ -1,5 +1,6 @@
 #pragma once
 
+#include <base/physical_constants.h>
 #include <coupling/coarse_graining_kernel.h>
 
 #include <dem/simulation.h>
@@ -95,7 +96,7 @@ namespace coupling
     /// The 1-D profiles are means over the bed's slice at each coordinate,
     /// whose bulk volume is taken as its solid volume over this fraction (as
     /// the stress profiles of the DEM's observables).
-    double reference_solid_fraction = 0.6;
+    double reference_solid_fraction = base::bulk_solid_fraction;
   };
 
   /// The fields of docs/coarse_graining.md on a grid, node by node: vectors

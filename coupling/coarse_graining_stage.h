@@ -1,5 +1,6 @@
 #pragma once
 
+#include <base/physical_constants.h>
 #include <coupling/coarse_graining.h>
 
 #include <dem/enum_names.h>
@@ -39,7 +40,7 @@ namespace coupling
     double slab_half_length = 0; ///< [m]; 0: the whole drum length
     bool volume_grid = false;    ///< also the 3-D fields
     bool contact_stress = true;  ///< the line integrals along the branches
-    double reference_solid_fraction = 0.6;
+    double reference_solid_fraction = base::bulk_solid_fraction;
     std::int64_t mesh_refinements = 4; ///< of the bed mesh's 4 coarse cells
     std::int64_t element_degree = 2;   ///< of the Lagrange elements the fields are projected on
 

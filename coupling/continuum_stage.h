@@ -1,5 +1,6 @@
 #pragma once
 
+#include <base/physical_constants.h>
 #include <continuum/segregation_problem.h>
 
 #include <dem/enum_names.h>
@@ -135,7 +136,7 @@ namespace coupling
     double angular_velocity = 0;         ///< Omega about +y [rad/s]
     double filling_degree = 0;           ///< for the bed without DEM fields
     double bulk_density = 0;             ///< rho_bulk = 0.6 rho_particle [kg/m^3]
-    double gravity = 9.81;               ///< |g| [m/s^2]
+    double gravity = base::standard_gravity; ///< |g| [m/s^2]
     std::vector<double> diameters;       ///< d_k [m]
     std::vector<double> volume_shares;   ///< the sample's volume fraction per class
     double rotations = 0;                ///< the DEM's, used when Continuum/Rotations = 0

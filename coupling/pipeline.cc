@@ -1,3 +1,4 @@
+#include <base/physical_constants.h>
 #include <coupling/pipeline.h>
 
 #include <coupling/case_parameters.h>
@@ -463,7 +464,7 @@ namespace coupling
         inputs.diameters.push_back(classes.representative(k));
       inputs.volume_shares.assign(inputs.diameters.size(), 1.0 / inputs.diameters.size());
       inputs.filling_degree = parameters.sample.filling_degree;
-      inputs.bulk_density = 0.6 * parameters.simulation.density;
+      inputs.bulk_density = base::bulk_solid_fraction * parameters.simulation.density;
       inputs.rotations = parameters.drum.rotations;
 
       const fs::path run = line.from_directory.empty() ? output : fs::path(line.from_directory);

@@ -1,3 +1,4 @@
+#include <base/physical_constants.h>
 #include <dem/atomic_file.h>
 #include <dem/drum_observables.h>
 
@@ -11,7 +12,7 @@ namespace dem
 {
   namespace
   {
-    constexpr double bulk_solid_fraction = 0.6;
+    using base::bulk_solid_fraction;
     constexpr int n_force_components = 5; // f_x, f_z, f_r, f_y left, f_y right
 
     /// The values of @p row in the order of observable_columns().

@@ -1,3 +1,4 @@
+#include <base/physical_constants.h>
 #include <dem/atomic_file.h>
 #include <dem/drum_run.h>
 #include <dem/particle_xdmf.h>
@@ -15,7 +16,7 @@ namespace dem
 {
   namespace
   {
-    constexpr double gravity = 9.81;
+    constexpr double gravity = base::standard_gravity;
 
     /// The statistics file: one row per output, rewritten whole (atomically)
     /// each time so that it is never half-written.

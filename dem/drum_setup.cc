@@ -1,3 +1,4 @@
+#include <base/physical_constants.h>
 #include <dem/atomic_file.h>
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
@@ -10,8 +11,8 @@ namespace dem
 {
   namespace
   {
-    constexpr double gravity = 9.81;
-    constexpr double bulk_solid_fraction = 0.6;
+    constexpr double gravity = base::standard_gravity;
+    using base::bulk_solid_fraction;
   } // namespace
 
   SizeClasses discrete_size_classes(const SampleParameters &sample)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <base/physical_constants.h>
 #include <dem/contact_law.h>
 #include <dem/hdf5_file.h>
 #include <dem/neighbor_search.h>
@@ -18,7 +19,7 @@ namespace dem
   {
     double time_step;
     ContactParameters contact;
-    Vector gravity = Vector(0, 0, -9.81);
+    Vector gravity = Vector(0, 0, -base::standard_gravity);
     double skin; ///< Verlet skin [m]: pairs closer than this are tracked between rebuilds
     /// [m] > 0: the domain is periodic along y with this period, the
     /// positions wrapped into [-period/2, period/2) at each rebuild of the
