@@ -93,8 +93,8 @@ namespace continuum
         profile[k] = std::log(p.diameters[k]);
       if (p.closure == SegregationClosure::per_class)
         {
-          const double scale = (profile[n - 1] - profile[0]) /
-                               (p.class_profile[n - 1] - p.class_profile[0]);
+          const double scale =
+              (profile[n - 1] - profile[0]) / (p.class_profile[n - 1] - p.class_profile[0]);
           for (unsigned int k = 0; k < n; ++k)
             profile[k] = scale * p.class_profile[k];
         }
@@ -156,13 +156,14 @@ namespace continuum
   {
     require(!diameters.empty(), "Sample/Number of size classes", 0, "[1, inf)");
     for (const double d : diameters)
-      require(d > 0, "the class diameters (Sample/Minimum diameter, Sample/Size ratio)", d, "(0, inf) m");
+      require(d > 0, "the class diameters (Sample/Minimum diameter, Sample/Size ratio)", d,
+              "(0, inf) m");
     if (closure == SegregationClosure::bidisperse)
       {
         require(diameters.size() == 2, "Sample/Number of size classes", diameters.size(),
                 "[2, 2] for the bidisperse closure");
-        require(diameters[1] > diameters[0], "the large class's diameter (Sample/Size ratio)", diameters[1],
-                "(d_small, inf) for the bidisperse closure");
+        require(diameters[1] > diameters[0], "the large class's diameter (Sample/Size ratio)",
+                diameters[1], "(d_small, inf) for the bidisperse closure");
       }
     if (closure == SegregationClosure::per_class)
       {
@@ -176,16 +177,19 @@ namespace continuum
                 class_profile.back() - class_profile.front(),
                 "nonzero, with two classes of different diameters at least");
       }
-    require(segregation_length >= 0, "the segregation length S (Continuum/Segregation coefficient, or the fit's)", segregation_length,
-            "[0, inf) m");
+    require(segregation_length >= 0,
+            "the segregation length S (Continuum/Segregation coefficient, or the fit's)",
+            segregation_length, "[0, inf) m");
     require(diffusion_coefficient >= 0, "Continuum/Diffusion coefficient", diffusion_coefficient,
             "[0, inf)");
     require(minimum_diffusivity >= 0, "Continuum/Minimum diffusivity", minimum_diffusivity,
             "[0, inf) m^2/s");
-    require(maximum_viscosity_coefficient >= 0, "SegregationParameters::maximum_viscosity_coefficient",
-            maximum_viscosity_coefficient, "[0, inf)");
-    require(residual_viscosity_coefficient >= 0, "SegregationParameters::residual_viscosity_coefficient",
-            residual_viscosity_coefficient, "[0, inf)");
+    require(maximum_viscosity_coefficient >= 0,
+            "SegregationParameters::maximum_viscosity_coefficient", maximum_viscosity_coefficient,
+            "[0, inf)");
+    require(residual_viscosity_coefficient >= 0,
+            "SegregationParameters::residual_viscosity_coefficient", residual_viscosity_coefficient,
+            "[0, inf)");
     require(degree >= 1 && degree <= 4, "Continuum/Element degree", degree, "[1, 4]");
     require(time_step > 0, "Continuum/Time step", time_step, "(0, inf) s");
     require(nonlinear_tolerance > 0, "Continuum/Nonlinear tolerance", nonlinear_tolerance,

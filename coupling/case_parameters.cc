@@ -245,7 +245,8 @@ namespace coupling
     add("Axial boundary", simulation.axial_boundary, dem::axial_boundary_names,
         "walls: two flat lateral walls at the drum's ends (the seed's); periodic: none, the bed "
         "periodic along the axis with the drum's length as period, a slice of the middle of a "
-        "long drum (no axial zones form; the length must exceed 2 (d_max + skin), twice the reach of "
+        "long drum (no axial zones form; the length must exceed 2 (d_max + skin), twice the reach "
+        "of "
         "a pair of the largest particles).");
     add("Wall mesh segments", simulation.wall_mesh_segments, simulation.wall_mesh_segments_range,
         "Segments around the generated shell (two triangles each).");
@@ -546,11 +547,10 @@ namespace coupling
                            const std::string &unit, const std::string &description)
   {
     declare(name, "", dealii::Patterns::List(dealii::Patterns::Double()),
-            Entry{{}, name, description, unit, "a comma-separated list of numbers", "",
-                  Kind::text},
+            Entry{{}, name, description, unit, "a comma-separated list of numbers", "", Kind::text},
             [&values](const std::string &text) {
-              values = dealii::Utilities::string_to_double(
-                  dealii::Utilities::split_string_list(text));
+              values =
+                  dealii::Utilities::string_to_double(dealii::Utilities::split_string_list(text));
             });
   }
 
@@ -649,8 +649,8 @@ namespace coupling
       throw dem::InputError(
           "Continuum/Class segregation profile: " + std::to_string(profile_values) +
           " values; the per-class closure with Model coefficients = case needs one per size "
-          "class (Sample/Number of size classes = " + std::to_string(sample.n_size_classes) +
-          ")");
+          "class (Sample/Number of size classes = " +
+          std::to_string(sample.n_size_classes) + ")");
   }
 
   void CaseParameters::print_prm(std::ostream &out) const

@@ -131,17 +131,17 @@ namespace coupling
   /// uniform, the coarse-grained cross-section.
   struct ContinuumInputs
   {
-    double drum_radius = 0;              ///< [m]
-    double half_length = 0;              ///< L [m]
-    double angular_velocity = 0;         ///< Omega about +y [rad/s]
-    double filling_degree = 0;           ///< for the bed without DEM fields
-    double bulk_density = 0;             ///< rho_bulk = 0.6 rho_particle [kg/m^3]
+    double drum_radius = 0;                  ///< [m]
+    double half_length = 0;                  ///< L [m]
+    double angular_velocity = 0;             ///< Omega about +y [rad/s]
+    double filling_degree = 0;               ///< for the bed without DEM fields
+    double bulk_density = 0;                 ///< rho_bulk = 0.6 rho_particle [kg/m^3]
     double gravity = base::standard_gravity; ///< |g| [m/s^2]
-    std::vector<double> diameters;       ///< d_k [m]
-    std::vector<double> volume_shares;   ///< the sample's volume fraction per class
-    double rotations = 0;                ///< the DEM's, used when Continuum/Rotations = 0
-    std::filesystem::path cross_section; ///< fields/cross_section.h5; empty: none
-    std::filesystem::path volume;        ///< fields/volume.h5; empty: none
+    std::vector<double> diameters;           ///< d_k [m]
+    std::vector<double> volume_shares;       ///< the sample's volume fraction per class
+    double rotations = 0;                    ///< the DEM's, used when Continuum/Rotations = 0
+    std::filesystem::path cross_section;     ///< fields/cross_section.h5; empty: none
+    std::filesystem::path volume;            ///< fields/volume.h5; empty: none
     /// S [m] and A from the fit stage; NaN: none ran (A: only the inverse
     /// fit gives it), and which fit gave them.
     double fitted_segregation_length = std::numeric_limits<double>::quiet_NaN();

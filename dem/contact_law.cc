@@ -93,9 +93,10 @@ namespace dem
                             double reduced_mass, double v)
   {
     const double integral = std::sqrt(M_PI) * std::tgamma(1.4) / std::tgamma(0.9);
-    const double deepest = std::pow(15.0 * reduced_mass * v * v /
-                                        (16.0 * effective_young_modulus * std::sqrt(effective_radius)),
-                                    0.4);
+    const double deepest =
+        std::pow(15.0 * reduced_mass * v * v /
+                     (16.0 * effective_young_modulus * std::sqrt(effective_radius)),
+                 0.4);
     return 2 * integral * deepest / v;
   }
 

@@ -46,11 +46,11 @@ namespace dem
   /// a law reads is the law's (LinearAbsolute, LinearRestitution, HertzMindlin).
   struct PairCoefficients
   {
-    double normal_stiffness = 0;     ///< k_n [N/m] (linear)
-    double tangential_stiffness = 0; ///< k_t [N/m] (linear)
-    double normal_damping = 0;       ///< gamma_n [N s/m] (linear, absolute)
-    double tangential_damping = 0;   ///< gamma_t [N s/m] (linear, absolute)
-    double damping_ratio = 0;        ///< zeta of the pair (linear, restitution)
+    double normal_stiffness = 0;             ///< k_n [N/m] (linear)
+    double tangential_stiffness = 0;         ///< k_t [N/m] (linear)
+    double normal_damping = 0;               ///< gamma_n [N s/m] (linear, absolute)
+    double tangential_damping = 0;           ///< gamma_t [N s/m] (linear, absolute)
+    double damping_ratio = 0;                ///< zeta of the pair (linear, restitution)
     double tangential_to_normal_damping = 1; ///< gamma_t / gamma_n (linear, restitution)
     double friction_coefficient = 0;         ///< mu
     double effective_young_modulus = 0;      ///< E* [Pa] (Hertz-Mindlin)
@@ -88,10 +88,13 @@ namespace dem
   {
     static constexpr bool closed_form_onset = true; ///< the exact onset (linear between contacts)
     static constexpr double normal_energy_share = 0.5; ///< E_n = share k_n delta^2
+    /// d f_n / d delta over the secant k_n, which the stability limits take.
+    static constexpr double tangent_stiffness_ratio = 1;
 
-    [[gnu::always_inline]] static ContactCoefficients
-    at(const PairCoefficients &pair, double /*reduced_mass*/, const ContactRadii & /*radii*/,
-       double /*overlap*/)
+    [[gnu::always_inline]] static ContactCoefficients at(const PairCoefficients &pair,
+                                                         double /*reduced_mass*/,
+                                                         const ContactRadii & /*radii*/,
+                                                         double /*overlap*/)
     {
       return {pair.normal_stiffness, pair.tangential_stiffness, pair.normal_damping,
               pair.tangential_damping, pair.friction_coefficient};
@@ -105,10 +108,12 @@ namespace dem
   {
     static constexpr bool closed_form_onset = true;
     static constexpr double normal_energy_share = 0.5;
+    static constexpr double tangent_stiffness_ratio = 1;
 
-    [[gnu::always_inline]] static ContactCoefficients
-    at(const PairCoefficients &pair, double reduced_mass, const ContactRadii & /*radii*/,
-       double /*overlap*/)
+    [[gnu::always_inline]] static ContactCoefficients at(const PairCoefficients &pair,
+                                                         double reduced_mass,
+                                                         const ContactRadii & /*radii*/,
+                                                         double /*overlap*/)
     {
       const double gamma_n =
           2.0 * pair.damping_ratio * std::sqrt(reduced_mass * pair.normal_stiffness);
@@ -130,11 +135,11 @@ namespace dem
     /// contact starts with no stiffness and no damping, which the step
     /// resolves as it grows.
     static constexpr bool closed_form_onset = false;
-    static constexpr double normal_energy_share = 0.4; ///< int f_n = 2/5 (4/3 E* a) delta^2
+    static constexpr double normal_energy_share = 0.4;     ///< int f_n = 2/5 (4/3 E* a) delta^2
+    static constexpr double tangent_stiffness_ratio = 1.5; ///< f_n ~ delta^(3/2)
 
     [[gnu::always_inline]] static ContactCoefficients
-    at(const PairCoefficients &pair, double reduced_mass, const ContactRadii &radii,
-       double overlap)
+    at(const PairCoefficients &pair, double reduced_mass, const ContactRadii &radii, double overlap)
     {
       const double contact_radius = std::sqrt(radii.effective() * std::max(overlap, 0.0));
       const double normal_tangent = 2.0 * pair.effective_young_modulus * contact_radius;
@@ -162,7 +167,7 @@ namespace dem
   /// of body types, types 0 .. n_classes - 1 the size classes and n_classes
   /// the walls (as Lethe keeps its properties per pair of particle types).
   /// Built from ContactParameters: every pair gets the parameters' values,
-  /// then each class-pair entry of ContactParameters::class_pairs replaces
+  /// then each entry of ContactParameters::class_pair_coefficients replaces
   /// what it names.
   class ContactLaw
   {

@@ -148,7 +148,8 @@ namespace dem
       if (!non_finite.empty())
         text << "non-finite state: " << non_finite;
       else if (kinetic_energy > kinetic_energy_bound)
-        text << "kinetic energy " << kinetic_energy << " J, above the bound " << kinetic_energy_bound
+        text << "kinetic energy " << kinetic_energy << " J, above the bound "
+             << kinetic_energy_bound
              << " J (ten times what a fall through the drum diameter and the wall's speed give "
                 "every particle)";
       else if (simulation.n_lost_particles() > 0)
@@ -158,8 +159,8 @@ namespace dem
              << ") m";
       else if (peak.overlap > maximum_overlap * d_min)
         text << "overlap of particle " << peak.particle << " reached " << peak.overlap / d_min
-             << " d_min at step " << peak.step << ", above DEM/Maximum overlap = "
-             << maximum_overlap;
+             << " d_min at step " << peak.step
+             << ", above DEM/Maximum overlap = " << maximum_overlap;
       else
         return "";
       text << ", at t = " << simulation.time() << " s (step " << simulation.step_count() << ")";
@@ -375,8 +376,8 @@ namespace dem
     result.geometry = drum_geometry(sample, drum);
     Walls walls = drum_walls(result.geometry, simulation);
 
-    result.limits = time_step_limits(simulation.contact, d_min, simulation.density,
-                                     simulation.maximum_overlap);
+    result.limits =
+        time_step_limits(simulation.contact, d_min, simulation.density, simulation.maximum_overlap);
     result.warnings =
         check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step,
                         simulation.allow_beyond_cluster_limits);

@@ -140,12 +140,11 @@ namespace dem
     require_in_range("DEM/Poisson's ratio", poisson_ratio, poisson_ratio_range);
     for (const ClassPairEntry &entry : parse_class_pairs(class_pair_coefficients))
       {
-        const std::string where = "DEM/Class pair coefficients, entry '" +
-                                  std::to_string(entry.first) + " " +
-                                  (entry.second == ClassPairEntry::wall
-                                       ? std::string("wall")
-                                       : std::to_string(entry.second)) +
-                                  ": " + entry.key + "'";
+        const std::string where =
+            "DEM/Class pair coefficients, entry '" + std::to_string(entry.first) + " " +
+            (entry.second == ClassPairEntry::wall ? std::string("wall")
+                                                  : std::to_string(entry.second)) +
+            ": " + entry.key + "'";
         if (n_classes > 0 && (entry.first >= n_classes || entry.second >= n_classes))
           throw InputError(where + " names a size class beyond the case's " +
                            std::to_string(n_classes) +
@@ -186,7 +185,8 @@ namespace dem
             {
             }
           if (used != word.size() || value < 0)
-            throw InputError(shown + ": '" + word + "' is neither a size class (0, 1, ...) nor 'wall'");
+            throw InputError(shown + ": '" + word +
+                             "' is neither a size class (0, 1, ...) nor 'wall'");
           return value;
         };
         int a = class_of(first), b = class_of(second);

@@ -179,7 +179,7 @@ namespace dem
     /// E [Pa] of particles and walls (Hertz-Mindlin): a 10 um pair at an overlap
     /// of 1 % of its diameter then has the seed's 100 N/m as its tangent stiffness.
     double young_modulus = 1.8e8;
-    double poisson_ratio = 0.3;           ///< nu (Hertz-Mindlin)
+    double poisson_ratio = 0.3; ///< nu (Hertz-Mindlin)
     /// Values for particular pairs of size classes (DEM/Class pair
     /// coefficients, parse_class_pairs): "0 4: friction coefficient 0.3; 0 wall: ...".
     std::string class_pair_coefficients;

@@ -141,8 +141,8 @@ namespace dem
     /// dashpot-dominated normal force drives the reversal.
     struct TangentialOnset
     {
-      bool exact = false;    ///< false: slides again after sticking, left to the step rule
-      bool sliding = false;  ///< at the sample
+      bool exact = false;   ///< false: slides again after sticking, left to the step rule
+      bool sliding = false; ///< at the sample
       Vector history = Vector::Zero();        ///< xi at the sample, tau after the onset
       Vector drift_velocity = Vector::Zero(); ///< u_t at tau + dt / 2
     };
@@ -200,8 +200,8 @@ namespace dem
         const OnsetFlow flow = onset_flow(beta_t, omega_t_squared, t - stick);
         history = (spring_start - rest) * (flow.rate + 2 * beta_t * flow.overlap) +
                   velocity_start * flow.overlap + rest;
-        velocity = -omega_t_squared * (spring_start - rest) * flow.overlap +
-                   velocity_start * flow.rate;
+        velocity =
+            -omega_t_squared * (spring_start - rest) * flow.overlap + velocity_start * flow.rate;
       };
       // The history at the sample is the one from which the next force
       // stage's drift, xi += dt u_t(tau + dt / 2), reaches the law's xi at
@@ -334,8 +334,7 @@ namespace dem
     };
     [[gnu::noinline]] ExactOnset exact_onset(const ContactCoefficients &law, double dt,
                                              double normal_mass, double tangential_mass,
-                                             const Vector &normal,
-                                             double overlap, double approach,
+                                             const Vector &normal, double overlap, double approach,
                                              double normal_spring_force,
                                              const Vector &applied_tangential_spring_force,
                                              const Vector &velocity, const Vector &acceleration)
@@ -426,10 +425,9 @@ namespace dem
       if (closed_form_onset && new_contact && approach > 0 && gamma_n > 0 && overlap > 0 &&
           overlap <= (1 + 1e-6) * approach * dt) [[unlikely]]
         {
-          const ExactOnset onset_step =
-              exact_onset(law, dt, normal_mass, tangential_mass, normal, overlap, approach,
-                          normal_spring_force,
-                          applied_tangential_spring_force, velocity, acceleration);
+          const ExactOnset onset_step = exact_onset(
+              law, dt, normal_mass, tangential_mass, normal, overlap, approach, normal_spring_force,
+              applied_tangential_spring_force, velocity, acceleration);
           overlap_correction = onset_step.overlap_correction;
           if (onset_step.tangential.exact)
             {
@@ -494,9 +492,9 @@ namespace dem
   Simulation::Simulation(ParticleSet particles, Walls walls, const SimulationSettings &settings)
       : set(std::move(particles))
       , boundary(std::move(walls))
-      , law(settings.contact, set.size() == 0 ? 1
-                                              : 1 + *std::max_element(set.size_class.begin(),
-                                                                      set.size_class.end()))
+      , law(settings.contact,
+            set.size() == 0 ? 1
+                            : 1 + *std::max_element(set.size_class.begin(), set.size_class.end()))
       , integration(settings.contact.dashpot_integration)
       , gravity(settings.gravity)
       , dt(settings.time_step)
@@ -879,8 +877,8 @@ namespace dem
       double overlap_correction;
       const Vector impulse = impulse_of(
           pair_law<Law>(i, j, 1.0 / inverse_mass, overlap), normal, overlap, 1.0 / inverse_mass,
-          tangential_mass, pair_flags[c] & new_contact_flag, velocity, acceleration,
-          1.0 / sharing, load.force, pair_history[c], sliding, overlap_correction);
+          tangential_mass, pair_flags[c] & new_contact_flag, velocity, acceleration, 1.0 / sharing,
+          load.force, pair_history[c], sliding, overlap_correction);
       // The exact onset's shift only where the pair is alone, as its closed
       // form assumes (in a packed cluster beyond its spring limits, moving
       // bodies apart in the middle of their neighbours feeds the vibration).
@@ -927,12 +925,12 @@ namespace dem
               set.inverse_mass[i] * set.force[i] -
               state.lever * (set.inverse_inertia[i] * set.torque[i]).cross(state.normal);
           double overlap_correction;
-          const Vector impulse = impulse_of(
-              wall_law<Law>(i, state.overlap), state.normal, state.overlap, set.mass[i],
-              tangential_mass, state.new_contact,
-              velocity, acceleration, 1.0 / std::max<int>(1, contact_count[i]), state.force,
-              wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding,
-              overlap_correction);
+          const Vector impulse =
+              impulse_of(wall_law<Law>(i, state.overlap), state.normal, state.overlap, set.mass[i],
+                         tangential_mass, state.new_contact, velocity, acceleration,
+                         1.0 / std::max<int>(1, contact_count[i]), state.force,
+                         wall_slot[i * std::size_t(wall_slots) + k].history, state.sliding,
+                         overlap_correction);
           if (contact_count[i] <= 1)
             set.position[i] -= overlap_correction * state.normal;
           new_sliding += state.sliding && !was_sliding;
@@ -1206,18 +1204,17 @@ namespace dem
                              const Vector &history) {
         energy.normal_spring +=
             Law::normal_energy_share * coefficients.normal_stiffness * overlap * overlap;
-        energy.tangential_spring +=
-            0.5 * coefficients.tangential_stiffness * history.squaredNorm();
+        energy.tangential_spring += 0.5 * coefficients.tangential_stiffness * history.squaredNorm();
       };
       for (std::size_t c = 0; c < pairs.size(); ++c)
         if (pair_flags[c] & touching_flag)
           {
             const std::uint32_t i = pairs[c].first, j = pairs[c].second;
-            const double overlap =
-                set.radius[i] + set.radius[j] - pair_offset(c, set.position[i], set.position[j]).norm();
-            add_springs(pair_law<Law>(i, j, 1.0 / (set.inverse_mass[i] + set.inverse_mass[j]),
-                                      overlap),
-                        overlap, pair_history[c]);
+            const double overlap = set.radius[i] + set.radius[j] -
+                                   pair_offset(c, set.position[i], set.position[j]).norm();
+            add_springs(
+                pair_law<Law>(i, j, 1.0 / (set.inverse_mass[i] + set.inverse_mass[j]), overlap),
+                overlap, pair_history[c]);
           }
       for (std::size_t i = 0; i < set.size(); ++i)
         for (int k = 0; k < wall_contact_count[i]; ++k)

@@ -31,10 +31,8 @@ namespace dem
         SmallestContacts result{
             Law::at(law.pair(0, 0), 0.5 * mass, {0.5 * diameter, 0.5 * diameter}, overlap),
             Law::at(law.wall(0), mass, {0.5 * diameter, 0.0}, overlap)};
-        // Hertz: f_n = K delta^(3/2), tangent 3/2 of the secant.
-        const double tangent = Law::closed_form_onset ? 1.0 : 1.5;
-        result.pair.normal_stiffness *= tangent;
-        result.wall.normal_stiffness *= tangent;
+        result.pair.normal_stiffness *= Law::tangent_stiffness_ratio;
+        result.wall.normal_stiffness *= Law::tangent_stiffness_ratio;
         return result;
       });
     }
@@ -46,9 +44,8 @@ namespace dem
   {
     const double mass = sphere_mass(smallest_diameter, density);
     const double pair_mass = 0.5 * mass;
-    const SmallestContacts smallest =
-        smallest_contacts(contact, smallest_diameter, density,
-                          largest_overlap_share * smallest_diameter);
+    const SmallestContacts smallest = smallest_contacts(contact, smallest_diameter, density,
+                                                        largest_overlap_share * smallest_diameter);
     const double k_n = smallest.pair.normal_stiffness;
     const double k_n_wall = smallest.wall.normal_stiffness;
     const double k_t = smallest.pair.tangential_stiffness;

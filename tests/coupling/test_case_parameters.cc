@@ -102,16 +102,16 @@ TEST(CaseParameters, PerClassClosureWithCaseValuesNeedsAProfileValuePerClass)
   EXPECT_NE(missing.find("Continuum/Class segregation profile: 3 values"), std::string::npos)
       << missing;
   EXPECT_NE(missing.find("Number of size classes = 5"), std::string::npos) << missing;
-  parameters.parse_override("Continuum/Class segregation profile=0, 5.3e-6, 6.1e-6, 7.6e-6, 1.5e-5");
+  parameters.parse_override(
+      "Continuum/Class segregation profile=0, 5.3e-6, 6.1e-6, 7.6e-6, 1.5e-5");
   EXPECT_NO_THROW(parameters.validate());
   // A fitted profile needs none from the case.
   parameters.parse_override("Continuum/Class segregation profile=");
   parameters.parse_override("Continuum/Model coefficients=kinematic fit");
   EXPECT_TRUE(parameters.continuum.class_profile.empty());
   EXPECT_NO_THROW(parameters.validate());
-  EXPECT_NE(input_error_of([&] {
-              parameters.parse_override("Continuum/Class segregation profile=0, one");
-            }),
+  EXPECT_NE(input_error_of(
+                [&] { parameters.parse_override("Continuum/Class segregation profile=0, one"); }),
             "");
 }
 

@@ -92,8 +92,8 @@ TEST(HeadOnCollision, ImplicitDashpotFollowsTheLawFarBeyondTheExplicitLimit)
             << steps_per_contact << " steps per contact, onset " << phase;
         EXPECT_TRUE(implicit.never_attractive) << "onset " << phase;
       }
-  const auto explicit_ = dem::simulate_head_on_collision(dem::DashpotIntegration::explicit_update,
-                                                         zeta, seeds_steps);
+  const auto explicit_ =
+      dem::simulate_head_on_collision(dem::DashpotIntegration::explicit_update, zeta, seeds_steps);
   EXPECT_TRUE(explicit_.restitution > 1 || !explicit_.never_attractive)
       << "explicit restitution " << explicit_.restitution;
 }

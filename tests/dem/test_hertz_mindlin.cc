@@ -1,6 +1,7 @@
 #include <dem/contact_law.h>
 #include <dem/input_error.h>
 #include <dem/simulation.h>
+#include <dem/stability.h>
 
 #include <gtest/gtest.h>
 
@@ -18,7 +19,8 @@ namespace
   constexpr double poisson_ratio = 0.3;
 
   /// E* of two bodies of one material.
-  constexpr double effective_young_modulus = young_modulus / (2 * (1 - poisson_ratio * poisson_ratio));
+  constexpr double effective_young_modulus =
+      young_modulus / (2 * (1 - poisson_ratio * poisson_ratio));
 
   /// Hertz's elastic impact at speed v: delta_max from m* v^2 / 2 =
   /// int_0^delta_max K x^(3/2) dx = 2/5 K delta_max^(5/2), K = 4/3 E* sqrt(R*);
@@ -120,8 +122,8 @@ TEST(HertzMindlin, AnElasticImpactLastsHertzsContactTimeAndReachesHisDeepestOver
           const HertzImpact theory =
               hertz_impact(on_wall ? mass : 0.5 * mass, on_wall ? r : 0.5 * r, speed);
           const Measured engine = head_on(2 * r, on_wall, speed, 1.0, integration);
-          const std::string where = std::string(on_wall ? "wall" : "pair") + " at " +
-                                    std::to_string(speed) + " m/s";
+          const std::string where =
+              std::string(on_wall ? "wall" : "pair") + " at " + std::to_string(speed) + " m/s";
           // 400 steps per contact: the count is within a step of it.
           EXPECT_NEAR(engine.contact_time / theory.contact_time, 1.0, 0.003) << where;
           EXPECT_NEAR(engine.deepest_overlap / theory.deepest_overlap, 1.0, 0.002) << where;
@@ -269,10 +271,168 @@ TEST(ClassPairCoefficients, BadEntriesNameTheEntryAndWhatIsWrong)
   EXPECT_NE(message_of("0 5: friction coefficient 0.3", 5).find("Sample/Number of size classes"),
             std::string::npos);
   EXPECT_NE(message_of("0 x: friction coefficient 0.3", 5).find("'x'"), std::string::npos);
-  EXPECT_NE(message_of("0 1: friction coefficient 20", 5).find("allowed range"),
-            std::string::npos);
+  EXPECT_NE(message_of("0 1: friction coefficient 20", 5).find("allowed range"), std::string::npos);
   EXPECT_NE(message_of("wall wall: friction coefficient 0.2", 5).find("wall with a wall"),
             std::string::npos);
   EXPECT_NE(message_of("0 1: friction coefficient 0.2x", 5).find("not a number"),
             std::string::npos);
+}
+
+TEST(HertzMindlin, StabilityLimitsTakeTheTangentStiffnessAtTheLargestOverlapAllowed)
+{
+  // A 10 um pair at the largest overlap a run allows (DEM/Maximum overlap,
+  // 0.1 d_min): S_n = d f_n / d delta = 2 E* sqrt(R* delta), and the normal
+  // spring's limit 2 sqrt(m* / S_n); on a wall R* = r, m* = m.
+  dem::ContactParameters contact =
+      hertz_settings(0.5, 0.5, dem::DashpotIntegration::implicit_update).contact;
+  const double d = 10e-6, mass = density * M_PI / 6 * d * d * d, overlap = 0.1 * d;
+  const auto limits = dem::time_step_limits(contact, d, density, 0.1);
+  auto limit = [&](const std::string &name) {
+    for (const auto &l : limits)
+      if (l.name == name)
+        return l.value;
+    return double(NAN);
+  };
+  const double pair_stiffness = 2 * effective_young_modulus * std::sqrt(0.25 * d * overlap);
+  const double wall_stiffness = 2 * effective_young_modulus * std::sqrt(0.5 * d * overlap);
+  EXPECT_NEAR(limit("normal_spring_pair"), 2 * std::sqrt(0.5 * mass / pair_stiffness),
+              1e-12 * limit("normal_spring_pair"));
+  EXPECT_NEAR(limit("normal_spring_wall"), 2 * std::sqrt(mass / wall_stiffness),
+              1e-12 * limit("normal_spring_wall"));
+}
+
+namespace
+{
+  struct ObliqueOutcome
+  {
+    double normal_restitution;     ///< -u_n(after) / u_n(before)
+    double tangential_restitution; ///< -u_t(after) / u_t(before), spin included
+    double spin;                   ///< |omega| r / v
+  };
+
+  constexpr double oblique_speed = 0.1;
+  constexpr double oblique_diameter = 10e-6;
+
+  /// The steps of @p steps_per_contact per Hertz's contact time of the
+  /// normal approach of a 10 um sphere onto a wall at @p angle.
+  double oblique_step(double angle, double steps_per_contact)
+  {
+    const double r = 0.5 * oblique_diameter, mass = density * 4.0 / 3.0 * M_PI * r * r * r;
+    return hertz_impact(mass, r, oblique_speed * std::cos(angle)).contact_time / steps_per_contact;
+  }
+
+  /// Hertz-Mindlin for a 10 um sphere hitting a flat wall at 0.1 m/s,
+  /// @p angle from the normal, integrated here (symplectic Euler) apart from
+  /// the engine's code: f_n = max(0, 4/3 E* a delta - gamma_n u_n),
+  /// a = sqrt(r delta); the history xi += u_t h, f_t = -k_t xi - gamma_t u_t
+  /// with k_t = 8 G* a, capped at mu f_n, where xi = -f_t / k_t; the dashpots
+  /// 2 sqrt(5/6) b sqrt(S m), S = 2 E* a and k_t.
+  ObliqueOutcome hertz_wall_reference(double angle, double restitution, double steps)
+  {
+    const double r = 0.5 * oblique_diameter, m = density * 4.0 / 3.0 * M_PI * r * r * r;
+    const double inverse_inertia = 1 / (0.4 * m * r * r);
+    const double nu = poisson_ratio;
+    const double shear_modulus = young_modulus / (2 * (1 + nu));
+    const double effective_shear_modulus = shear_modulus / (2 * (2 - nu));
+    const double b = dem::hertz_damping_for_restitution(restitution);
+    const double mu = 0.5, h = oblique_step(angle, steps);
+    const dem::Vector approach = oblique_speed * dem::Vector(std::cos(angle), 0, std::sin(angle));
+    dem::Vector x(-r - 2 * approach.x() * h, 0, 0), v = approach, w = dem::Vector::Zero();
+    dem::Vector xi = dem::Vector::Zero();
+    const dem::Vector n(-1, 0, 0);
+    bool touched = false;
+    for (long step = 0; step < 100 * steps; ++step)
+      {
+        const double overlap = r + x.x();
+        if (overlap <= 0)
+          {
+            if (touched)
+              break;
+            x += h * v;
+            continue;
+          }
+        touched = true;
+        const double lever = r - 0.5 * overlap;
+        const dem::Vector u = v - (lever * w).cross(n);
+        const double un = u.dot(n);
+        const dem::Vector ut = u - un * n;
+        const double a = std::sqrt(r * overlap);
+        const double normal_tangent = 2 * effective_young_modulus * a;
+        const double k_t = 8 * effective_shear_modulus * a;
+        const double gamma_n = 2 * std::sqrt(5.0 / 6.0) * b * std::sqrt(normal_tangent * m);
+        const double gamma_t = 2 * std::sqrt(5.0 / 6.0) * b * std::sqrt(k_t * m);
+        const double fn = std::max(0.0, 2.0 / 3.0 * normal_tangent * overlap - gamma_n * un);
+        xi += h * ut;
+        dem::Vector ft = -k_t * xi - gamma_t * ut;
+        if (ft.norm() > mu * fn)
+          {
+            ft *= mu * fn / ft.norm();
+            xi = -ft / k_t;
+          }
+        v += h * (fn * n + ft) / m;
+        w += h * lever * inverse_inertia * (-n.cross(ft));
+        x += h * v;
+      }
+    const dem::Vector u = v - (r * w).cross(n);
+    return {-u.dot(n) / approach.dot(n), -u.z() / approach.z(), w.norm() * r / oblique_speed};
+  }
+
+  ObliqueOutcome hertz_wall_engine(double angle, double restitution,
+                                   dem::DashpotIntegration integration, double steps)
+  {
+    const double r = 0.5 * oblique_diameter;
+    const dem::Vector approach = oblique_speed * dem::Vector(std::cos(angle), 0, std::sin(angle));
+    dem::SimulationSettings settings = hertz_settings(restitution, 0.5, integration);
+    settings.time_step = oblique_step(angle, steps);
+    settings.skin = 0.3 * oblique_diameter;
+    dem::ParticleSet particles;
+    particles.add(dem::Vector(-r - 2.5 * approach.x() * settings.time_step, 0, 0), r, density);
+    particles.velocity[0] = approach;
+    dem::Walls walls;
+    const dem::Vector n(-1, 0, 0);
+    walls.planes.push_back({dem::Vector::Zero(), n});
+    dem::Simulation simulation(std::move(particles), std::move(walls), settings);
+    bool touched = false;
+    for (int step = 0; step < 100 * steps; ++step)
+      {
+        simulation.step();
+        const bool touching = simulation.contact_statistics().n_wall_contacts > 0;
+        if (touched && !touching)
+          break;
+        touched = touched || touching;
+      }
+    const dem::Vector &v = simulation.particles().velocity[0];
+    const dem::Vector &w = simulation.particles().angular_velocity[0];
+    const dem::Vector u = v - (r * w).cross(n);
+    return {-u.dot(n) / approach.dot(n), -u.z() / approach.z(), w.norm() * r / oblique_speed};
+  }
+} // namespace
+
+TEST(HertzMindlin, AnObliqueImpactOnAWallFollowsAFineStepIntegrationOfTheLaw)
+{
+  // Sticking at 15 degrees (the tangential spring reverses the contact
+  // point), sliding at 60, both regimes in between; the engine against the
+  // law at 20,000 steps per contact: implicit dashpots at 200 steps,
+  // explicit ones at 800 (their tangential restitution converges at first
+  // order where the contact sticks: 0.040, 0.021, 0.010, 0.005 off at 100,
+  // 200, 400, 800 steps for e = 0.8 at 15 degrees, the implicit ones 0.002).
+  for (const double degrees : {15.0, 30.0, 45.0, 60.0})
+    for (const double restitution : {0.3, 0.8})
+      {
+        const double angle = degrees * M_PI / 180;
+        const ObliqueOutcome law = hertz_wall_reference(angle, restitution, 20000);
+        for (const auto integration : both_integrations)
+          {
+            const ObliqueOutcome engine = hertz_wall_engine(
+                angle, restitution, integration,
+                integration == dem::DashpotIntegration::explicit_update ? 800 : 200);
+            const std::string where =
+                std::to_string(degrees) + " deg, e = " + std::to_string(restitution) +
+                (integration == dem::DashpotIntegration::explicit_update ? ", explicit"
+                                                                         : ", implicit");
+            EXPECT_NEAR(engine.normal_restitution, law.normal_restitution, 0.01) << where;
+            EXPECT_NEAR(engine.tangential_restitution, law.tangential_restitution, 0.01) << where;
+            EXPECT_NEAR(engine.spin, law.spin, 0.01) << where;
+          }
+      }
 }
