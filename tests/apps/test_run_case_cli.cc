@@ -4,6 +4,7 @@
 // that repeat it.
 
 #include <tests/support/run_case_process.h>
+#include <tests/support/scratch_files.h>
 
 #include <dem/hdf5_file.h>
 
@@ -35,13 +36,7 @@ namespace
     return test_support::fresh_directory("drum_cli_" + name);
   }
 
-  std::string read_file(const fs::path &path)
-  {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
+  using testing_support::read_file;
 
   /// A copy of drum_alpha5 whose case.prm has line @p line_number replaced by @p text.
   fs::path case_with_line(const std::string &name, int line_number, const std::string &text)

@@ -4,6 +4,7 @@
 // ends it with exit status 1 and its message, never with a crash.
 
 #include <tests/support/run_case_process.h>
+#include <tests/support/scratch_files.h>
 
 #include <gtest/gtest.h>
 
@@ -33,13 +34,7 @@ namespace
     return test_support::fresh_directory("drum_user_input_" + name);
   }
 
-  std::string read_file(const fs::path &path)
-  {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
+  using testing_support::read_file;
 
   /// The number of the first line of drum_alpha5's case.prm that holds @p needle.
   int line_of(const std::string &needle)
@@ -240,16 +235,11 @@ TEST(RunCaseUserInput, AFullDiskEndsWithExitStatusOneAndTheMessage)
       "cd '" + work.string() +
       "' && unshare --mount --map-root-user sh -c \"mount -t tmpfs -o size=160k tmpfs disk && '" +
       RUN_CASE_EXECUTABLE + "' '" + case_alpha5.string() +
-      "' --mode dem --preset ci --quiet --set 'Output/Checkpoint interval=0' --output disk/out\" "
-      "2>&1";
-  FILE *pipe = ::popen(command.c_str(), "r");
-  std::string output;
-  char buffer[4096];
-  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe))
-    output.append(buffer, n);
-  const int status = ::pclose(pipe);
-  ASSERT_TRUE(WIFEXITED(status)) << output;
-  EXPECT_EQ(WEXITSTATUS(status), 1) << output;
+      "' --mode dem --preset ci --quiet --set 'Output/Checkpoint interval=0' --output disk/out\"";
+  const Result result = test_support::run_shell(command);
+  const std::string &output = result.output;
+  ASSERT_NE(result.status, -1) << output;
+  EXPECT_EQ(result.status, 1) << output;
   EXPECT_NE(output.find("run_case: failed: "), std::string::npos) << output;
   EXPECT_NE(output.find("checkpoint.h5"), std::string::npos) << output;
   EXPECT_NE(output.find("KiB free"), std::string::npos) << output;

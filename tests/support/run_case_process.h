@@ -22,20 +22,26 @@ namespace test_support
     std::string output; ///< stdout and stderr together
   };
 
-  /// Runs RUN_CASE_EXECUTABLE with @p arguments (shell words) in
-  /// @p directory, under @p launcher (for example mpirun) if one is given.
-  inline Result run_case(const std::string &arguments, const std::filesystem::path &directory,
-                         const std::string &launcher = "")
+  /// Runs the shell command @p command (its stderr with its stdout): its
+  /// exit status (-1 where it did not exit, as on a signal) and its output.
+  inline Result run_shell(const std::string &command)
   {
-    const std::string command = "cd '" + directory.string() + "' && " + launcher +
-                                " '" RUN_CASE_EXECUTABLE "' " + arguments + " 2>&1";
-    FILE *pipe = ::popen(command.c_str(), "r");
+    FILE *pipe = ::popen((command + " 2>&1").c_str(), "r");
     std::string output;
     char buffer[4096];
     while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe))
       output.append(buffer, n);
     const int status = ::pclose(pipe);
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  }
+
+  /// Runs RUN_CASE_EXECUTABLE with @p arguments (shell words) in
+  /// @p directory, under @p launcher (for example mpirun) if one is given.
+  inline Result run_case(const std::string &arguments, const std::filesystem::path &directory,
+                         const std::string &launcher = "")
+  {
+    return run_shell("cd '" + directory.string() + "' && " + launcher +
+                     " '" RUN_CASE_EXECUTABLE "' " + arguments);
   }
 
   /// An empty folder @p name under the system's temporary folder.
