@@ -22,19 +22,30 @@ namespace dem
     return std::exp(-zeta * end_time);
   }
 
+  namespace
+  {
+    /// The damping at which @p restitution, which falls monotonically from
+    /// 1 at no damping, reaches @p e: the bracket doubled from [0, 1] until
+    /// it holds it, then bisected.
+    template <typename Restitution>
+    double damping_for(Restitution &&restitution, double e, int iterations, double tolerance)
+    {
+      double low = 0;
+      double high = 1;
+      while (restitution(high) > e)
+        high *= 2;
+      for (int iteration = 0; iteration < iterations && high - low > tolerance * high; ++iteration)
+        {
+          const double middle = 0.5 * (low + high);
+          (restitution(middle) > e ? low : high) = middle;
+        }
+      return 0.5 * (low + high);
+    }
+  } // namespace
+
   double damping_ratio_for_restitution(double e)
   {
-    // e(zeta) falls monotonically from 1 at zeta = 0; bisect on it.
-    double low = 0;
-    double high = 1;
-    while (clipped_restitution(high) > e)
-      high *= 2;
-    for (int iteration = 0; iteration < 200 && high - low > 1e-15 * high; ++iteration)
-      {
-        const double middle = 0.5 * (low + high);
-        (clipped_restitution(middle) > e ? low : high) = middle;
-      }
-    return 0.5 * (low + high);
+    return damping_for(clipped_restitution, e, 200, 1e-15);
   }
 
   double hertz_restitution(double b)
@@ -77,16 +88,8 @@ namespace dem
 
   double hertz_damping_for_restitution(double e)
   {
-    double low = 0;
-    double high = 1;
-    while (hertz_restitution(high) > e)
-      high *= 2;
-    for (int iteration = 0; iteration < 60 && high - low > 1e-12 * high; ++iteration)
-      {
-        const double middle = 0.5 * (low + high);
-        (hertz_restitution(middle) > e ? low : high) = middle;
-      }
-    return 0.5 * (low + high);
+    // Each trial integrates a contact: fewer halvings than the closed form's.
+    return damping_for(hertz_restitution, e, 60, 1e-12);
   }
 
   double hertz_contact_time(double effective_young_modulus, double effective_radius,
