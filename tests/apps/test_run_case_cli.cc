@@ -54,12 +54,7 @@ namespace
 
   int line_of(const std::string &needle)
   {
-    std::istringstream text(read_file(case_alpha5 / "case.prm"));
-    std::string line;
-    for (int number = 1; std::getline(text, line); ++number)
-      if (line.find(needle) != std::string::npos)
-        return number;
-    return -1;
+    return testing_support::line_holding(case_alpha5 / "case.prm", needle);
   }
 
   /// Lines of a text, the header included.

@@ -39,12 +39,7 @@ namespace
   /// The number of the first line of drum_alpha5's case.prm that holds @p needle.
   int line_of(const std::string &needle)
   {
-    std::istringstream text(read_file(case_alpha5 / "case.prm"));
-    std::string line;
-    for (int number = 1; std::getline(text, line); ++number)
-      if (line.find(needle) != std::string::npos)
-        return number;
-    return -1;
+    return testing_support::line_holding(case_alpha5 / "case.prm", needle);
   }
 
   /// A copy of drum_alpha5 in @p work/case whose case.prm is @p text.

@@ -1,6 +1,6 @@
 #pragma once
 // Files for the unit tests that write them: an empty folder of their own
-// under the system's temporary folder, and a file's whole text.
+// under the system's temporary folder, a file's whole text, a line in it.
 
 #include <filesystem>
 #include <fstream>
@@ -25,5 +25,16 @@ namespace testing_support
     std::stringstream text;
     text << in.rdbuf();
     return text.str();
+  }
+
+  /// The number of the first line of @p path that holds @p needle, -1 if none.
+  inline int line_holding(const std::filesystem::path &path, const std::string &needle)
+  {
+    std::istringstream text(read_file(path));
+    std::string line;
+    for (int number = 1; std::getline(text, line); ++number)
+      if (line.find(needle) != std::string::npos)
+        return number;
+    return -1;
   }
 } // namespace testing_support
