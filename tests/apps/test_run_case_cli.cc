@@ -29,6 +29,7 @@ namespace
   const fs::path case_alpha5 = fs::path(SOURCE_DIR) / "cases" / "drum_alpha5";
 
   using test_support::Result;
+  using test_support::expect_refused;
   using test_support::run_case;
 
   fs::path fresh_directory(const std::string &name)
@@ -71,14 +72,6 @@ namespace
                                                   " --set 'Continuum/Rotations=0.5'"
                                                   " --set 'Continuum/Output interval=0.25'";
 
-  void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
-  {
-    EXPECT_EQ(result.status, 2) << result.output;
-    EXPECT_NE(result.output.find("run_case: error: "), std::string::npos) << result.output;
-    for (const auto &part : message_parts)
-      EXPECT_NE(result.output.find(part), std::string::npos)
-          << "missing '" << part << "' in: " << result.output;
-  }
 } // namespace
 
 TEST(RunCase, HelpListsModesAndOptions)

@@ -27,6 +27,7 @@ namespace
   const fs::path stored_run = fs::path(SOURCE_DIR) / "tests" / "data" / "dem_alpha5_n1000_seed1";
 
   using test_support::Result;
+  using test_support::expect_refused;
   using test_support::run_case;
 
   fs::path fresh_directory(const std::string &name)
@@ -63,15 +64,6 @@ namespace
   void truncate_to_half(const fs::path &file)
   {
     fs::resize_file(file, fs::file_size(file) / 2);
-  }
-
-  void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
-  {
-    EXPECT_EQ(result.status, 2) << result.output;
-    EXPECT_NE(result.output.find("run_case: error: "), std::string::npos) << result.output;
-    for (const auto &part : message_parts)
-      EXPECT_NE(result.output.find(part), std::string::npos)
-          << "missing '" << part << "' in: " << result.output;
   }
 
   const std::string fit_from = " --mode fit --preset ci --quiet --from run --output out";

@@ -3,6 +3,7 @@
 // run_case as a separate process, for the tests of whole runs: its exit
 // status and everything it printed.
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <sys/wait.h>
 
@@ -42,6 +44,17 @@ namespace test_support
   {
     return run_shell("cd '" + directory.string() + "' && " + launcher +
                      " '" RUN_CASE_EXECUTABLE "' " + arguments);
+  }
+
+  /// Expects a refusal of bad input: exit status 2, run_case's error line,
+  /// and every one of @p message_parts in what it printed.
+  inline void expect_refused(const Result &result, const std::vector<std::string> &message_parts)
+  {
+    EXPECT_EQ(result.status, 2) << result.output;
+    EXPECT_NE(result.output.find("run_case: error: "), std::string::npos) << result.output;
+    for (const auto &part : message_parts)
+      EXPECT_NE(result.output.find(part), std::string::npos)
+          << "missing '" << part << "' in: " << result.output;
   }
 
   /// An empty folder @p name under the system's temporary folder.
