@@ -50,10 +50,9 @@ namespace coupling
         }
     }
 
-    /// Each coarse-grained snapshot of the averaging window (whose flowing
-    /// layer the fit looks in: before it the flow is still setting in) that
-    /// has lagged snapshots, with their particles: as many lags as the first
-    /// such record has.
+    /// Each of the coarse-grained snapshots @p fields (the averaging
+    /// window's) that has lagged snapshots, with their particles: as many
+    /// lags as the first such record has.
     std::vector<DisplacementRecord>
     displacement_records(const FitInputs &inputs, const std::vector<CoarseGrainedFields> &fields,
                          const std::vector<double> &field_rotations)
@@ -61,13 +60,10 @@ namespace coupling
       std::vector<DisplacementRecord> records;
       const auto snapshots = snapshot_files(inputs.dem_directory / "snapshots");
       const int n_classes = static_cast<int>(inputs.diameters.size());
-      const double window_start = dem::Hdf5Reader(inputs.cross_section)
-                                      .read_attribute<double>("/", "average_from_rotations");
       for (std::size_t f = 0; f < fields.size(); ++f)
         for (const auto &[rotations, base] : snapshots)
           {
-            if (std::abs(rotations - field_rotations[f]) > 1e-9 ||
-                rotations < window_start - 1e-9)
+            if (std::abs(rotations - field_rotations[f]) > 1e-9)
               continue;
             std::vector<fs::path> later = lagged_snapshots_of(base);
             if (later.empty() || (!records.empty() && later.size() < records.front().lags.size()))
@@ -148,9 +144,10 @@ namespace coupling
     nlohmann::json class_profile_of(const FitInputs &inputs, const CoarseGrainedFields &average,
                                     const std::vector<CoarseGrainedFields> &snapshots,
                                     const std::array<double, 2> &e, const FlowingLayerMask &mask,
-                                    const SlopeFit &polydisperse)
+                                    double diffusion_coefficient, const SlopeFit &polydisperse)
     {
-      const ProfileFit profile = fit_class_profile(average, snapshots, inputs.diameters, e, mask);
+      const ProfileFit profile =
+          fit_class_profile(average, snapshots, inputs.diameters, e, diffusion_coefficient, mask);
       nlohmann::json lengths = nlohmann::json::array(), intervals = nlohmann::json::array(),
                      logarithmic = nlohmann::json::array();
       for (std::size_t k = 0; k < inputs.diameters.size(); ++k)
@@ -165,8 +162,7 @@ namespace coupling
                                {"polydisperse_class_segregation_lengths_m", logarithmic}};
       if (inputs.closure == continuum::SegregationClosure::per_class)
         {
-          const double d_min =
-              *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
+          const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
           const SlopeFit &s = profile.segregation_length;
           result.update({{"segregation_length_polydisperse_m", polydisperse.slope},
                          {"segregation_length_m", s.slope},
@@ -186,27 +182,49 @@ namespace coupling
       throw dem::InputError("the fit needs the coarse-grained cross-section "
                             "(fields/cross_section.h5): run the coarse-graining first");
     const CoarseGrainedFields average = read_coarse_grained_fields(inputs.cross_section, "average");
-    std::vector<double> rotations;
-    const std::vector<CoarseGrainedFields> snapshots =
-        read_snapshot_fields(inputs.cross_section, &rotations);
+    // The averaging window's snapshots only: before it the bed is at rest or
+    // the flow still setting in, which the averaged point estimate leaves out too.
+    std::vector<double> all_rotations, rotations;
+    std::vector<CoarseGrainedFields> snapshots;
+    {
+      std::vector<CoarseGrainedFields> all =
+          read_snapshot_fields(inputs.cross_section, &all_rotations);
+      const double window_start = dem::Hdf5Reader(inputs.cross_section)
+                                      .read_attribute<double>("/", "average_from_rotations");
+      for (std::size_t f = 0; f < all.size(); ++f)
+        if (all_rotations[f] >= window_start - 1e-9)
+          {
+            snapshots.push_back(std::move(all[f]));
+            rotations.push_back(all_rotations[f]);
+          }
+    }
     const BedRegion bed = find_bed_region(average, inputs.drum_radius);
     const std::array<double, 2> e{{bed.normal[0], bed.normal[1]}};
 
     const FlowingLayerMask mask;
-    const SlopeFit fit =
-        fit_segregation_length(average, snapshots, inputs.diameters, inputs.closure, e, mask);
-    const auto samples =
-        segregation_samples(average, mask.nodes(average), inputs.diameters, inputs.closure, e);
     fs::create_directories(output / "fit");
-    dem::write_text_file_atomically(output / "fit" / "segregation_velocity.csv",
-                                    [&](std::ostream &out) {
-                                      out << "size_class,shear_term_per_s,"
-                                             "segregation_velocity_m_per_s,weight\n"
-                                          << std::setprecision(10);
-                                      for (const SegregationSample &s : samples)
-                                        out << s.size_class << ',' << s.shear_term << ','
-                                            << s.segregation_velocity << ',' << s.weight << '\n';
-                                    });
+    // A first: the fit of S takes its diffusive velocity out (ModelDiffusion);
+    // A's fit pools the variance within each class, so it does not need S.
+    const nlohmann::json diffusion =
+        diffusion_fit_of(inputs, average, snapshots, rotations, e, mask, output);
+    const nlohmann::json &fitted_a = diffusion["diffusion_coefficient"];
+    const bool kinematic_a = fitted_a.is_number() && fitted_a.get<double>() > 0;
+    const double a = kinematic_a ? fitted_a.get<double>() : inputs.case_diffusion_coefficient;
+    const SlopeFit fit =
+        fit_segregation_length(average, snapshots, inputs.diameters, inputs.closure, e, a, mask);
+    const SlopeFit without_diffusion =
+        fit_segregation_length(average, {}, inputs.diameters, inputs.closure, e, 0, mask);
+    const auto samples =
+        segregation_samples(average, mask.nodes(average), inputs.diameters, inputs.closure, e, a);
+    dem::write_text_file_atomically(
+        output / "fit" / "segregation_velocity.csv", [&](std::ostream &out) {
+          out << "size_class,shear_term_per_s,segregation_velocity_m_per_s,weight,"
+                 "diffusive_velocity_m_per_s\n"
+              << std::setprecision(10);
+          for (const SegregationSample &s : samples)
+            out << s.size_class << ',' << s.shear_term << ',' << s.segregation_velocity << ','
+                << s.weight << ',' << s.diffusive_velocity << '\n';
+        });
 
     const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
     nlohmann::json kinematic = {
@@ -218,6 +236,10 @@ namespace coupling
         {"snapshots", fit.replicas.size()},
         {"snapshot_slopes_m", fit.replicas},
         {"closure", dem::to_string(closure_names, inputs.closure)},
+        {"segregation_length_without_diffusion_m", without_diffusion.slope},
+        {"diffusive_velocity_coefficient", a},
+        {"diffusive_velocity_coefficient_source",
+         kinematic_a ? "kinematic fit" : "Continuum/Diffusion coefficient"},
         {"direction", "surface normal"},
         {"surface_normal_xz", {e[0], e[1]}},
         {"flowing_layer",
@@ -226,7 +248,7 @@ namespace coupling
     if (inputs.closure != continuum::SegregationClosure::bidisperse)
       try
         {
-          kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, fit));
+          kinematic.update(class_profile_of(inputs, average, snapshots, e, mask, a, fit));
         }
       catch (const std::exception &error)
         {
@@ -235,7 +257,7 @@ namespace coupling
             throw;
           kinematic["class_profile_note"] = error.what();
         }
-    kinematic.update(diffusion_fit_of(inputs, average, snapshots, rotations, e, mask, output));
+    kinematic.update(diffusion);
     // The plot reads it before summary.json is written.
     dem::write_text_file_atomically(output / "fit" / "kinematic_fit.json",
                                     [&](std::ostream &out) { out << kinematic.dump(2) << '\n'; });

@@ -20,13 +20,17 @@ namespace coupling
     /// displacements behind the fit of A.
     std::filesystem::path dem_directory;
     double density = 0; ///< of the particles [kg/m^3]
+    /// Continuum/Diffusion coefficient: the A whose diffusive velocity the
+    /// fit of S takes out where the displacements give none.
+    double case_diffusion_coefficient = 0;
   };
 
-  /// The fit stage of run_case: the kinematic estimate of S from the
-  /// segregation velocities of the coarse-grained cross-section (its
-  /// average, and each snapshot for the 95 % interval) in the flowing layer,
-  /// along the bed's surface normal, and of A from the particles'
-  /// displacements along it over the lags after each snapshot. Writes
+  /// The fit stage of run_case: the kinematic estimate of A from the
+  /// particles' displacements along the bed's surface normal over the lags
+  /// after each snapshot, then of S from the segregation velocities of the
+  /// coarse-grained cross-section (its average, and each snapshot for the
+  /// 95 % interval) in the flowing layer along that normal, with the
+  /// diffusive velocity of that A (or of the case's) taken out. Writes
   /// fit/segregation_velocity.csv and fit/displacements.csv (the data behind
   /// them) and fit/kinematic_fit.json under @p output and returns the "fit"
   /// section of summary.json.

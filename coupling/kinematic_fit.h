@@ -20,24 +20,27 @@ namespace coupling
   {
     int size_class;
     double shear_term;           ///< x_k [1/s]
-    double segregation_velocity; ///< w_k [m/s]
+    double segregation_velocity; ///< w_k [m/s], the diffusive velocity taken out
     double weight;               ///< nu_k: classes present in small numbers count less
+    double diffusive_velocity;   ///< -D grad(c_k) . e / c_k [m/s] (ModelDiffusion)
   };
 
   /// A slope through the origin, y = slope x, weighted least squares, with
-  /// its 95 % confidence interval from the spread of the same fit to
-  /// independent samples (snapshots): the nodes of one field are correlated
-  /// over the kernel's width, so their own residuals would understate it.
+  /// its 95 % confidence interval from the spread of the same fit to each
+  /// sample (snapshot) in turn: the nodes of one field are correlated over
+  /// the kernel's width, so their own residuals would understate it.
   struct SlopeFit
   {
     double slope = 0;
     double low = 0, high = 0;     ///< the 95 % interval
     std::size_t points = 0;       ///< behind the slope
-    std::vector<double> replicas; ///< the slope of each independent sample
+    std::vector<double> replicas; ///< the slope of each sample, in time order
   };
 
-  /// Sets @p fit's interval from its replicas (Student's t on their mean's
-  /// standard error); a point interval with fewer than two.
+  /// Sets @p fit's interval from its replicas, which may be correlated in
+  /// time: batch means of floor(sqrt(n)) consecutive replicas, Student's t
+  /// on the standard error of the batches' mean, about the slope; a point
+  /// interval with fewer than two batches.
   void set_interval_from_replicas(SlopeFit &fit);
 
   /// Where the kinematic fit looks: the flowing layer, nodes of the dense
@@ -52,39 +55,60 @@ namespace coupling
     std::vector<bool> nodes(const CoarseGrainedFields &average) const;
   };
 
-  /// A node of the flowing layer: gammadot, and per class c_k, nu_k and the
-  /// velocity relative to the volume-averaged one along e, w_k = (u_k - u) . e.
+  /// The model's diffusion, D = A gammadot dbar^2 with dbar = sum_j c_j d_j.
+  /// In the model class k moves relative to the mixture at
+  ///   u_k - u = w_k e - D grad(c_k) / c_k,
+  /// so the segregation velocity is the measured relative velocity plus the
+  /// diffusive part D grad(c_k) . e / c_k: without it, S is biased towards
+  /// zero wherever the layer is segregated (in a steady balance, where every
+  /// class's flux vanishes, the measured relative velocities are zero for
+  /// any S). A = 0 subtracts nothing.
+  struct ModelDiffusion
+  {
+    double coefficient = 0;        ///< A [1]
+    std::vector<double> diameters; ///< d_k [m]
+  };
+
+  /// A node of the flowing layer: gammadot, and per class c_k, nu_k, the
+  /// measured velocity relative to the volume-averaged one along e,
+  /// (u_k - u) . e, its diffusive part -D grad(c_k) . e / c_k, and the
+  /// segregation velocity w_k, their difference.
   struct LayerNode
   {
     double shear_rate = 0;
-    std::vector<double> concentration, volume_fraction, segregation_velocity;
+    std::vector<double> concentration, volume_fraction;
+    std::vector<double> relative_velocity, diffusive_velocity, segregation_velocity;
   };
 
-  /// The nodes @p in_layer of @p fields, e = @p direction in the
-  /// cross-section's (x, z); w_k is 0 where class k is absent (nu_k = 0).
+  /// The nodes @p in_layer of @p fields (a cross-section: its gradients are
+  /// central differences on the grid, one-sided next to nodes without
+  /// particles), e = @p direction in the cross-section's (x, z); the
+  /// velocities are 0 where class k is absent (nu_k = 0).
   std::vector<LayerNode> layer_nodes(const CoarseGrainedFields &fields,
                                      const std::vector<bool> &in_layer,
-                                     const std::array<double, 2> &direction);
+                                     const std::array<double, 2> &direction,
+                                     const ModelDiffusion &diffusion);
 
   /// The samples of @p fields at the nodes @p in_layer, e = @p direction in
   /// the cross-section's (x, z).
-  std::vector<SegregationSample> segregation_samples(const CoarseGrainedFields &fields,
-                                                     const std::vector<bool> &in_layer,
-                                                     const std::vector<double> &diameters,
-                                                     continuum::SegregationClosure closure,
-                                                     const std::array<double, 2> &direction);
+  std::vector<SegregationSample>
+  segregation_samples(const CoarseGrainedFields &fields, const std::vector<bool> &in_layer,
+                      const std::vector<double> &diameters, continuum::SegregationClosure closure,
+                      const std::array<double, 2> &direction, double diffusion_coefficient);
 
   /// The weighted least-squares slope of w on x through the origin.
   double slope_through_origin(const std::vector<SegregationSample> &samples);
 
   /// The kinematic estimate of S [m] from the time-averaged cross-section
   /// and its snapshots (which give the interval), in the layer of the average.
+  /// @p diffusion_coefficient is the model's A, whose diffusive velocity
+  /// is added back to the measured one (ModelDiffusion).
   SlopeFit fit_segregation_length(const CoarseGrainedFields &average,
                                   const std::vector<CoarseGrainedFields> &snapshots,
                                   const std::vector<double> &diameters,
                                   continuum::SegregationClosure closure,
                                   const std::array<double, 2> &direction,
-                                  const FlowingLayerMask &mask = {});
+                                  double diffusion_coefficient, const FlowingLayerMask &mask = {});
 
   /// The per-class closure's profile, w_k = gammadot (sigma_k - sum_j c_j
   /// sigma_j), fitted class by class: sigma_k [m], the smallest class's 0
@@ -106,7 +130,7 @@ namespace coupling
   ProfileFit fit_class_profile(const CoarseGrainedFields &average,
                                const std::vector<CoarseGrainedFields> &snapshots,
                                const std::vector<double> &diameters,
-                               const std::array<double, 2> &direction,
+                               const std::array<double, 2> &direction, double diffusion_coefficient,
                                const FlowingLayerMask &mask = {});
 
   /// The two-sided 95 % quantile of Student's t with @p degrees degrees of

@@ -558,6 +558,7 @@ namespace coupling
       inputs.dem_directory = line.from_directory.empty() ? output : fs::path(line.from_directory);
       inputs.density =
           dem_run_of(line, summary)["parameters"].at("DEM").at("Density").get<double>();
+      inputs.case_diffusion_coefficient = parameters.continuum.diffusion_coefficient;
       nlohmann::json fit = run_fit_stage(inputs, output);
       refuse_negative_segregation_length(parameters.continuum.coefficients,
                                          fit["kinematic"]["segregation_length_m"].get<double>(),

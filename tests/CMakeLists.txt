@@ -49,7 +49,7 @@ drum_add_test(test_coarse_graining LABEL physics LIBRARIES coupling DEAL_II SOUR
 
 drum_add_test(test_continuum LABEL physics LIBRARIES continuum coupling DEAL_II MPI_MAIN SOURCES
   continuum/test_flowing_layer.cc continuum/test_segregation_problem.cc
-  continuum/test_inverse_fit.cc)
+  continuum/test_inverse_fit.cc continuum/test_kinematic_fit_diffusion.cc)
 
 # Two MPI ranks give the answer of one to the solvers' tolerances.
 add_executable(test_continuum_mpi continuum/test_segregation_mpi.cc support/mpi_main.cc)

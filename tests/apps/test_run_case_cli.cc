@@ -645,7 +645,9 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   EXPECT_TRUE(std::isfinite(s));
   EXPECT_LT(kinematic["segregation_length_interval_m"][0].get<double>(), s);
   EXPECT_GT(kinematic["segregation_length_interval_m"][1].get<double>(), s);
-  EXPECT_EQ(kinematic["snapshots"], 5);
+  // The snapshots of the averaging window, the rotation's second half:
+  // N_r = 0.5, 0.75 and the final particles.h5.
+  EXPECT_EQ(kinematic["snapshots"], 3);
   EXPECT_GT(kinematic["points"].get<int>(), 100);
   EXPECT_GT(count_lines(read_file(work / "fit" / "fit" / "segregation_velocity.csv")), 100);
   EXPECT_EQ(fitted["fit"]["plots"], "done");

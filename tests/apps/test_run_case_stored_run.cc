@@ -23,7 +23,8 @@ namespace
 } // namespace
 
 // Recorded on 2026-12-15 (commit of this test), the ci preset, the kinematic
-// fit: S = 5.794 um, A = 0.0784. The same fit to the outputs of seeds 1 to 6
+// fit: S = 5.794 um, A = 0.0784. (Since the fit adds back the diffusive
+// velocity, 2026-12-22, S = 6.334 um, 0.2 standard deviations higher.) The same fit to the outputs of seeds 1 to 6
 // (README.md there) gave S = 8.23 +- 2.69 um and A = 0.0815 +- 0.0119 (mean,
 // standard deviation): a change to the fit, the coarse-graining or the
 // reading of snapshots that moves either by more than one seed-to-seed
@@ -45,8 +46,9 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
   EXPECT_NEAR(a, 0.0784, 0.0119);
   // Six snapshots (N_r = 0 to 1.25 by quarters) with three lags each, and
   // the final particles.h5 without; those of the averaging window (its
-  // second half, from N_r = 0.75) give A.
-  EXPECT_EQ(kinematic["snapshots"], 7);
+  // second half, from N_r = 0.75: 0.75, 1, 1.25 and the final one) give the
+  // intervals, and those with lags A.
+  EXPECT_EQ(kinematic["snapshots"], 4);
   EXPECT_EQ(kinematic["diffusion_records"], 3);
   EXPECT_EQ(summary["continuum"]["coefficients_source"], "kinematic fit");
   EXPECT_EQ(summary["continuum"]["diffusion_coefficient"].get<double>(), a);

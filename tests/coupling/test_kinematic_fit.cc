@@ -1,6 +1,8 @@
 // The kinematic fit of the segregation length S recovers the S0 that made
 // its fields, through 5 % noise, for both closures, and the per-class
-// closure's profile that made them (docs/fit.md).
+// closure's profile that made them (docs/fit.md). What it does with the
+// model's diffusion is tested against the continuum solver's own steady
+// balance in test_kinematic_fit_diffusion.cc.
 
 #include <coupling/kinematic_fit.h>
 
@@ -15,16 +17,22 @@ namespace
   using continuum::SegregationClosure;
   using coupling::CoarseGrainedFields;
 
+  /// The synthetic fields below move at w_k with no diffusive part: A = 0.
+  constexpr double no_diffusion = 0;
+
   /// A cross-section of 40 x 20 nodes with nu = 0.6, a flowing layer in its
   /// upper half (gammadot = 50/s there, 0 below; the mask takes it), the
   /// classes stratified along z, the mixture moving along x, and each class
   /// at the model's velocity w_k = S0 x_k along e = (sin 0.3, cos 0.3) plus
   /// Gaussian noise of 5 % of the rms of w; with a @p profile sigma_k [m],
   /// at w_k = gammadot (sigma_k - sum_j c_j sigma_j) instead.
+  /// @p unit_noise: the noise's values over its standard deviation, one per
+  /// node and class (classes fastest); empty: independent, from @p seed.
   CoarseGrainedFields synthetic_fields(const std::vector<double> &diameters,
                                        SegregationClosure closure, double s0,
                                        const std::array<double, 2> &e, std::uint64_t seed,
-                                       const std::vector<double> &profile = {})
+                                       const std::vector<double> &profile = {},
+                                       const std::vector<double> &unit_noise = {})
   {
     const int n = static_cast<int>(diameters.size());
     CoarseGrainedFields fields;
@@ -71,7 +79,8 @@ namespace
     for (std::size_t node = 0; node < nodes; ++node)
       for (int k = 0; k < n; ++k)
         {
-          const double w = velocity[node][k] + normal(random);
+          const double w = velocity[node][k] +
+                           (unit_noise.empty() ? normal(random) : noise * unit_noise[node * n + k]);
           const double u[3] = {0.02 + w * e[0], 0, w * e[1]};
           for (int a = 0; a < 3; ++a)
             fields.class_volume_flux[3 * (node * n + k) + a] =
@@ -103,8 +112,8 @@ namespace
             for (const auto &snapshot : snapshots)
               average.class_volume_flux[a] += snapshot.class_volume_flux[a] / snapshots.size();
           }
-        const auto fit =
-            coupling::fit_segregation_length(average, snapshots, diameters, closure, e);
+        const auto fit = coupling::fit_segregation_length(average, snapshots, diameters, closure, e,
+                                                          no_diffusion);
         if (fit_number == 0)
           std::cout << name << ": S = " << fit.slope << " m (95 % " << fit.low << " to " << fit.high
                     << ") from " << fit.points << " points, S0 = " << s0 << " m\n";
@@ -144,9 +153,10 @@ namespace
       {
         std::vector<CoarseGrainedFields> snapshots;
         for (std::uint64_t seed = 10 * fit_number; seed < 10 * fit_number + 10; ++seed)
-          snapshots.push_back(synthetic_fields(diameters, SegregationClosure::polydisperse, s0, e,
-                                               seed, profile));
-        const auto fit = coupling::fit_class_profile(snapshots[0], snapshots, diameters, e);
+          snapshots.push_back(
+              synthetic_fields(diameters, SegregationClosure::polydisperse, s0, e, seed, profile));
+        const auto fit =
+            coupling::fit_class_profile(snapshots[0], snapshots, diameters, e, no_diffusion);
         ASSERT_EQ(fit.lengths.size(), 5u);
         EXPECT_EQ(fit.lengths[0].slope, 0);
         for (std::size_t k = 1; k < 5; ++k)
@@ -155,11 +165,12 @@ namespace
             EXPECT_LE(fit.lengths[k].low, fit.lengths[k].high);
           }
         worst_s = std::max(worst_s, std::abs(fit.segregation_length.slope / s0 - 1));
-        const double s = coupling::fit_segregation_length(snapshots[0], snapshots, diameters,
-                                                          SegregationClosure::polydisperse, e)
-                             .slope;
-        polydisperse_miss = std::max(
-            polydisperse_miss, std::abs(s * std::log(3.0) - profile[2]) / profile.back());
+        const double s =
+            coupling::fit_segregation_length(snapshots[0], snapshots, diameters,
+                                             SegregationClosure::polydisperse, e, no_diffusion)
+                .slope;
+        polydisperse_miss =
+            std::max(polydisperse_miss, std::abs(s * std::log(3.0) - profile[2]) / profile.back());
       }
     std::cout << "per-class profile: largest error " << 100 * worst
               << " % of the span, S of the per-class closure " << 100 * worst_s
@@ -168,6 +179,62 @@ namespace
     EXPECT_LT(worst, 0.10);
     EXPECT_LT(worst_s, 0.10);
     EXPECT_GT(polydisperse_miss, 0.2);
+  }
+
+  /// Snapshots whose noise is correlated in time, an AR(1) sequence with
+  /// correlation 0.6 from one snapshot to the next (the integrated
+  /// correlation time (1 + 0.6) / (1 - 0.6) = 4 snapshots): 200 fits of 36
+  /// snapshots each, five classes. A 95 % interval must hold S0 in at least
+  /// 90 % of them (three standard deviations of the count below 95 %);
+  /// the interval of independent snapshots, computed here from the same
+  /// replicas, would not.
+  TEST(KinematicFit, IntervalsHoldSThroughNoiseCorrelatedInTime)
+  {
+    const std::vector<double> diameters{10e-6, 20e-6, 30e-6, 40e-6, 50e-6};
+    const std::array<double, 2> e{{std::sin(0.3), std::cos(0.3)}};
+    const double s0 = 2.6e-6, rho = 0.6;
+    const std::size_t values = 40 * 20 * diameters.size(), n_snapshots = 36, n_fits = 200;
+    std::mt19937_64 random(7);
+    std::normal_distribution<double> normal(0, 1);
+    std::size_t covered = 0, covered_if_independent = 0;
+    for (std::size_t fit_number = 0; fit_number < n_fits; ++fit_number)
+      {
+        std::vector<double> noise(values);
+        for (double &x : noise)
+          x = normal(random);
+        std::vector<CoarseGrainedFields> snapshots;
+        for (std::size_t t = 0; t < n_snapshots; ++t)
+          {
+            if (t > 0)
+              for (double &x : noise)
+                x = rho * x + std::sqrt(1 - rho * rho) * normal(random);
+            snapshots.push_back(
+                synthetic_fields(diameters, SegregationClosure::polydisperse, s0, e, 0, {}, noise));
+          }
+        CoarseGrainedFields average = snapshots[0];
+        for (std::size_t a = 0; a < average.class_volume_flux.size(); ++a)
+          {
+            average.class_volume_flux[a] = 0;
+            for (const auto &snapshot : snapshots)
+              average.class_volume_flux[a] += snapshot.class_volume_flux[a] / n_snapshots;
+          }
+        const auto fit = coupling::fit_segregation_length(
+            average, snapshots, diameters, SegregationClosure::polydisperse, e, no_diffusion);
+        covered += fit.low < s0 && s0 < fit.high;
+        double mean = 0, variance = 0;
+        for (const double r : fit.replicas)
+          mean += r / n_snapshots;
+        for (const double r : fit.replicas)
+          variance += (r - mean) * (r - mean) / (n_snapshots - 1);
+        const double half =
+            coupling::student_t_95(n_snapshots - 1) * std::sqrt(variance / n_snapshots);
+        covered_if_independent += std::abs(fit.slope - s0) < half;
+      }
+    std::cout << "noise correlated in time (0.6): S0 within " << covered << " of " << n_fits
+              << " intervals; " << covered_if_independent
+              << " with the interval of independent snapshots\n";
+    EXPECT_GE(covered, 180u);
+    EXPECT_LT(covered_if_independent, 180u);
   }
 
   TEST(KinematicFit, StudentQuantiles)
@@ -183,7 +250,8 @@ namespace
     auto fields = synthetic_fields({1e-5, 2e-5}, SegregationClosure::polydisperse, 1e-6, {0, 1}, 1);
     fields.class_volume_flux.clear();
     EXPECT_THROW(coupling::fit_segregation_length(fields, {}, {1e-5, 2e-5},
-                                                  SegregationClosure::polydisperse, {0, 1}),
+                                                  SegregationClosure::polydisperse, {0, 1},
+                                                  no_diffusion),
                  std::runtime_error);
   }
 } // namespace
