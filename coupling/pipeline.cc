@@ -633,14 +633,15 @@ namespace coupling
       const ShareSeries fields =
           field_share_series(read_snapshot_fields(inputs.cross_section, &snapshot_rotations),
                              snapshot_rotations, inputs.diameters);
-      // The same continuum but for S = 0: the fitted A where the inverse fit ran.
+      // The same continuum but for S = 0, with the A the continuum ran with
+      // (the inverse fit's, the kinematic fit's or the case's).
       ContinuumParameters without = parameters.continuum;
       without.coefficients = CoefficientSource::case_values;
       without.segregation_coefficient = 0;
       // With S = 0 every closure is the same; this one needs no profile.
       without.closure = continuum::SegregationClosure::polydisperse;
-      if (const nlohmann::json *inverse = inverse_fit_in(summary))
-        without.diffusion_coefficient = (*inverse)["diffusion_coefficient"].get<double>();
+      without.diffusion_coefficient =
+          summary.at("continuum").at("diffusion_coefficient").get<double>();
       const nlohmann::json reference =
           run_continuum_stage(without, inputs, output / "without_segregation");
 

@@ -24,8 +24,8 @@ namespace
 
 // Recorded on 2026-12-15 (commit of this test), the ci preset, the kinematic
 // fit: S = 5.794 um, A = 0.0784. (Since the fit adds back the diffusive
-// velocity, 2026-12-22, S = 6.334 um, 0.2 standard deviations higher.) The same fit to the outputs of seeds 1 to 6
-// (README.md there) gave S = 8.23 +- 2.69 um and A = 0.0815 +- 0.0119 (mean,
+// velocity, 2026-12-22, S = 6.334 um, 0.2 standard deviations higher.) The same fit to the outputs
+// of seeds 1 to 6 (README.md there) gave S = 8.23 +- 2.69 um and A = 0.0815 +- 0.0119 (mean,
 // standard deviation): a change to the fit, the coarse-graining or the
 // reading of snapshots that moves either by more than one seed-to-seed
 // standard deviation is more than sampling would explain, and fails.
@@ -52,6 +52,9 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
   EXPECT_EQ(kinematic["diffusion_records"], 3);
   EXPECT_EQ(summary["continuum"]["coefficients_source"], "kinematic fit");
   EXPECT_EQ(summary["continuum"]["diffusion_coefficient"].get<double>(), a);
+  // The S = 0 baseline runs with the same A, not the case's.
+  EXPECT_EQ(summary["comparison"]["without_segregation_run"]["diffusion_coefficient"].get<double>(),
+            a);
   fs::remove_all(work);
 }
 
@@ -81,12 +84,12 @@ TEST(RunCaseStoredRun, FitsZoneDAndTheIndexWithTheSharesTarget)
 TEST(RunCaseStoredRun, RunsThePerClassClosureOnTheFittedProfile)
 {
   const fs::path work = test_support::fresh_directory("drum_stored_run_per_class");
-  const auto result = test_support::run_case(
-      "'" + case_alpha5.string() + "' --mode fit --preset ci --quiet --from '" +
-          stored_run.string() +
-          "' --output fit --set 'Continuum/Model coefficients=kinematic fit'"
-          " --set 'Continuum/Closure=per class'",
-      work);
+  const auto result =
+      test_support::run_case("'" + case_alpha5.string() +
+                                 "' --mode fit --preset ci --quiet --from '" + stored_run.string() +
+                                 "' --output fit --set 'Continuum/Model coefficients=kinematic fit'"
+                                 " --set 'Continuum/Closure=per class'",
+                             work);
   ASSERT_EQ(result.status, 0) << result.output;
   const auto summary = test_support::read_json(work / "fit" / "summary.json");
   const auto &kinematic = summary["fit"]["kinematic"];
