@@ -716,6 +716,7 @@ namespace coupling
             {"misfit_definition", misfit_definition},
             {"snapshots", problem.times.size()},
             {"continuum_solves", fit.solves},
+            {"failed_continuum_solves", fit.failed_solves},
             {"status", fit.status},
             {"wall_seconds",
              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};

@@ -4,6 +4,7 @@
 #include <unsupported/Eigen/LevenbergMarquardt>
 #include <unsupported/Eigen/NumericalDiff>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -45,28 +46,45 @@ namespace coupling
     /// and A positive.
     struct Residuals : Eigen::DenseFunctor<double>
     {
-      Residuals(const InverseFitProblem &problem, double s0, double a0, int values,
-                unsigned int *solves)
+      Residuals(const InverseFitProblem &problem, double s0, double a0, int values, double penalty,
+                unsigned int *solves, unsigned int *failures)
           : Eigen::DenseFunctor<double>(2, values)
           , problem(&problem)
           , s0(s0)
           , a0(a0)
+          , penalty(penalty)
           , solves(solves)
+          , failures(failures)
       {
       }
 
+      /// A continuum run that does not converge (a trial step far out, where
+      /// the fronts get too sharp for the mesh) gives every residual the
+      /// penalty: its misfit is then above the start's, so Levenberg-Marquardt
+      /// rejects the step and tries a shorter one.
       int operator()(const Eigen::VectorXd &x, Eigen::VectorXd &f) const
       {
-        std::vector<double> r;
-        misfit_of(*problem, s0 * std::abs(x[0]), a0 * std::abs(x[1]), &r);
         ++*solves;
+        std::vector<double> r;
+        try
+          {
+            misfit_of(*problem, s0 * std::abs(x[0]), a0 * std::abs(x[1]), &r);
+          }
+        catch (const continuum::ConvergenceFailure &)
+          {
+            ++*failures;
+            f = Eigen::VectorXd::Constant(values(), penalty);
+            return 0;
+          }
         f = Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
         return 0;
       }
 
       const InverseFitProblem *problem;
       double s0, a0;
-      unsigned int *solves; // shared by the copies Eigen makes
+      double penalty;         ///< each residual of a run that failed
+      unsigned int *solves;   // shared by the copies Eigen makes
+      unsigned int *failures; // the same
     };
 
     std::string status_name(Eigen::LevenbergMarquardtSpace::Status status)
@@ -104,13 +122,17 @@ namespace coupling
     std::vector<double> start;
     fit.misfit_at_start = misfit_of(problem, s0, a0, &start);
     fit.solves = 1;
-    Residuals residuals(problem, s0, a0, static_cast<int>(start.size()), &fit.solves);
+    // Ten times the start's largest residual: far above any misfit a
+    // converged run near the path could have.
+    const double penalty = 10 * std::max(1e-300, *std::max_element(start.begin(), start.end()));
+    Residuals residuals(problem, s0, a0, static_cast<int>(start.size()), penalty, &fit.solves,
+                        &fit.failed_solves);
     Eigen::NumericalDiff<Residuals> differences(residuals, 1e-4); // steps of 1 %
+    Eigen::VectorXd x = Eigen::VectorXd::Ones(2);
     Eigen::LevenbergMarquardt<Eigen::NumericalDiff<Residuals>> optimiser(differences);
     optimiser.setXtol(1e-3);
     optimiser.setFtol(1e-4);
     optimiser.setMaxfev(maximum_runs);
-    Eigen::VectorXd x = Eigen::VectorXd::Ones(2);
     fit.status = status_name(optimiser.minimize(x));
     fit.segregation_length = s0 * std::abs(x[0]);
     fit.diffusion_coefficient = a0 * std::abs(x[1]);

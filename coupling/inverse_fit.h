@@ -36,7 +36,9 @@ namespace coupling
     double misfit_at_start = 0;       ///< rms of c_k - c_k^target over space, classes, times
     double misfit = 0;                ///< the same at the fit
     unsigned int solves = 0;          ///< continuum runs the fit took
-    std::string status;               ///< Eigen's LevenbergMarquardt's
+    /// of those, runs whose Newton iterations failed: trial steps rejected
+    unsigned int failed_solves = 0;
+    std::string status; ///< Eigen's LevenbergMarquardt's
   };
 
   /// S and A that minimise the rms misfit, by Eigen's Levenberg-Marquardt
@@ -44,7 +46,10 @@ namespace coupling
   /// solver's tolerances are far below the misfit's change over that),
   /// starting from @p s0 and @p a0. It stops at the first step after
   /// @p maximum_runs continuum runs of Eigen's (each step takes four: three
-  /// for the Jacobian's forward differences, one for the trial).
+  /// for the Jacobian's forward differences, one for the trial). A trial
+  /// whose continuum run fails to converge is rejected and a shorter step
+  /// tried; the start's run must converge (its ConvergenceFailure goes to
+  /// the caller).
   InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0,
                            unsigned int maximum_runs = 40);
 

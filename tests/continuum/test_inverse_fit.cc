@@ -163,6 +163,51 @@ namespace
     EXPECT_LT(fit.misfit, fit.misfit_at_start);
   }
 
+  // A continuum run that fails to converge rejects the trial step instead of
+  // ending the fit: here every run within 0.08 of (0.78 S0, 1.18 A0) fails,
+  // where the fit's first step from 0.5 S0 and 1.6 A0 lands (measured
+  // without it), as the Newton iterations would after a step too far. The
+  // fit goes on and finds S0 within 10 % (the noise-free target of the fit
+  // above) at a tenth of the start's misfit. (It ends at its 40 runs in the
+  // valley of the misfit along which S and A trade off, A 12 % low, where
+  // without the failure it reaches both within 0.1 % in 38 runs: after the
+  // rejected step its steps along the valley are short.)
+  TEST(InverseFit, RejectsTrialStepsWhoseContinuumRunFails)
+  {
+    const FitDrum fit_drum;
+    const double s0 = fit_drum.p.segregation_length, a0 = fit_drum.p.diffusion_coefficient;
+    coupling::InverseFitProblem fit_problem;
+    fit_problem.make = [&](double S, double A) {
+      if (std::abs(S / s0 - 0.78) < 0.08 && std::abs(A / a0 - 1.18) < 0.08)
+        throw continuum::ConvergenceFailure("the test's failing region");
+      return fit_drum.make(S, A);
+    };
+    fit_problem.area = fit_drum.drum.bed.area();
+    const auto truth = fit_drum.make(s0, a0);
+    std::vector<Vector<double>> nodal;
+    for (int quarter = 1; quarter <= 4; ++quarter)
+      {
+        fit_problem.times.push_back(quarter * fit_drum.period / 4);
+        truth->run(fit_problem.times.back(), INFINITY, {});
+        nodal.emplace_back(truth->concentrations());
+      }
+    std::vector<std::unique_ptr<Functions::FEFieldFunction<2>>> targets;
+    for (const Vector<double> &values : nodal)
+      {
+        targets.push_back(std::make_unique<Functions::FEFieldFunction<2>>(
+            truth->dofs(), values, truth->mapping_of_the_bed()));
+        fit_problem.targets.push_back(targets.back().get());
+      }
+    const coupling::InverseFit fit = coupling::fit_inversely(fit_problem, 0.5 * s0, 1.6 * a0);
+    std::cout << "runs in a region fail: S / S0 = " << fit.segregation_length / s0
+              << ", A / A0 = " << fit.diffusion_coefficient / a0 << " after " << fit.solves
+              << " runs, " << fit.failed_solves << " failed (" << fit.status << "); misfit "
+              << fit.misfit_at_start << " -> " << fit.misfit << "\n";
+    EXPECT_NEAR(fit.segregation_length / s0, 1, 0.10);
+    EXPECT_GT(fit.failed_solves, 0u);
+    EXPECT_LT(fit.misfit, 0.1 * fit.misfit_at_start);
+  }
+
   // Continuum/Inverse fit maximum runs: from 3 S0 and 0.3 A0 the fit stops
   // at the end of the step in which it passes that many runs, and says so.
   TEST(InverseFit, StopsAtItsStepAfterTheMaximumNumberOfContinuumRuns)
