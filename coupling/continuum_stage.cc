@@ -705,9 +705,21 @@ namespace coupling
         fit_inversely(problem, segregation_length, diffusion_coefficient,
                       static_cast<unsigned int>(parameters.inverse_fit_maximum_runs));
     const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
+    // NaN (no interval) goes to JSON as null.
+    const auto number = [](double value) {
+      return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json();
+    };
     return {{"segregation_length_m", fit.segregation_length},
+            {"segregation_length_interval_m",
+             {number(fit.segregation_length_low), number(fit.segregation_length_high)}},
             {"segregation_coefficient", fit.segregation_length / d_min},
             {"diffusion_coefficient", fit.diffusion_coefficient},
+            {"diffusion_coefficient_interval",
+             {number(fit.diffusion_coefficient_low), number(fit.diffusion_coefficient_high)}},
+            {"correlation_of_ln_s_and_ln_a", number(fit.correlation)},
+            {"valley_dlnA_dlnS", number(fit.valley_slope)},
+            {"identifiable", fit.identifiable},
+            {"interval_note", fit.interval_note},
             {"start",
              {{"segregation_length_m", segregation_length},
               {"diffusion_coefficient", diffusion_coefficient}}},

@@ -1,6 +1,9 @@
 #include <coupling/inverse_fit.h>
+#include <coupling/kinematic_fit.h>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <unsupported/Eigen/LevenbergMarquardt>
 #include <unsupported/Eigen/NumericalDiff>
 
@@ -106,6 +109,70 @@ namespace coupling
           return "stopped: status " + std::to_string(int(status));
         }
     }
+
+    /// The intervals, correlation and valley of @p fit from the curvature
+    /// of the sum of squares (fit_inversely's documentation).
+    void set_intervals(const InverseFitProblem &problem, std::size_t m, InverseFit &fit)
+    {
+      if (m <= 2)
+        {
+          fit.interval_note = "two residuals or fewer: no interval for two parameters";
+          return;
+        }
+      const double h = 0.05;
+      const double ln_s = std::log(fit.segregation_length);
+      const double ln_a = std::log(fit.diffusion_coefficient);
+      const auto sum_of_squares = [&](double du_s, double du_a) {
+        ++fit.solves;
+        const double rms = misfit_of(problem, std::exp(ln_s + du_s), std::exp(ln_a + du_a));
+        return double(m) * rms * rms;
+      };
+      const double f0 = double(m) * fit.misfit * fit.misfit;
+      // F at u + h (i, j), i and j in -1, 0, 1: second differences, the
+      // mixed one central too (the valley makes H nearly singular, where a
+      // one-sided difference's error can turn its smaller eigenvalue negative).
+      double f[3][3];
+      f[1][1] = f0;
+      try
+        {
+          for (int i = -1; i <= 1; ++i)
+            for (int j = -1; j <= 1; ++j)
+              if (i != 0 || j != 0)
+                f[i + 1][j + 1] = sum_of_squares(i * h, j * h);
+        }
+      catch (const continuum::ConvergenceFailure &error)
+        {
+          ++fit.failed_solves;
+          fit.interval_note = std::string("a run about the fit failed: ") + error.what();
+          return;
+        }
+      Eigen::Matrix2d curvature;
+      curvature(0, 0) = (f[2][1] - 2 * f0 + f[0][1]) / (h * h);
+      curvature(1, 1) = (f[1][2] - 2 * f0 + f[1][0]) / (h * h);
+      curvature(0, 1) = curvature(1, 0) = (f[2][2] - f[2][0] - f[0][2] + f[0][0]) / (4 * h * h);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(curvature);
+      const Eigen::Vector2d softest = eigen.eigenvectors().col(0);
+      fit.valley_slope = softest[1] / softest[0];
+      if (!(eigen.eigenvalues()[0] > 0))
+        {
+          fit.interval_note = "the misfit is not curved upwards in every direction at the fit "
+                              "(a valley or a saddle): S and A are not separately fixed";
+          return;
+        }
+      const Eigen::Matrix2d covariance = 2 * f0 / double(m - 2) * curvature.inverse();
+      const double t = student_t_95(m - 2);
+      const double half_s = t * std::sqrt(covariance(0, 0));
+      const double half_a = t * std::sqrt(covariance(1, 1));
+      fit.segregation_length_low = std::exp(ln_s - half_s);
+      fit.segregation_length_high = std::exp(ln_s + half_s);
+      fit.diffusion_coefficient_low = std::exp(ln_a - half_a);
+      fit.diffusion_coefficient_high = std::exp(ln_a + half_a);
+      fit.correlation = covariance(0, 1) / std::sqrt(covariance(0, 0) * covariance(1, 1));
+      fit.identifiable = std::abs(fit.correlation) < 0.99;
+      if (!fit.identifiable)
+        fit.interval_note = "S and A trade off along a valley of the misfit (correlation of "
+                            "ln S and ln A beyond 0.99): only a combination of them is fixed";
+    }
   } // namespace
 
   InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0,
@@ -138,6 +205,7 @@ namespace coupling
     fit.diffusion_coefficient = a0 * std::abs(x[1]);
     fit.misfit = misfit_of(problem, fit.segregation_length, fit.diffusion_coefficient);
     ++fit.solves;
+    set_intervals(problem, start.size(), fit);
     return fit;
   }
 } // namespace coupling

@@ -4,6 +4,7 @@
 
 #include <deal.II/base/function.h>
 
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
@@ -39,6 +40,18 @@ namespace coupling
     /// of those, runs whose Newton iterations failed: trial steps rejected
     unsigned int failed_solves = 0;
     std::string status; ///< Eigen's LevenbergMarquardt's
+
+    /// 95 % intervals from the misfit's curvature at the fit (below); NaN
+    /// where the curvature does not fix them.
+    double segregation_length_low = NAN, segregation_length_high = NAN;
+    double diffusion_coefficient_low = NAN, diffusion_coefficient_high = NAN;
+    /// Of ln S and ln A in those intervals' covariance: near +-1, S and A
+    /// trade off along a valley of the misfit and are not separately fixed.
+    double correlation = NAN;
+    /// d ln A / d ln S along the valley (the curvature's softest direction).
+    double valley_slope = NAN;
+    bool identifiable = false; ///< |correlation| < 0.99
+    std::string interval_note;
   };
 
   /// S and A that minimise the rms misfit, by Eigen's Levenberg-Marquardt
@@ -50,6 +63,14 @@ namespace coupling
   /// whose continuum run fails to converge is rejected and a shorter step
   /// tried; the start's run must converge (its ConvergenceFailure goes to
   /// the caller).
+  ///
+  /// The intervals: with u = (ln S, ln A) and F(u) the sum of the m squared
+  /// residuals, the curvature H of F at the fit from eight more continuum
+  /// runs (second differences with steps of 5 %), and the covariance of
+  /// nonlinear least squares, C = 2 s^2 H^-1 with s^2 = F / (m - 2); each
+  /// interval exp(u_i +- t_{0.975, m-2} sqrt(C_ii)). It treats the residuals
+  /// as independent errors of one size, which the fields' (norms over the
+  /// bed, correlated in time) only approximate.
   InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0,
                            unsigned int maximum_runs = 40);
 

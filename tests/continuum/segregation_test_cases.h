@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <memory>
+#include <vector>
 
 namespace segregation_test
 {
@@ -150,5 +151,53 @@ namespace segregation_test
 
   private:
     double share;
+  };
+
+  /// A sheared layer 0 <= z <= 1 mm at rest (no flow), gammadot = 100/s, e
+  /// along +z, three classes of 10, 20 and 30 um with the polydisperse
+  /// closure and D = A gammadot dbar^2 (no D_min), from a uniform mixture, on
+  /// a strip of square cells (5 um at the 200 cells along z by default);
+  /// after steady_time (ten times
+  /// depth^2 / D at dbar = 20 um and A = 0.5) every transient is gone and
+  /// every class's flux vanishes: c_k w_k e = D grad(c_k), which depends on
+  /// S and A only through S / A.
+  struct SteadyLayer
+  {
+    static constexpr double depth = 1e-3, shear_rate = 100;
+    static inline const std::vector<double> diameters{10e-6, 20e-6, 30e-6};
+    double steady_time = 10 * depth * depth / (0.5 * shear_rate * 20e-6 * 20e-6);
+    double time_step = steady_time / 50;
+    unsigned int cells = 200; ///< along z; the strip is four cells wide
+
+    std::unique_ptr<continuum::SegregationProblem<2>> make(double S, double A,
+                                                           bool discontinuity_capturing) const
+    {
+      continuum::SegregationParameters p;
+      p.diameters = diameters;
+      p.closure = continuum::SegregationClosure::polydisperse;
+      p.segregation_length = S;
+      p.diffusion_coefficient = A;
+      p.minimum_diffusivity = 0;
+      p.discontinuity_capturing = discontinuity_capturing;
+      p.nonlinear_tolerance = 1e-12;
+      p.time_step = time_step;
+      const unsigned int n = cells;
+      auto problem =
+          std::make_unique<continuum::SegregationProblem<2>>(p, [n](Triangulation<2> &t) {
+            GridGenerator::subdivided_hyper_rectangle(t, {4, n}, Point<2>(0, 0),
+                                                      Point<2>(4 * depth / n, depth));
+          });
+      continuum::Kinematics<2> kinematics;
+      kinematics.stream_function = &no_flow;
+      kinematics.shear_rate = &uniform_shear;
+      kinematics.surface_normal = Tensor<1, 2>({0.0, 1.0});
+      problem->set_kinematics(kinematics);
+      problem->set_initial_concentrations(uniform);
+      return problem;
+    }
+
+    const Functions::ZeroFunction<2> no_flow;
+    const Functions::ConstantFunction<2> uniform_shear{shear_rate};
+    const UniformMixture<2> uniform{3};
   };
 } // namespace segregation_test

@@ -86,11 +86,20 @@ namespace
               << ", A / A0 = " << fit.diffusion_coefficient / a0 << " after " << fit.solves
               << " continuum runs (" << fit.status << "); rms misfit " << fit.misfit_at_start
               << " -> " << fit.misfit << ", at S0 and A0 "
-              << coupling::misfit_of(fit_problem, s0, a0) << '\n';
+              << coupling::misfit_of(fit_problem, s0, a0) << "; 95 % S / S0 "
+              << fit.segregation_length_low / s0 << " to " << fit.segregation_length_high / s0
+              << ", A / A0 " << fit.diffusion_coefficient_low / a0 << " to "
+              << fit.diffusion_coefficient_high / a0 << ", correlation " << fit.correlation
+              << ", valley d ln A / d ln S = " << fit.valley_slope << '\n';
     EXPECT_NEAR(fit.segregation_length / s0, 1, 0.10);
     EXPECT_NEAR(fit.diffusion_coefficient / a0, 1, 0.10);
     EXPECT_LT(fit.misfit, fit.misfit_at_start);
     EXPECT_EQ(fit.status.rfind("converged", 0), 0u) << fit.status;
+    // The 95 % intervals hold S0 and A0.
+    EXPECT_LT(fit.segregation_length_low, s0);
+    EXPECT_GT(fit.segregation_length_high, s0);
+    EXPECT_LT(fit.diffusion_coefficient_low, a0);
+    EXPECT_GT(fit.diffusion_coefficient_high, a0);
   }
 
   // The same through an observer (Inverse fit target = shares): the
@@ -157,7 +166,10 @@ namespace
     std::cout << "observables, from S = 1.5 S0, A = 0.6 A0: S / S0 = "
               << fit.segregation_length / s0 << ", A / A0 = " << fit.diffusion_coefficient / a0
               << " after " << fit.solves << " continuum runs (" << fit.status << "); misfit "
-              << fit.misfit_at_start << " -> " << fit.misfit << '\n';
+              << fit.misfit_at_start << " -> " << fit.misfit << "; 95 % S / S0 "
+              << fit.segregation_length_low / s0 << " to " << fit.segregation_length_high / s0
+              << ", A / A0 " << fit.diffusion_coefficient_low / a0 << " to "
+              << fit.diffusion_coefficient_high / a0 << ", correlation " << fit.correlation << '\n';
     EXPECT_NEAR(fit.segregation_length / s0, 1, 0.10);
     EXPECT_NEAR(fit.diffusion_coefficient / a0, 1, 0.10);
     EXPECT_LT(fit.misfit, fit.misfit_at_start);
@@ -208,6 +220,43 @@ namespace
     EXPECT_LT(fit.misfit, 0.1 * fit.misfit_at_start);
   }
 
+  // Where only a combination of S and A shows, the fit says so: the steady
+  // layer's concentrations depend on S / A alone (SteadyLayer), so the misfit
+  // against them (1 % noise on every nodal value) has a valley along
+  // ln A = ln S + const, whose slope d ln A / d ln S is 1; the fit finds the
+  // ratio S0 / A0 (within 2 %), and calls S and A not separately fixed.
+  TEST(InverseFit, SaysWhenOnlyTheRatioOfSAndAIsFixed)
+  {
+    // Coarser and longer steps than the diffusion tests need: 50 cells, 20 steps.
+    SteadyLayer layer;
+    layer.cells = 50;
+    layer.time_step = layer.steady_time / 20;
+    const double s0 = 1.8e-6, a0 = 0.5;
+    coupling::InverseFitProblem fit_problem;
+    fit_problem.make = [&](double S, double A) { return layer.make(S, A, false); };
+    fit_problem.area = 4 * SteadyLayer::depth / layer.cells * SteadyLayer::depth;
+    fit_problem.times = {layer.steady_time};
+    auto truth = layer.make(s0, a0, false);
+    truth->run(layer.steady_time, INFINITY, {});
+    Vector<double> values(truth->concentrations());
+    std::mt19937_64 random(3);
+    std::normal_distribution<double> noise(0, 0.01);
+    for (double &value : values)
+      value *= 1 + noise(random);
+    const Functions::FEFieldFunction<2> target(truth->dofs(), values, truth->mapping_of_the_bed());
+    fit_problem.targets.push_back(&target);
+    const coupling::InverseFit fit = coupling::fit_inversely(fit_problem, 1.5 * s0, 0.6 * a0);
+    const double ratio = fit.segregation_length / fit.diffusion_coefficient / (s0 / a0);
+    std::cout << "steady layer: S / S0 = " << fit.segregation_length / s0
+              << ", A / A0 = " << fit.diffusion_coefficient / a0
+              << ", (S / A) / (S0 / A0) = " << ratio << "; correlation " << fit.correlation
+              << ", valley d ln A / d ln S = " << fit.valley_slope << ", identifiable "
+              << fit.identifiable << " (" << fit.interval_note << ")\n";
+    EXPECT_NEAR(ratio, 1, 0.02);
+    EXPECT_NEAR(fit.valley_slope, 1, 0.05);
+    EXPECT_FALSE(fit.identifiable);
+  }
+
   // Continuum/Inverse fit maximum runs: from 3 S0 and 0.3 A0 the fit stops
   // at the end of the step in which it passes that many runs, and says so.
   TEST(InverseFit, StopsAtItsStepAfterTheMaximumNumberOfContinuumRuns)
@@ -231,9 +280,9 @@ namespace
               << "), S / S0 = " << fit.segregation_length / s0 << '\n';
     EXPECT_EQ(fit.status, "stopped: too many continuum runs");
     // Eigen's runs, from the maximum to three past it (a step takes four),
-    // plus the fit's first and last.
-    EXPECT_GE(fit.solves, maximum_runs + 2);
-    EXPECT_LE(fit.solves, maximum_runs + 5);
+    // plus the fit's first and last and the intervals' eight.
+    EXPECT_GE(fit.solves, maximum_runs + 10);
+    EXPECT_LE(fit.solves, maximum_runs + 13);
     EXPECT_THROW(coupling::fit_inversely(fit_problem, s0, a0, 0), std::invalid_argument);
   }
 } // namespace

@@ -27,44 +27,20 @@ namespace
   using continuum::SegregationClosure;
   using coupling::CoarseGrainedFields;
 
-  constexpr double layer_width = 0.4e-3, layer_depth = 1e-3; // [m]
-  constexpr double shear_rate = 100;                         // [1/s]
-  constexpr double diffusion_coefficient = 0.5;              // A
-  constexpr double segregation_length = 1.8e-6;              // S [m]
-  const std::vector<double> diameters{10e-6, 20e-6, 30e-6};  // d_k [m]
-  const std::array<double, 2> up{{0, 1}};                    // e, in (x, z)
+  constexpr double layer_width = 0.4e-3;                 // of the particles' slab [m]
+  constexpr double layer_depth = SteadyLayer::depth;     // [m]
+  constexpr double shear_rate = SteadyLayer::shear_rate; // [1/s]
+  constexpr double diffusion_coefficient = 0.5;          // A
+  constexpr double segregation_length = 1.8e-6;          // S [m]
+  const std::vector<double> &diameters = SteadyLayer::diameters;
+  const std::array<double, 2> up{{0, 1}}; // e, in (x, z)
 
-  /// The solver's steady state in the layer 0 <= z <= depth: three classes,
-  /// the polydisperse closure with S above, D = A gammadot dbar^2 and no
-  /// D_min, no flow, e along +z, from a uniform mixture stepped by BDF2 over
-  /// ten times depth^2 / D (every transient gone), on a strip of square
-  /// cells 5 um wide (the profile depends on z only).
+  /// The solver's steady state of SteadyLayer with the S and A above.
   std::unique_ptr<continuum::SegregationProblem<2>> steady_layer(bool discontinuity_capturing)
   {
-    constexpr double strip_width = 20e-6;
-    continuum::SegregationParameters p;
-    p.diameters = diameters;
-    p.closure = SegregationClosure::polydisperse;
-    p.segregation_length = segregation_length;
-    p.diffusion_coefficient = diffusion_coefficient;
-    p.minimum_diffusivity = 0;
-    p.discontinuity_capturing = discontinuity_capturing;
-    p.nonlinear_tolerance = 1e-12;
-    const double d = diffusion_coefficient * shear_rate * 20e-6 * 20e-6;
-    p.time_step = 0.2 * layer_depth * layer_depth / d;
-    auto problem = std::make_unique<continuum::SegregationProblem<2>>(p, [](Triangulation<2> &t) {
-      GridGenerator::subdivided_hyper_rectangle(t, {4, 200}, Point<2>(0, 0),
-                                                Point<2>(strip_width, layer_depth));
-    });
-    static const Functions::ZeroFunction<2> no_flow;
-    static const Functions::ConstantFunction<2> uniform_shear(shear_rate);
-    continuum::Kinematics<2> kinematics;
-    kinematics.stream_function = &no_flow;
-    kinematics.shear_rate = &uniform_shear;
-    kinematics.surface_normal = Tensor<1, 2>({0.0, 1.0});
-    problem->set_kinematics(kinematics);
-    problem->set_initial_concentrations(UniformMixture<2>(3));
-    problem->run(50 * p.time_step, 50 * p.time_step, {});
+    static const SteadyLayer layer;
+    auto problem = layer.make(segregation_length, diffusion_coefficient, discontinuity_capturing);
+    problem->run(layer.steady_time, layer.steady_time, {});
     return problem;
   }
 
