@@ -422,7 +422,9 @@ namespace coupling
         "Implicit scheme of second order; BDF2 starts with a backward Euler step.");
     add("Time step", continuum.time_step, "drum periods", continuum.time_step_range,
         "Fixed time step; 0.02 keeps zone D's share within 0.1 percentage points of 0.0025 "
-        "in the quick case (docs/performance.md).");
+        "in the quick case (docs/performance.md). With a DEM run behind it, it is shortened "
+        "to the largest step that divides the DEM's Output/Interval, so that the steps land "
+        "on the snapshots the continuum is compared with (summary.json's time_step_s).");
     add("Nonlinear tolerance", continuum.nonlinear_tolerance, "1", continuum.tolerance_range,
         "Newton iterations of a step stop when no nodal concentration changes by more than "
         "this; the step fails (exit status 3) if 50 do not reach it.");

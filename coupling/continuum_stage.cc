@@ -433,6 +433,10 @@ namespace coupling
       model.discontinuity_capturing = parameters.discontinuity_capturing;
       model.time_scheme = parameters.time_scheme;
       model.time_step = parameters.time_step * period;
+      // The largest step not above it that divides the DEM's output interval.
+      if (inputs.snapshot_time_grid > 0)
+        model.time_step = inputs.snapshot_time_grid /
+                          std::ceil(inputs.snapshot_time_grid / model.time_step - 1e-9);
       model.nonlinear_tolerance = parameters.nonlinear_tolerance;
       model.newton_forcing_term = parameters.newton_forcing_term;
       return model;
@@ -559,7 +563,8 @@ namespace coupling
                 while (comparison && comparison->next_rotations() <= done + 1e-9)
                   {
                     problem.run(comparison->next_rotations() * period, INFINITY, {});
-                    comparison->record(problem);
+                    comparison->record(problem,
+                                       problem.time() / period - comparison->next_rotations());
                   }
               problem.run(done * period, INFINITY, {});
               record();

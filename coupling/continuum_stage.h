@@ -140,8 +140,12 @@ namespace coupling
     std::vector<double> diameters;           ///< d_k [m]
     std::vector<double> volume_shares;       ///< the sample's volume fraction per class
     double rotations = 0;                    ///< the DEM's, used when Continuum/Rotations = 0
-    std::filesystem::path cross_section;     ///< fields/cross_section.h5; empty: none
-    std::filesystem::path volume;            ///< fields/volume.h5; empty: none
+    /// The DEM's output interval [s], on whose multiples its snapshots lie:
+    /// the continuum's time step is shortened to divide it, so that its
+    /// steps land on the snapshots it is compared with. 0: not known.
+    double snapshot_time_grid = 0;
+    std::filesystem::path cross_section; ///< fields/cross_section.h5; empty: none
+    std::filesystem::path volume;        ///< fields/volume.h5; empty: none
     /// S [m] and A from the fit stage; NaN: none ran (A: only the inverse
     /// fit gives it), and which fit gave them.
     double fitted_segregation_length = std::numeric_limits<double>::quiet_NaN();

@@ -105,11 +105,11 @@ namespace coupling
     return rows.size() < snapshot_rotations.size() ? snapshot_rotations[rows.size()] : INFINITY;
   }
 
-  void FieldComparison::record(const continuum::SegregationProblem<2> &problem)
+  void FieldComparison::record(const continuum::SegregationProblem<2> &problem, double time_offset)
   {
     const std::size_t s = rows.size();
     const unsigned int n = snapshots[s].n_classes;
-    Row row{start_rotations + snapshot_rotations[s], {}, {}};
+    Row row{start_rotations + snapshot_rotations[s], time_offset, {}, {}};
     for (unsigned int k = 0; k < n; ++k)
       {
         row.rms.push_back(problem.l2_error(k, *targets[s]) / std::sqrt(bed.area()));
@@ -150,6 +150,10 @@ namespace coupling
                        {"max_difference", rows.back().largest}};
     section["largest_rms_difference"] = worst_rms;
     section["largest_max_difference"] = worst_max;
+    std::vector<double> offsets;
+    for (const Row &row : rows)
+      offsets.push_back(row.time_offset);
+    section["time_offsets_rotations"] = offsets;
     section["definition"] = "per class: ||c_k - c_k(DEM)||_L2(bed) / sqrt(area), and the largest "
                             "|c_k - c_k(DEM)| at the quadrature points";
     if (writes && maps.size() == rows.size())

@@ -34,9 +34,9 @@ namespace coupling
 
     /// N_r of the next snapshot after the continuum's start, or infinity.
     double next_rotations() const;
-    /// Compares @p problem, which has reached next_rotations(), with that
-    /// snapshot.
-    void record(const continuum::SegregationProblem<2> &problem);
+    /// Compares @p problem, which has reached next_rotations() or passed it
+    /// by @p time_offset rotations (less than a step), with that snapshot.
+    void record(const continuum::SegregationProblem<2> &problem, double time_offset);
 
     /// Writes @p folder/field_differences.csv and (one process only)
     /// @p folder/fields_on_grid.h5 (with the classes' diameters_m); returns
@@ -46,7 +46,8 @@ namespace coupling
   private:
     struct Row
     {
-      double rotations; ///< of the DEM's run
+      double rotations;   ///< of the DEM's run
+      double time_offset; ///< of the continuum's state past the snapshot [rotations]
       std::vector<double> rms, largest;
     };
 

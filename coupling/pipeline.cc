@@ -441,10 +441,22 @@ namespace coupling
     /// (which may be of another number of particles); null where neither.
     nlohmann::json dem_drum_of(const nlohmann::json &summary)
     {
-      for (const char *key : {"dem", "dem_run"})
+      for (const std::string key : {"dem", "dem_run"})
         if (summary.contains(key) && summary[key].contains("drum") &&
             summary[key].contains("size_classes"))
-          return {{"drum", summary[key]["drum"]}, {"size_classes", summary[key]["size_classes"]}};
+          {
+            nlohmann::json dem = {{"drum", summary[key]["drum"]},
+                                  {"size_classes", summary[key]["size_classes"]}};
+            // The times its snapshots lie on: a DEM stage's outputs (not
+            // imported dumps'), carried on by the runs --from it.
+            const nlohmann::json &p = summary.value("parameters", nlohmann::json::object());
+            if (key == "dem" && !summary[key].contains("import") && p.contains("Output") &&
+                p["Output"].contains("Interval"))
+              dem["output_interval_s"] = p["Output"]["Interval"];
+            else if (summary[key].contains("output_interval_s"))
+              dem["output_interval_s"] = summary[key]["output_interval_s"];
+            return dem;
+          }
       return nullptr;
     }
 
@@ -476,6 +488,7 @@ namespace coupling
           inputs.half_length = 0.5 * drum.at("length_m").get<double>();
           inputs.angular_velocity = drum.at("angular_velocity_rad_per_s").get<double>();
           inputs.diameters = dem["size_classes"]["diameter_m"].get<std::vector<double>>();
+          inputs.snapshot_time_grid = dem.value("output_interval_s", 0.0);
           inputs.volume_shares.assign(inputs.diameters.size(), 1.0 / inputs.diameters.size());
         }
       // This run's fields (full and fit modes), else --from's (continuum mode).

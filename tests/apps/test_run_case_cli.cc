@@ -28,8 +28,8 @@ namespace
 
   const fs::path case_alpha5 = fs::path(SOURCE_DIR) / "cases" / "drum_alpha5";
 
-  using test_support::Result;
   using test_support::expect_refused;
+  using test_support::Result;
   using test_support::run_case;
 
   fs::path fresh_directory(const std::string &name)
@@ -408,9 +408,9 @@ TEST(RunCaseDem, UnstableTimeStepsAreRefusedBeforeTheRun)
                  {"normal spring of the smallest pair"});
   // The seed's dt is beyond the packed clusters' spring limits: refused
   // unless the case accepts it.
-  expect_refused(run_case(c + " --set 'DEM/Time step=1e-7' --validate", work),
-                 {"packed cluster of the smallest class",
-                  "Allow time step beyond cluster limits = true"});
+  expect_refused(
+      run_case(c + " --set 'DEM/Time step=1e-7' --validate", work),
+      {"packed cluster of the smallest class", "Allow time step beyond cluster limits = true"});
   EXPECT_FALSE(fs::exists(work / "a" / "summary.json"));
 }
 
@@ -542,8 +542,8 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   const double heaviest = 3500 * M_PI / 6 * std::pow(50e-6, 3);
   const double omega = std::sqrt(1.0 / heaviest);
   const double zeta = 5e-6 / (2 * std::sqrt(heaviest * 1.0));
-  const double damped = std::exp(-zeta / std::sqrt(1 - zeta * zeta) *
-                                 std::atan(std::sqrt(1 - zeta * zeta) / zeta));
+  const double damped =
+      std::exp(-zeta / std::sqrt(1 - zeta * zeta) * std::atan(std::sqrt(1 - zeta * zeta) / zeta));
   const double deepest = std::sqrt(2 * 9.81 * drum_diameter) / omega * damped;
   EXPECT_LT(dem["largest_overlap_over_d_min"].get<double>(), deepest / 10e-6);
   EXPECT_GT(dem["particle_steps_per_second"].get<double>(), 0.0);
@@ -705,6 +705,18 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   // the first, class by class; the maps side by side.
   const auto &against = fitted["continuum"]["fields_against_dem"];
   EXPECT_EQ(against["snapshots"], 4);
+  // At the snapshots' own times: the continuum's step divides the DEM's
+  // output interval, on whose multiples the snapshots lie (a step that did
+  // not compared states up to a step, 0.02 rotations, later); but for the
+  // last, the run's final particles at its end, off that grid: within a step.
+  const auto offsets = against["time_offsets_rotations"].get<std::vector<double>>();
+  ASSERT_EQ(offsets.size(), 4u);
+  const double step = fitted["continuum"]["time_step_s"].get<double>() /
+                      summary["dem"]["drum"]["period_s"].get<double>();
+  for (std::size_t s = 0; s + 1 < offsets.size(); ++s)
+    EXPECT_LT(std::abs(offsets[s]), 1e-9) << "snapshot " << s + 1;
+  EXPECT_GE(offsets.back(), 0);
+  EXPECT_LT(offsets.back(), step);
   for (const char *key : {"largest_rms_difference", "largest_max_difference"})
     {
       EXPECT_GT(against[key].get<double>(), 0) << key;
@@ -722,7 +734,9 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
   const auto &continuum = fitted["continuum"];
   EXPECT_EQ(continuum["kinematics"], "dem fields");
   EXPECT_EQ(continuum["initial_mixture"], "fields/cross_section.h5, snapshot_0");
-  EXPECT_NEAR(continuum["rotations"].get<double>(), 1.0, 1e-9);
+  // The run's end, within the step that reaches it.
+  EXPECT_GE(continuum["rotations"].get<double>(), 1.0 - 1e-9);
+  EXPECT_LT(continuum["rotations"].get<double>(), 1.0 + step);
   EXPECT_LT(continuum["largest_sum_defect"].get<double>(), 1e-10);
   EXPECT_GT(continuum["lowest_concentration"].get<double>(), -1e-3);
   for (const char *when : {"first", "last"})
