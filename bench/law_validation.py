@@ -29,6 +29,7 @@ import json
 import math
 import os
 import pathlib
+import re
 import statistics
 import subprocess
 import sys
@@ -162,7 +163,8 @@ def settled_overlap(folder):
     """Largest overlap / d_min of the bed at the last output before the drum
     turns (dem_statistics.csv, phase 0), and the largest while turning."""
     with open(folder / "dem_statistics.csv") as table:
-        header = table.readline().lstrip("# ").strip().split(", ")
+        # Names are separated by ", " outside parentheses ("phase (0 settling, 1 turning)").
+        header = re.split(r",\s*(?![^()]*\))", table.readline().lstrip("# ").strip())
         rows = [list(map(float, line.split(","))) for line in table if line.strip()]
     column = {name.split(" [")[0]: i for i, name in enumerate(header)}
     phase, overlap = column["phase (0 settling, 1 turning)"], column["largest overlap / d_min"]
@@ -253,8 +255,10 @@ def main():
     parser.add_argument("--particles", type=int, default=10000)
     parser.add_argument("--rotations", type=float, default=5)
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    parser.add_argument("--scales", type=float, nargs="+", default=[1.0, 0.01, 0.001, 0.0001],
-                        help="stiffness over the seed's; 1 is the reference")
+    parser.add_argument("--scales", type=float, nargs="+", default=[1.0, 0.01, 0.004, 0.001, 0.0001],
+                        help="stiffness over the seed's; 1 is the reference, 0.004 the softest whose "
+                        "largest static overlap at 50,000 particles stays below 1 %% of d_min at "
+                        "alpha = 5 (docs/speed_accuracy.md)")
     parser.add_argument("--interval", type=float, default=0.005,
                         help="simulated seconds between two outputs of the observables")
     parser.add_argument("--run-only", type=float, nargs="+", default=None,
