@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <iostream>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -673,7 +674,8 @@ namespace coupling
 
   nlohmann::json run_inverse_fit(const ContinuumParameters &parameters,
                                  const ContinuumInputs &inputs, double segregation_length,
-                                 double diffusion_coefficient)
+                                 double diffusion_coefficient,
+                                 dem::ProgressReporter::Style progress)
   {
     const auto started = std::chrono::steady_clock::now();
     ContinuumParameters section = parameters;
@@ -706,9 +708,15 @@ namespace coupling
                                     "c_k(continuum) - c_k(coarse-grained DEM)";
     if (parameters.inverse_fit_target == InverseFitTarget::shares)
       misfit_definition = fit_the_shares(problem, snapshots, rotations, inputs);
+    // At most the limit, three past it, the first and last runs and the intervals' eight.
+    const auto maximum_runs = static_cast<unsigned int>(parameters.inverse_fit_maximum_runs);
+    dem::ProgressReporter reporter("Fit: inverse fit", maximum_runs + 13, "continuum runs",
+                                   std::cerr, progress);
+    std::int64_t runs = 0;
+    problem.after_each_run = [&] { reporter.update(++runs); };
     const InverseFit fit =
-        fit_inversely(problem, segregation_length, diffusion_coefficient,
-                      static_cast<unsigned int>(parameters.inverse_fit_maximum_runs));
+        fit_inversely(problem, segregation_length, diffusion_coefficient, maximum_runs);
+    reporter.finish();
     const double d_min = *std::min_element(inputs.diameters.begin(), inputs.diameters.end());
     // NaN (no interval) goes to JSON as null.
     const auto number = [](double value) {

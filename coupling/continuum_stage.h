@@ -5,6 +5,7 @@
 
 #include <dem/enum_names.h>
 #include <dem/parameters.h>
+#include <dem/progress_reporter.h>
 
 #include <nlohmann/json.hpp>
 
@@ -170,7 +171,9 @@ namespace coupling
   /// snapshot's, and the coarse-grained snapshots' over the run, from
   /// @p segregation_length and @p diffusion_coefficient. Returns the
   /// "inverse" section of summary.json's "fit".
-  nlohmann::json run_inverse_fit(const ContinuumParameters &parameters,
-                                 const ContinuumInputs &inputs, double segregation_length,
-                                 double diffusion_coefficient);
+  /// Reports its progress in continuum runs on stderr in the style @p progress.
+  nlohmann::json
+  run_inverse_fit(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
+                  double segregation_length, double diffusion_coefficient,
+                  dem::ProgressReporter::Style progress = dem::ProgressReporter::Style::quiet);
 } // namespace coupling

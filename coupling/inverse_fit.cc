@@ -16,6 +16,16 @@ namespace coupling
   double misfit_of(const InverseFitProblem &problem, double S, double A,
                    std::vector<double> *residuals)
   {
+    // After the run, whether it converges or throws.
+    struct AfterTheRun
+    {
+      const std::function<void()> &notify;
+      ~AfterTheRun()
+      {
+        if (notify)
+          notify();
+      }
+    } after_the_run{problem.after_each_run};
     const auto continuum = problem.make(S, A);
     const auto observe = problem.observer ? problem.observer(*continuum) : nullptr;
     double squares = 0;

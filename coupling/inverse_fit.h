@@ -28,6 +28,9 @@ namespace coupling
     std::function<std::function<std::vector<double>(std::size_t i)>(
         const continuum::SegregationProblem<2> &)>
         observer;
+    /// If set, called after every continuum run the fit makes, converged or
+    /// not (its progress).
+    std::function<void()> after_each_run;
   };
 
   struct InverseFit

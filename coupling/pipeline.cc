@@ -585,7 +585,8 @@ namespace coupling
           fit["inverse"] = run_inverse_fit(
               parameters.continuum, known, fit["kinematic"]["segregation_length_m"].get<double>(),
               a.is_number() && a.get<double>() > 0 ? a.get<double>()
-                                                   : parameters.continuum.diffusion_coefficient);
+                                                   : parameters.continuum.diffusion_coefficient,
+              dem::ProgressReporter::style_for_stderr(line.quiet));
           // It starts from the kinematic values: its first misfit is theirs.
           if (fit["inverse"].contains("misfit_at_start"))
             fit["kinematic"]["misfit"] = fit["inverse"]["misfit_at_start"];

@@ -62,15 +62,18 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
 // kinematic fit's class profile and the S of its extreme classes, and the
 // comparison runs with it.
 // Inverse fit target = shares: the inverse fit matches zone D and the radial
-// index of the coarse-grained snapshots, and says so.
+// index of the coarse-grained snapshots, and says so; without --quiet it
+// reports its progress in continuum runs, as the DEM does in steps.
 TEST(RunCaseStoredRun, FitsZoneDAndTheIndexWithTheSharesTarget)
 {
   const fs::path work = test_support::fresh_directory("drum_stored_run_shares");
   const auto result = test_support::run_case(
-      "'" + case_alpha5.string() + "' --mode fit --preset ci --quiet --from '" +
-          stored_run.string() + "' --output fit --set 'Continuum/Inverse fit target=shares'",
+      "'" + case_alpha5.string() + "' --mode fit --preset ci --from '" + stored_run.string() +
+          "' --output fit --set 'Continuum/Inverse fit target=shares'",
       work);
   ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("Fit: inverse fit"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("continuum runs"), std::string::npos) << result.output;
   const auto summary = test_support::read_json(work / "fit" / "summary.json");
   const auto &inverse = summary["fit"]["inverse"];
   EXPECT_NE(inverse["misfit_definition"].get<std::string>().find("zone D"), std::string::npos);
