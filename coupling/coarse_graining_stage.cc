@@ -14,6 +14,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <iostream>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -344,7 +345,8 @@ namespace coupling
                                            double averaging_start,
                                            const nlohmann::json &dem_summary,
                                            const nlohmann::json &dem_parameters,
-                                           const fs::path &dem_directory, const fs::path &output)
+                                           const fs::path &dem_directory, const fs::path &output,
+                                           dem::ProgressReporter::Style progress)
   {
     const auto started = Clock::now();
     const auto snapshots = list_snapshots(dem_directory);
@@ -399,8 +401,11 @@ namespace coupling
     const double window_start = last >= 2 * averaging_start ? averaging_start : 0.5 * last;
     nlohmann::json per_snapshot = nlohmann::json::array();
     double worst_mass_error = 0;
+    dem::ProgressReporter reporter("Coarse-graining", static_cast<std::int64_t>(snapshots.size()),
+                                   "snapshots", std::cerr, progress);
     for (std::size_t s = 0; s < snapshots.size(); ++s)
       {
+        reporter.update(static_cast<std::int64_t>(s));
         const auto &[rotations, path] = snapshots[s];
         const ParticleSnapshot snapshot =
             s == 0 ? first : read_particle_snapshot(path, density, n_classes);
@@ -445,6 +450,8 @@ namespace coupling
           }
         per_snapshot.push_back(entry);
       }
+    reporter.update(static_cast<std::int64_t>(snapshots.size()));
+    reporter.finish();
 
     nlohmann::json files = nlohmann::json::object();
     nlohmann::json bed_mesh, bed_mesh_3d;

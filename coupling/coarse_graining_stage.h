@@ -6,6 +6,8 @@
 #include <dem/enum_names.h>
 #include <dem/parameters.h>
 
+#include <dem/progress_reporter.h>
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -56,10 +58,10 @@ namespace coupling
   /// (fields/bed_average.vtu). @p dem_summary is
   /// the "dem" section of that run's summary.json, @p dem_parameters its
   /// "parameters". Returns the "coarse_graining" section of summary.json.
-  nlohmann::json run_coarse_graining_stage(const CoarseGrainingParameters &parameters,
-                                           double averaging_start,
-                                           const nlohmann::json &dem_summary,
-                                           const nlohmann::json &dem_parameters,
-                                           const std::filesystem::path &dem_directory,
-                                           const std::filesystem::path &output);
+  /// Reports its progress in snapshots on stderr in the style @p progress.
+  nlohmann::json run_coarse_graining_stage(
+      const CoarseGrainingParameters &parameters, double averaging_start,
+      const nlohmann::json &dem_summary, const nlohmann::json &dem_parameters,
+      const std::filesystem::path &dem_directory, const std::filesystem::path &output,
+      dem::ProgressReporter::Style progress = dem::ProgressReporter::Style::quiet);
 } // namespace coupling

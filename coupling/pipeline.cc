@@ -432,7 +432,8 @@ namespace coupling
                               " has no finished DEM stage (no dem.drum)");
       return run_coarse_graining_stage(parameters.coarse_graining,
                                        parameters.observables.averaging_start, dem_run["dem"],
-                                       dem_run["parameters"], dem_directory, output);
+                                       dem_run["parameters"], dem_directory, output,
+                                       dem::ProgressReporter::style_for_stderr(line.quiet));
     }
 
     /// The drum and the size classes of the DEM behind a run's @p summary:

@@ -63,7 +63,8 @@ TEST(RunCaseStoredRun, FitsTheStoredDemOutputAsRecorded)
 // comparison runs with it.
 // Inverse fit target = shares: the inverse fit matches zone D and the radial
 // index of the coarse-grained snapshots, and says so; without --quiet it
-// reports its progress in continuum runs, as the DEM does in steps.
+// reports the progress of the coarse-graining in snapshots and of the
+// inverse fit in continuum runs, as the DEM does in steps.
 TEST(RunCaseStoredRun, FitsZoneDAndTheIndexWithTheSharesTarget)
 {
   const fs::path work = test_support::fresh_directory("drum_stored_run_shares");
@@ -72,6 +73,7 @@ TEST(RunCaseStoredRun, FitsZoneDAndTheIndexWithTheSharesTarget)
           "' --output fit --set 'Continuum/Inverse fit target=shares'",
       work);
   ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("Coarse-graining"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("Fit: inverse fit"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("continuum runs"), std::string::npos) << result.output;
   const auto summary = test_support::read_json(work / "fit" / "summary.json");
