@@ -708,10 +708,9 @@ namespace coupling
                                     "c_k(continuum) - c_k(coarse-grained DEM)";
     if (parameters.inverse_fit_target == InverseFitTarget::shares)
       misfit_definition = fit_the_shares(problem, snapshots, rotations, inputs);
-    // At most the limit, three past it, the first and last runs and the intervals' eight.
     const auto maximum_runs = static_cast<unsigned int>(parameters.inverse_fit_maximum_runs);
-    dem::ProgressReporter reporter("Fit: inverse fit", maximum_runs + 13, "continuum runs",
-                                   std::cerr, progress);
+    dem::ProgressReporter reporter("Fit: inverse fit", most_continuum_runs(maximum_runs),
+                                   "continuum runs", std::cerr, progress);
     std::int64_t runs = 0;
     problem.after_each_run = [&] { reporter.update(++runs); };
     const InverseFit fit =

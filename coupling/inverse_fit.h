@@ -77,6 +77,13 @@ namespace coupling
   InverseFit fit_inversely(const InverseFitProblem &problem, double s0, double a0,
                            unsigned int maximum_runs = 40);
 
+  /// The most continuum runs fit_inversely() makes with @p maximum_runs:
+  /// Eigen's up to three past it, the first and last, the intervals' eight.
+  constexpr unsigned int most_continuum_runs(unsigned int maximum_runs)
+  {
+    return maximum_runs + 3 + 2 + 8;
+  }
+
   /// The rms misfit of the continuum with @p S and @p A; @p residuals, if
   /// given, gets ||c_k - c_k^target||_L2 / sqrt(area) per time and class, or
   /// the observer's residuals per time.

@@ -450,10 +450,9 @@ namespace coupling
                                   {"size_classes", summary[key]["size_classes"]}};
             // The times its snapshots lie on: a DEM stage's outputs (not
             // imported dumps'), carried on by the runs --from it.
-            const nlohmann::json &p = summary.value("parameters", nlohmann::json::object());
-            if (key == "dem" && !summary[key].contains("import") && p.contains("Output") &&
-                p["Output"].contains("Interval"))
-              dem["output_interval_s"] = p["Output"]["Interval"];
+            const nlohmann::json::json_pointer interval("/parameters/Output/Interval");
+            if (key == "dem" && !summary[key].contains("import") && summary.contains(interval))
+              dem["output_interval_s"] = summary[interval];
             else if (summary[key].contains("output_interval_s"))
               dem["output_interval_s"] = summary[key]["output_interval_s"];
             return dem;

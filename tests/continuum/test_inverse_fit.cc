@@ -43,6 +43,40 @@ namespace
       return problem;
     }
 
+    /// What quarter_rotation_targets() makes, kept alive for the fit.
+    struct Targets
+    {
+      std::unique_ptr<continuum::SegregationProblem<2>> truth;
+      std::vector<Vector<double>> nodal;
+      std::vector<std::unique_ptr<Functions::FEFieldFunction<2>>> functions;
+    };
+
+    /// The "DEM": the continuum with S0 and A0 at a quarter, half, three
+    /// quarters and one rotation, each nodal value times 1 + @p noise N(0, 1),
+    /// as @p fit_problem's times and targets.
+    Targets quarter_rotation_targets(coupling::InverseFitProblem &fit_problem, double noise) const
+    {
+      Targets made{make(p.segregation_length, p.diffusion_coefficient), {}, {}};
+      for (int quarter = 1; quarter <= 4; ++quarter)
+        {
+          fit_problem.times.push_back(quarter * period / 4);
+          made.truth->run(fit_problem.times.back(), INFINITY, {});
+          made.nodal.emplace_back(made.truth->concentrations());
+        }
+      std::mt19937_64 random(5);
+      std::normal_distribution<double> normal(0, noise);
+      for (Vector<double> &values : made.nodal)
+        {
+          if (noise > 0)
+            for (double &value : values)
+              value *= 1 + normal(random);
+          made.functions.push_back(std::make_unique<Functions::FEFieldFunction<2>>(
+              made.truth->dofs(), values, made.truth->mapping_of_the_bed()));
+          fit_problem.targets.push_back(made.functions.back().get());
+        }
+      return made;
+    }
+
     const DrumBed drum;
     const double period = 2 * M_PI / DrumBed::omega;
     continuum::SegregationParameters p = DrumBed::five_classes();
@@ -52,34 +86,11 @@ namespace
   TEST(InverseFit, RecoversSAndAOfTheContinuumsOwnConcentrationsThroughFivePercentNoise)
   {
     const FitDrum fit_drum;
-    const double period = fit_drum.period;
     const double s0 = fit_drum.p.segregation_length, a0 = fit_drum.p.diffusion_coefficient;
-    auto make = [&](double S, double A) { return fit_drum.make(S, A); };
-
-    // The "DEM": the continuum with S0 and A0 at a quarter, half, three
-    // quarters and one rotation, each nodal value times 1 + 0.05 N(0, 1).
     coupling::InverseFitProblem fit_problem;
-    fit_problem.make = make;
+    fit_problem.make = [&](double S, double A) { return fit_drum.make(S, A); };
     fit_problem.area = fit_drum.drum.bed.area();
-    const auto truth = make(s0, a0);
-    std::mt19937_64 random(5);
-    std::normal_distribution<double> noise(0, 0.05);
-    std::vector<Vector<double>> nodal;
-    std::vector<std::unique_ptr<Functions::FEFieldFunction<2>>> targets;
-    for (int quarter = 1; quarter <= 4; ++quarter)
-      {
-        fit_problem.times.push_back(quarter * period / 4);
-        truth->run(fit_problem.times.back(), INFINITY, {});
-        nodal.emplace_back(truth->concentrations());
-      }
-    for (Vector<double> &values : nodal)
-      {
-        for (double &value : values)
-          value *= 1 + noise(random);
-        targets.push_back(std::make_unique<Functions::FEFieldFunction<2>>(
-            truth->dofs(), values, truth->mapping_of_the_bed()));
-        fit_problem.targets.push_back(targets.back().get());
-      }
+    const auto targets = fit_drum.quarter_rotation_targets(fit_problem, 0.05);
 
     const coupling::InverseFit fit = coupling::fit_inversely(fit_problem, 1.5 * s0, 0.6 * a0);
     std::cout << "from S = 1.5 S0, A = 0.6 A0: S / S0 = " << fit.segregation_length / s0
@@ -195,21 +206,7 @@ namespace
       return fit_drum.make(S, A);
     };
     fit_problem.area = fit_drum.drum.bed.area();
-    const auto truth = fit_drum.make(s0, a0);
-    std::vector<Vector<double>> nodal;
-    for (int quarter = 1; quarter <= 4; ++quarter)
-      {
-        fit_problem.times.push_back(quarter * fit_drum.period / 4);
-        truth->run(fit_problem.times.back(), INFINITY, {});
-        nodal.emplace_back(truth->concentrations());
-      }
-    std::vector<std::unique_ptr<Functions::FEFieldFunction<2>>> targets;
-    for (const Vector<double> &values : nodal)
-      {
-        targets.push_back(std::make_unique<Functions::FEFieldFunction<2>>(
-            truth->dofs(), values, truth->mapping_of_the_bed()));
-        fit_problem.targets.push_back(targets.back().get());
-      }
+    const auto targets = fit_drum.quarter_rotation_targets(fit_problem, 0);
     const coupling::InverseFit fit = coupling::fit_inversely(fit_problem, 0.5 * s0, 1.6 * a0);
     std::cout << "runs in a region fail: S / S0 = " << fit.segregation_length / s0
               << ", A / A0 = " << fit.diffusion_coefficient / a0 << " after " << fit.solves
