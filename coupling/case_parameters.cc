@@ -140,6 +140,14 @@ namespace coupling
         "Bulk volume of the bed (at a solid fraction of 0.6) over the drum volume (seed: 0.2).");
     add("Random seed", sample.random_seed, sample.random_seed_range,
         "Seed of the one random generator from which every random draw of a run comes.");
+    add("Start state", sample.start_state,
+        "LAMMPS data file (atom_style granular, as LIGGGHTS' write_data and this engine write "
+        "it; a path from the working directory) of the packing to turn the drum from: the run "
+        "skips filling and settling and starts turning at once, with the file's velocities and "
+        "spins where it has a Velocities section (at rest otherwise; tangential springs start "
+        "unloaded). Its atom count must be Sample/Number of particles, atom type k the k-th size "
+        "class, every diameter one of the case's classes, the density DEM/Density and every "
+        "sphere inside the drum. Empty: fill the drum and let the bed settle.");
     leave();
 
     enter("Drum");

@@ -125,6 +125,9 @@ namespace coupling
     dem["steps_per_smallest_contact"] = {{"pair", run.steps_per_smallest_contact.pair},
                                          {"wall", run.steps_per_smallest_contact.wall}};
     dem["warnings"] = run.warnings;
+    // A start state skips the settling: its packing is turned at once.
+    dem["start_state"] = parameters.sample.start_state.empty() ? "filled and settled"
+                                                               : parameters.sample.start_state;
     dem["settling"] = {
         {"settled", run.settled}, {"time_s", run.settling_time}, {"steps", run.settling_steps}};
     dem["steps"] = run.settling_steps + run.rotation_steps;

@@ -397,11 +397,16 @@ namespace dem
     for (const std::string &warning : result.warnings)
       std::cerr << "warning: " << warning << '\n';
 
+    const double axial_period = periodic ? result.geometry.length : 0;
     std::mt19937_64 random(static_cast<std::uint64_t>(sample.random_seed));
     const SampleSizes sizes = sample_sizes(sample, random);
     result.classes = sizes.classes;
+    const bool from_file = !sample.start_state.empty();
     ParticleSet particles =
-        fill_drum(sizes, result.geometry, wall_inner_radius(walls), simulation.density, random);
+        from_file ? start_state_particles(sample.start_state, sizes, walls, axial_period,
+                                          simulation.density, simulation.maximum_overlap * d_min)
+                  : fill_drum(sizes, result.geometry, wall_inner_radius(walls), simulation.density,
+                              random);
     result.n_particles = particles.size();
     result.sample = sample_distribution(result.classes, particles);
 
@@ -409,13 +414,15 @@ namespace dem
     settings.time_step = simulation.time_step;
     settings.contact = simulation.contact;
     settings.skin = simulation.neighbor_skin * d_min;
-    settings.axial_period = periodic ? result.geometry.length : 0;
+    settings.axial_period = axial_period;
     Simulation engine(std::move(particles), std::move(walls), settings);
 
     DrumObservables &observables = result.observables.emplace(
         result.geometry, result.classes, observable_parameters, drum.rotations);
     const std::filesystem::path checkpoint = control.output_directory / "checkpoint.h5";
     RunState state;
+    // A start state is a packing to turn: it needs no settling.
+    state.settled = from_file;
     if (control.resume)
       {
         state = read_checkpoint(checkpoint, engine, observables, random, control.parameters);
@@ -492,7 +499,8 @@ namespace dem
       {
         if (state.phase == 0 && (state.settled || engine.step_count() >= settling_limit))
           {
-            settling_progress.finish();
+            if (!from_file)
+              settling_progress.finish();
             state.phase = 1;
             state.settling_steps = engine.step_count();
             state.settling_time = engine.time();

@@ -2,10 +2,12 @@
 #include <dem/atomic_file.h>
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
+#include <dem/lammps_data.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 namespace dem
 {
@@ -256,6 +258,113 @@ namespace dem
             0.5 * d, density, k);
       }
     return particles;
+  }
+
+  namespace
+  {
+    std::string format_length(double value)
+    {
+      std::ostringstream text;
+      text.precision(6);
+      text << value << " m";
+      return text.str();
+    }
+
+    /// The size class of diameter @p d, or -1 if it is none of @p sizes'.
+    int size_class_of(double d, const SampleSizes &sizes)
+    {
+      const SizeClasses &classes = sizes.classes;
+      const std::size_t n = classes.diameter.size();
+      constexpr double tolerance = 1e-6;
+      if (sizes.distribution == SizeDistribution::discrete || n == 1 ||
+          classes.lower_edge == classes.diameter)
+        {
+          for (std::size_t k = 0; k < n; ++k)
+            if (std::abs(d - classes.diameter[k]) <= tolerance * classes.diameter[k])
+              return static_cast<int>(k);
+          return -1;
+        }
+      const double d_min = classes.lower_edge.front(), d_max = classes.diameter.back();
+      if (d < d_min * (1 - tolerance) || d > d_max * (1 + tolerance))
+        return -1;
+      // The bins of sample_sizes: equal width in d, the last one closed.
+      const double width = (d_max - d_min) / n;
+      return static_cast<int>(
+          std::min<double>(n - 1, std::max(0.0, std::floor((d - d_min) / width))));
+    }
+  } // namespace
+
+  ParticleSet start_state_particles(const std::filesystem::path &file, const SampleSizes &sizes,
+                                    const Walls &walls, double periodic_length, double density,
+                                    double overlap_tolerance)
+  {
+    LammpsData data = read_lammps_data(file);
+    ParticleSet &particles = data.particles;
+    const std::int64_t n_particles =
+        std::accumulate(sizes.classes.count.begin(), sizes.classes.count.end(), std::int64_t(0));
+    const std::string name = "Sample/Start state = " + file.string();
+    if (static_cast<std::int64_t>(particles.size()) != n_particles)
+      throw InputError(name + ": the file holds " + std::to_string(particles.size()) +
+                       " particles, Sample/Number of particles is " + std::to_string(n_particles) +
+                       ": set it to " + std::to_string(particles.size()));
+    const std::size_t n_classes = sizes.classes.diameter.size();
+    std::string class_list;
+    for (const double d : sizes.classes.diameter)
+      class_list += (class_list.empty() ? "" : ", ") + format_length(d);
+    const double shell_radius = wall_inner_radius(walls);
+    const double half_length = 0.5 * periodic_length;
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      {
+        const std::string where = file.string() + ":" + std::to_string(data.line[i]) + ": atom " +
+                                  std::to_string(data.id[i]) + ": ";
+        const double d = 2 * particles.radius[i];
+        const int size_class = size_class_of(d, sizes);
+        if (particles.size_class[i] >= static_cast<std::int32_t>(n_classes))
+          throw InputError(where + "atom type " + std::to_string(particles.size_class[i] + 1) +
+                           ", but the case has " + std::to_string(n_classes) +
+                           " size classes (types 1 to " + std::to_string(n_classes) +
+                           ", Sample/Number of size classes)");
+        if (size_class < 0)
+          throw InputError(where + "diameter " + format_length(d) +
+                           " is not among the case's size classes (" + class_list +
+                           ": Sample/Minimum diameter, Size ratio, Number of size classes, "
+                           "Size distribution)");
+        if (sizes.distribution == SizeDistribution::discrete &&
+            size_class != particles.size_class[i])
+          throw InputError(where + "atom type " + std::to_string(particles.size_class[i] + 1) +
+                           " with the diameter " + format_length(d) + " of size class " +
+                           std::to_string(size_class + 1) +
+                           " (type k is the k-th class, from the smallest)");
+        particles.size_class[i] = size_class;
+        if (std::abs(data.density[i] - density) > 1e-6 * density)
+          throw InputError(where + "density " + std::to_string(data.density[i]) +
+                           " kg/m^3, but DEM/Density = " + std::to_string(density) + " kg/m^3");
+        const Vector &x = particles.position[i];
+        const double reach = std::hypot(x.x(), x.z()) + particles.radius[i] - shell_radius;
+        const double axial_reach = periodic_length > 0 ? std::abs(x.y()) - half_length
+                                                       : std::abs(x.y()) + particles.radius[i] -
+                                                             walls.containment_half_length;
+        if (reach > overlap_tolerance || axial_reach > overlap_tolerance)
+          throw InputError(
+              where + "the sphere at (" + std::to_string(x.x()) + ", " + std::to_string(x.y()) +
+              ", " + std::to_string(x.z()) + ") m reaches " +
+              format_length(std::max(reach, axial_reach)) + " beyond the case's drum (shell at " +
+              format_length(shell_radius) + " from the axis, " +
+              (periodic_length > 0
+                   ? "period " + format_length(periodic_length)
+                   : "lateral walls at y = -+" + format_length(walls.containment_half_length)) +
+              "; Drum/Diameter, Drum/Length, DEM/Wall mesh file)");
+      }
+    sort_spatially(data);
+    // Masses and inertias from the case's density, to the last bit.
+    ParticleSet start;
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      {
+        start.add(particles.position[i], particles.radius[i], density, particles.size_class[i]);
+        start.velocity.back() = particles.velocity[i];
+        start.angular_velocity.back() = particles.angular_velocity[i];
+      }
+    return start;
   }
 
   Walls drum_walls(DrumGeometry &geometry, const SimulationParameters &simulation)

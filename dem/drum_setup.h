@@ -104,6 +104,21 @@ namespace dem
   ParticleSet fill_drum(const SampleSizes &sizes, const DrumGeometry &geometry,
                         double shell_inner_radius, double density, std::mt19937_64 &random);
 
+  /// The particles of Sample/Start state, the LAMMPS data file @p file, for
+  /// a drum of @p walls: each in the size class of its diameter (which atom
+  /// type k + 1 must name), with the file's velocities and spins, in the
+  /// order of cells of d_max (sort_spatially), as the filled bed is. Throws
+  /// InputError naming the file and the line of the first atom the case
+  /// cannot take: an atom count other than @p sizes' N_p, a type beyond its
+  /// classes, a diameter not among them (discrete: a class's diameter to
+  /// 1e-6 of it; continuous: within [d_min, d_max]), a density other than
+  /// @p density, or a sphere that reaches through the shell or a lateral
+  /// wall by more than @p overlap_tolerance [m] (periodic: a centre beyond
+  /// the period, @p periodic_length; 0 for walls).
+  ParticleSet start_state_particles(const std::filesystem::path &file, const SampleSizes &sizes,
+                                    const Walls &walls, double periodic_length, double density,
+                                    double overlap_tolerance);
+
   /// The drum's walls: the shell (triangles, or an exact cylinder) and two
   /// flat lateral walls at y = -+L, or the STL file's drum as it is, whose
   /// size then replaces that of @p geometry (at the same Froude number).

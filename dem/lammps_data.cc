@@ -70,6 +70,9 @@ namespace dem
                          expected + ", found '" + content + "'");
       }
 
+      /// The number of the line last read, from 1.
+      std::int64_t number() const { return static_cast<std::int64_t>(line_number); }
+
     private:
       std::filesystem::path file;
       std::ifstream in;
@@ -175,7 +178,7 @@ namespace dem
             lines.fail(which);
           if (!index_of_id.emplace(id, data.particles.size()).second)
             lines.fail("a new id, not id " + std::to_string(id) + " a second time");
-          data.add(id, static_cast<std::int32_t>(type), diameter, density, x);
+          data.add(id, static_cast<std::int32_t>(type), diameter, density, x, lines.number());
         }
     }
 
@@ -222,11 +225,12 @@ namespace dem
   } // namespace
 
   void LammpsData::add(std::int64_t atom_id, std::int32_t type, double diameter,
-                       double atom_density, const Vector &x)
+                       double atom_density, const Vector &x, std::int64_t file_line)
   {
     particles.add(x, 0.5 * diameter, atom_density, type - 1);
     id.push_back(atom_id);
     density.push_back(atom_density);
+    line.push_back(file_line);
   }
 
   LammpsData read_lammps_data(const std::filesystem::path &file)
@@ -338,6 +342,8 @@ namespace dem
     permute(p.size_class, order);
     permute(data.id, order);
     permute(data.density, order);
+    if (data.line.size() == p.size())
+      permute(data.line, order);
   }
   bool parse_number(const std::string &word, double &value)
   {

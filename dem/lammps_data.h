@@ -22,13 +22,14 @@ namespace dem
     ParticleSet particles;
     std::vector<std::int64_t> id;     ///< LAMMPS atom id, > 0, of each particle
     std::vector<double> density;      ///< [kg/m^3]
+    std::vector<std::int64_t> line;   ///< the file's line of each atom read (empty or 0: not read)
     std::int32_t n_types = 1;         ///< atom types 1 ... n_types (some may have no atoms)
     Vector box_low = Vector::Zero();  ///< xlo ylo zlo [m]
     Vector box_high = Vector::Zero(); ///< xhi yhi zhi [m]
 
-    /// Appends an atom at rest.
+    /// Appends an atom at rest, read from @p file_line (0: not from a file).
     void add(std::int64_t atom_id, std::int32_t type, double diameter, double atom_density,
-             const Vector &x);
+             const Vector &x, std::int64_t file_line = 0);
   };
 
   /// Reads the header (atoms, atom types, an orthogonal box), the Atoms

@@ -53,6 +53,9 @@ namespace dem
     SizeDistribution size_distribution = SizeDistribution::discrete;
     double filling_degree = 0.2; ///< bulk volume of the bed / drum volume
     std::int64_t random_seed = 1;
+    /// A LAMMPS data file to turn the drum from, instead of filling and
+    /// settling it; empty: fill and settle.
+    std::string start_state;
 
     void validate() const;
   };

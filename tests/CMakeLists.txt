@@ -61,7 +61,7 @@ set_tests_properties(SegregationProblem.TwoRanksGiveTheAnswerOfOne PROPERTIES
   LABELS physics ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 300)
 
 drum_add_test(test_run_case_cli LABEL case LIBRARIES dem nlohmann_json::nlohmann_json
-  SOURCES apps/test_run_case_cli.cc)
+  SOURCES apps/test_run_case_cli.cc apps/test_run_case_start_state.cc)
 target_compile_definitions(test_run_case_cli PRIVATE
   RUN_CASE_EXECUTABLE="$<TARGET_FILE:run_case>" SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_run_case_cli run_case)

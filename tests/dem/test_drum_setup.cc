@@ -1,11 +1,16 @@
 #include <dem/drum_setup.h>
 #include <dem/input_error.h>
+#include <dem/lammps_data.h>
 #include <dem/neighbor_search.h>
 #include <dem/stability.h>
+
+#include <tests/support/input_error.h>
+#include <tests/support/scratch_files.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 TEST(DrumSetup, DiscreteClassesHoldEqualVolumesAndExactlyNParticles)
 {
@@ -231,4 +236,117 @@ TEST(Stability, LimitsOfThePhysicsNotesForTheSeedsSmallestPair)
   const auto resolution = dem::steps_per_smallest_contact(seed, 10e-6, 3500, 1e-7);
   EXPECT_NEAR(resolution.pair, M_PI * std::sqrt(0.5 * 3500 * M_PI / 6 * 1e-15 / 100) / 1e-7, 1e-9);
   EXPECT_NEAR(resolution.wall / resolution.pair, std::sqrt(2.0), 1e-12);
+}
+
+namespace
+{
+  /// The seed's discrete alpha = 5 sample of @p n particles, five classes.
+  dem::SampleSizes five_classes(std::int64_t n)
+  {
+    dem::SampleParameters sample;
+    sample.n_particles = n;
+    std::mt19937_64 random(1);
+    return dem::sample_sizes(sample, random);
+  }
+
+  /// A data file of one particle of each of five classes, spaced along x near the bottom of a 1 mm
+  /// drum, each moving.
+  dem::LammpsData five_atoms()
+  {
+    dem::LammpsData data;
+    data.n_types = 5;
+    for (int k = 0; k < 5; ++k)
+      {
+        const double d = 10e-6 * (k + 1);
+        data.add(k + 1, k + 1, d, 3500, dem::Vector(-2e-4 + 1e-4 * k, 0, -4e-4 + 0.5 * d));
+        data.particles.velocity.back() = dem::Vector(1e-3 * k, 0, 0);
+        data.particles.angular_velocity.back() = dem::Vector(0, 10.0 * k, 0);
+      }
+    data.box_high = dem::Vector(6e-4, 6e-4, 6e-4);
+    data.box_low = -data.box_high;
+    return data;
+  }
+
+  /// The drum of these tests: exact cylinder of radius 0.5 mm, length 0.4 mm.
+  dem::Walls drum_of_radius_half_a_millimetre()
+  {
+    dem::DrumGeometry geometry{1e-3, 4e-4, 1, 2 * M_PI};
+    dem::SimulationParameters simulation;
+    simulation.wall_model = dem::WallModel::analytic;
+    return dem::drum_walls(geometry, simulation);
+  }
+
+  /// The error start_state_particles gives for @p data written to a file,
+  /// with @p n particles expected; "" if it takes them.
+  std::string refusal_of(const dem::LammpsData &data, std::int64_t n = 5)
+  {
+    const auto file = testing_support::fresh_directory("start_state") / "start.data";
+    dem::write_lammps_data(file, data);
+    return testing_support::input_error_of([&] {
+      dem::start_state_particles(file, five_classes(n), drum_of_radius_half_a_millimetre(), 0, 3500,
+                                 1e-6);
+    });
+  }
+} // namespace
+
+TEST(StartState, TakesEveryAtomInItsClassWithItsVelocitySpinAndTheCasesMass)
+{
+  const dem::LammpsData data = five_atoms();
+  const auto file = testing_support::fresh_directory("start_state_good") / "start.data";
+  dem::write_lammps_data(file, data);
+  const dem::ParticleSet particles = dem::start_state_particles(
+      file, five_classes(5), drum_of_radius_half_a_millimetre(), 0, 3500, 1e-6);
+  ASSERT_EQ(particles.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i)
+    {
+      // Sorted by cells: find the file's atom by its diameter, one per class.
+      const int k = particles.size_class[i];
+      const double d = 10e-6 * (k + 1);
+      EXPECT_NEAR(2 * particles.radius[i], d, 1e-18);
+      EXPECT_EQ(particles.position[i], data.particles.position[k]);
+      EXPECT_EQ(particles.velocity[i], data.particles.velocity[k]);
+      EXPECT_EQ(particles.angular_velocity[i], data.particles.angular_velocity[k]);
+      EXPECT_NEAR(particles.mass[i], 3500 * M_PI / 6 * d * d * d, 1e-15 * particles.mass[i]);
+    }
+}
+
+TEST(StartState, RefusesWhatTheCaseCannotTakeNamingTheFilesLine)
+{
+  // write_lammps_data's header takes 11 lines (title, blank, atoms, types,
+  // blank, three of the box, blank, "Atoms # granular", blank): atom k + 1
+  // is on line 12 + k.
+  EXPECT_EQ(refusal_of(five_atoms()), "");
+  auto expect_refusal = [](const dem::LammpsData &data, const std::vector<std::string> &parts,
+                           std::int64_t n = 5) {
+    const std::string message = refusal_of(data, n);
+    EXPECT_FALSE(message.empty());
+    for (const auto &part : parts)
+      EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
+  };
+  expect_refusal(five_atoms(), {"holds 5 particles", "Sample/Number of particles is 6"}, 6);
+
+  dem::LammpsData outside = five_atoms();
+  outside.particles.position[2].x() = 4.9e-4;
+  expect_refusal(outside, {"start.data:14: atom 3", "beyond the case's drum"});
+
+  dem::LammpsData through_a_lateral_wall = five_atoms();
+  through_a_lateral_wall.particles.position[1].y() = 1.95e-4;
+  expect_refusal(through_a_lateral_wall, {"start.data:13: atom 2", "lateral walls"});
+
+  dem::LammpsData other_size = five_atoms();
+  other_size.particles.radius[3] = 0.5 * 35e-6;
+  expect_refusal(other_size, {"start.data:15: atom 4", "3.5e-05 m is not among"});
+
+  dem::LammpsData six_types = five_atoms();
+  six_types.n_types = 6;
+  six_types.particles.size_class[4] = 5;
+  expect_refusal(six_types, {"start.data:16: atom 5", "atom type 6", "5 size classes"});
+
+  dem::LammpsData swapped_type = five_atoms();
+  swapped_type.particles.size_class[0] = 1;
+  expect_refusal(swapped_type, {"start.data:12: atom 1", "atom type 2", "size class 1"});
+
+  dem::LammpsData denser = five_atoms();
+  denser.density[0] = 2500;
+  expect_refusal(denser, {"start.data:12: atom 1", "DEM/Density"});
 }
