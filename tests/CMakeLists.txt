@@ -75,6 +75,14 @@ add_test(NAME RunCaseParticlesXdmf.ParaViewReadsTheParticlesOverTime
 set_tests_properties(RunCaseParticlesXdmf.ParaViewReadsTheParticlesOverTime PROPERTIES
   LABELS case ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 300)
 
+# A run's particle snapshot as a LAMMPS data file, read back to the last bit
+# and taken by run_case as its Sample/Start state.
+add_test(NAME SnapshotToData.TheStoredRunsParticlesBackToTheLastBitAndAsAStartState
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/test_snapshot_to_data.py"
+    $<TARGET_FILE:run_case> "${CMAKE_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/snapshot_to_data")
+set_tests_properties(SnapshotToData.TheStoredRunsParticlesBackToTheLastBitAndAsAStartState
+  PROPERTIES LABELS case ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 120)
+
 # LAMMPS/LIGGGHTS text dumps: the reader; run_case --mode fit on the stored
 # dump and on the stored output of this project's DEM; the DEM's lagged snapshots.
 drum_add_test(test_lammps_dump LABEL unit LIBRARIES coupling DEAL_II SOURCES
