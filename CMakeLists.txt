@@ -44,6 +44,7 @@ endif()
 # The include root is the repository root: #include <dem/hdf5_file.h>.
 include_directories(${CMAKE_SOURCE_DIR})
 
+add_subdirectory(base)
 add_subdirectory(dem)
 add_subdirectory(continuum)
 add_subdirectory(coupling)

@@ -10,7 +10,7 @@
 // OUTPUT_DIR/energy.csv; plot the first and the last with
 // bench/plot_dem_accuracy.py.
 
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
 #include <dem/test_scenes.h>
 #include <tests/support/impact_reference.h>
 
@@ -30,7 +30,7 @@ int main(int argc, char **argv)
   const std::filesystem::path output(argv[1]);
   std::filesystem::create_directories(output);
 
-  dem::write_text_file_atomically(output / "restitution.csv", [](std::ostream &out) {
+  base::write_text_file_atomically(output / "restitution.csv", [](std::ostream &out) {
     out << "# dashpot, zeta, steps per contact, exact restitution, smallest, largest (over 8 "
            "contact onsets within a step), largest relative error\n";
     for (auto integration :
@@ -56,7 +56,7 @@ int main(int argc, char **argv)
           }
   });
 
-  dem::write_text_file_atomically(output / "impacts.csv", [](std::ostream &out) {
+  base::write_text_file_atomically(output / "impacts.csv", [](std::ostream &out) {
     out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
            "then over 8 contact onsets within a step: smallest e_n, largest e_n, smallest e_t, "
            "largest e_t, smallest spin, largest spin, largest |e_n - reference|, largest "
@@ -115,7 +115,7 @@ int main(int argc, char **argv)
   // pair with its own damping ratio under the seed's constant gamma (2.61 for
   // 10-10 um, 1.85 for 10-50 um and a 10 um sphere on a wall, 0.234 for
   // 50-50 um), 16 contact onsets within a step.
-  dem::write_text_file_atomically(output / "resolution.csv", [](std::ostream &out) {
+  base::write_text_file_atomically(output / "resolution.csv", [](std::ostream &out) {
     out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
            "then over 16 contact onsets within a step: largest |e_n - reference|, largest "
            "|e_t - reference|, largest |spin - reference|\n";
@@ -159,7 +159,7 @@ int main(int argc, char **argv)
   // pair N sqrt(m* / m*(10-10 um)) steps per contact (10-50 um and a 10 um
   // sphere on a wall 1.41 N, 50-50 um 11.2 N), the implicit update, every
   // angle and 16 onsets; per N the largest deviation over all of them.
-  dem::write_text_file_atomically(output / "time_steps.csv", [](std::ostream &out) {
+  base::write_text_file_atomically(output / "time_steps.csv", [](std::ostream &out) {
     out << "# steps per contact of the 10-10 um pair (dt = t_c / N), pair, its steps per "
            "contact, largest |e_n - reference|, largest |e_t - reference|, largest "
            "|spin - reference| over 0-60 deg and 16 onsets (implicit dashpots)\n";
@@ -193,7 +193,7 @@ int main(int argc, char **argv)
         }
   });
 
-  dem::write_text_file_atomically(output / "energy.csv", [](std::ostream &out) {
+  base::write_text_file_atomically(output / "energy.csv", [](std::ostream &out) {
     out << "# steps per contact, step, time [s], relative energy error\n";
     for (double steps : {20.0, 50.0, 100.0})
       {

@@ -12,12 +12,12 @@
 //                         [--max-steps M] [--stiffness-scale S]
 // Exit status: 0 done, 2 bad input, 1 any other failure.
 
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
+#include <base/input_error.h>
+#include <base/progress_reporter.h>
 #include <dem/drum_setup.h>
-#include <dem/input_error.h>
 #include <dem/lammps_data.h>
 #include <dem/neighbor_search.h>
-#include <dem/progress_reporter.h>
 #include <dem/simulation.h>
 #include <dem/stability.h>
 
@@ -60,14 +60,14 @@ namespace
           const std::string key = argv[a];
           if (std::find(required.begin(), required.end(), key) == required.end() &&
               std::find(optional.begin(), optional.end(), key) == optional.end())
-            throw dem::InputError("unknown option '" + key + "' for " + argv[1]);
+            throw base::InputError("unknown option '" + key + "' for " + argv[1]);
           if (a + 1 == argc)
-            throw dem::InputError("option " + key + " needs a value");
+            throw base::InputError("option " + key + " needs a value");
           values[key] = argv[a + 1];
         }
       for (const auto &key : required)
         if (!has(key))
-          throw dem::InputError(std::string(argv[1]) + " needs " + key);
+          throw base::InputError(std::string(argv[1]) + " needs " + key);
     }
 
     bool has(const std::string &key) const { return values.count(key) > 0; }
@@ -89,8 +89,8 @@ namespace
         {
         }
       if (used != text(key).size() || value < minimum)
-        throw dem::InputError(key + " = '" + text(key) +
-                              "' is not an integer >= " + std::to_string(minimum));
+        throw base::InputError(key + " = '" + text(key) +
+                               "' is not an integer >= " + std::to_string(minimum));
       return value;
     }
 
@@ -109,8 +109,8 @@ namespace
         {
         }
       if (used != text(key).size() || !(value >= minimum && value <= maximum))
-        throw dem::InputError(key + " = '" + text(key) + "' is not a number in [" +
-                              std::to_string(minimum) + ", " + std::to_string(maximum) + "]");
+        throw base::InputError(key + " = '" + text(key) + "' is not a number in [" +
+                               std::to_string(minimum) + ", " + std::to_string(maximum) + "]");
       return value;
     }
 
@@ -149,7 +149,7 @@ namespace
   {
     std::ifstream in(file);
     if (!in)
-      throw dem::InputError("cannot read scene file " + file.string());
+      throw base::InputError("cannot read scene file " + file.string());
     try
       {
         const Json scene = Json::parse(in);
@@ -173,7 +173,7 @@ namespace
       }
     catch (const Json::exception &error)
       {
-        throw dem::InputError("scene file " + file.string() + ": " + error.what());
+        throw base::InputError("scene file " + file.string() + ": " + error.what());
       }
   }
 
@@ -276,8 +276,8 @@ namespace
     if (options.has("--dashpot"))
       {
         if (options.text("--dashpot") != "implicit" && options.text("--dashpot") != "explicit")
-          throw dem::InputError("--dashpot = '" + options.text("--dashpot") +
-                                "' is neither implicit nor explicit");
+          throw base::InputError("--dashpot = '" + options.text("--dashpot") +
+                                 "' is neither implicit nor explicit");
         if (options.text("--dashpot") == "implicit")
           settings.contact.dashpot_integration = dem::DashpotIntegration::implicit_update;
       }
@@ -336,8 +336,8 @@ namespace
           {"wall_contacts", contacts.n_wall_contacts},
           {"kinetic_energy", engine.energy().kinetic()},
           {"tracked_pairs", engine.n_tracked_pairs()}}}};
-    dem::write_text_file_atomically(options.text("--output"),
-                                    [&](std::ostream &out) { out << result.dump(1) << '\n'; });
+    base::write_text_file_atomically(options.text("--output"),
+                                     [&](std::ostream &out) { out << result.dump(1) << '\n'; });
     if (options.has("--write-data"))
       {
         data.title = "final state of the reference drum from dem_drum_scene run";
@@ -369,8 +369,8 @@ namespace
     for (std::size_t k = 0; k < classes.diameter.size(); ++k)
       if (std::abs(classes.diameter[k] / scene.diameters[k] - 1) > 1e-9 ||
           std::abs(classes.number_fraction[k] / scene.number_fractions[k] - 1) > 1e-9)
-        throw dem::InputError("the scene's size class " + std::to_string(k) +
-                              " is not that of dem::discrete_size_classes");
+        throw base::InputError("the scene's size class " + std::to_string(k) +
+                               " is not that of dem::discrete_size_classes");
     return sizes;
   }
 
@@ -437,8 +437,8 @@ namespace
                                   scene.gravity * d_min * engine.particles().size();
     const double fall_time = std::sqrt(2 * scene.drum_radius / scene.gravity);
     constexpr std::int64_t steps_per_check = 1000;
-    dem::ProgressReporter progress("settling (at most --max-steps)", max_steps, "steps", std::cerr,
-                                   dem::ProgressReporter::style_for_stderr(false));
+    base::ProgressReporter progress("settling (at most --max-steps)", max_steps, "steps", std::cerr,
+                                    base::ProgressReporter::style_for_stderr(false));
     const auto start = std::chrono::steady_clock::now();
     bool settled = false;
     while (!settled && engine.step_count() < max_steps)
@@ -500,7 +500,7 @@ int main(int argc, char **argv)
       std::cerr << usage;
       return 2;
     }
-  catch (const dem::InputError &error)
+  catch (const base::InputError &error)
     {
       std::cerr << "dem_drum_scene " << command << ": " << error.what() << '\n';
       return 2;

@@ -5,3 +5,4 @@ add_library(continuum
   library_versions.cc
 )
 deal_ii_setup_target(continuum)
+target_link_libraries(continuum base)

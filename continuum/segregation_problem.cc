@@ -1,5 +1,8 @@
 #include <continuum/segregation_problem.h>
 
+#include <base/input_error.h>
+#include <base/range.h>
+
 #include <deal.II/base/function_lib.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_tools.h>
@@ -24,14 +27,13 @@ namespace continuum
 
   namespace
   {
+    /// Bad input (base::InputError, exit status 2 in run_case) unless
+    /// @p condition: "KEY = VALUE is outside the allowed range ALLOWED".
     void require(bool condition, const std::string &key, double value, const std::string &allowed)
     {
       if (!condition)
-        {
-          std::ostringstream message;
-          message << key << " = " << value << " is outside the allowed range " << allowed;
-          throw std::invalid_argument(message.str());
-        }
+        throw base::InputError(key + " = " + base::format_number(value) +
+                               " is outside the allowed range " + allowed);
     }
 
     /// The SUPG parameter of Brooks and Hughes for elements of size @p h

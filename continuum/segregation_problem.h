@@ -1,5 +1,7 @@
 #pragma once
 
+#include <base/enum_names.h>
+
 #include <deal.II/base/function.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/tensor.h>
@@ -32,12 +34,16 @@ namespace continuum
     galerkin,
     supg
   };
+  inline constexpr base::EnumNames<Stabilisation, 2> stabilisation_names{
+      {{Stabilisation::galerkin, "galerkin"}, {Stabilisation::supg, "supg"}}};
 
   enum class TimeScheme
   {
     crank_nicolson,
     bdf2 ///< the first step by backward Euler
   };
+  inline constexpr base::EnumNames<TimeScheme, 2> time_scheme_names{
+      {{TimeScheme::crank_nicolson, "crank-nicolson"}, {TimeScheme::bdf2, "bdf2"}}};
 
   /// The segregation velocity's closure (docs/continuum.md, "Equations").
   enum class SegregationClosure
@@ -48,6 +54,10 @@ namespace continuum
     /// closure replaced by a profile p_k fitted class by class
     per_class
   };
+  inline constexpr base::EnumNames<SegregationClosure, 3> closure_names{
+      {{SegregationClosure::polydisperse, "polydisperse"},
+       {SegregationClosure::bidisperse, "bidisperse"},
+       {SegregationClosure::per_class, "per class"}}};
 
   /// The parameters of the advection-segregation-diffusion model and of its
   /// discretisation; validate() names the key, the bad value and the range.

@@ -1,6 +1,6 @@
 #include <coupling/bed_mesh.h>
 
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
 
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_tools.h>
@@ -304,7 +304,7 @@ namespace coupling
     for (const auto &[name, values] : fields)
       data_out.add_data_vector(values, name);
     data_out.build_patches(mapping, degree, dealii::DataOut<dim>::curved_inner_cells);
-    dem::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
+    base::write_text_file_atomically(file, [&](std::ostream &out) { data_out.write_vtu(out); });
   }
   // b_i = (value(x, grad v(x)), phi_i), with v on another DoFHandler of the
   // same mesh, visited cell by cell alongside this one's.

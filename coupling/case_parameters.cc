@@ -90,10 +90,10 @@ namespace coupling
               const std::string key = join(sections, "/") + (sections.empty() ? "" : "/") + name;
               const auto [earlier, first] = first_line.emplace(key, line_number);
               if (!first)
-                throw dem::InputError("Line <" + std::to_string(earlier->second) + "> and line <" +
-                                      std::to_string(line_number) + "> of file <" + source +
-                                      ">: both set " + key +
-                                      "; the last would silently replace the first: give it once");
+                throw base::InputError("Line <" + std::to_string(earlier->second) + "> and line <" +
+                                       std::to_string(line_number) + "> of file <" + source +
+                                       ">: both set " + key +
+                                       "; the last would silently replace the first: give it once");
             }
         }
       return n_set;
@@ -102,15 +102,15 @@ namespace coupling
 
   void OutputParameters::validate() const
   {
-    dem::require_in_range("Output/Interval", interval, interval_range);
-    dem::require_in_range("Output/Checkpoint interval", checkpoint_interval,
-                          checkpoint_interval_range);
-    dem::require_in_range("Output/Snapshots per rotation",
-                          static_cast<double>(snapshots_per_rotation),
-                          snapshots_per_rotation_range);
-    dem::require_in_range("Output/Displacement lag", displacement_lag, displacement_lag_range);
-    dem::require_in_range("Output/Displacement lags", static_cast<double>(displacement_lags),
-                          displacement_lags_range);
+    base::require_in_range("Output/Interval", interval, interval_range);
+    base::require_in_range("Output/Checkpoint interval", checkpoint_interval,
+                           checkpoint_interval_range);
+    base::require_in_range("Output/Snapshots per rotation",
+                           static_cast<double>(snapshots_per_rotation),
+                           snapshots_per_rotation_range);
+    base::require_in_range("Output/Displacement lag", displacement_lag, displacement_lag_range);
+    base::require_in_range("Output/Displacement lags", static_cast<double>(displacement_lags),
+                           displacement_lags_range);
   }
 
   CaseParameters::CaseParameters()
@@ -368,7 +368,7 @@ namespace coupling
         continuum.pressure_gradient_scale_range,
         "g_0 of Direction = pressure gradient, in units of the bulk density (0.6 of the "
         "particles') times g: where |grad p| is far below it, e is the surface's normal.");
-    add("Closure", continuum.closure, closure_names,
+    add("Closure", continuum.closure, continuum::closure_names,
         "polydisperse: w_k = S gammadot ln(d_k / dbar) (Schlick et al. 2016), corrected so "
         "that sum c_k w_k = 0; bidisperse: w_l = S gammadot (1 - c_l), two classes (Sample/Number "
         "of size classes = 2); per "
@@ -419,14 +419,14 @@ namespace coupling
         "mixture (docs/performance.md).");
     add("Element degree", continuum.element_degree, continuum.element_degree_range,
         "Degree of the continuous Lagrange elements of the concentrations.");
-    add("Stabilisation", continuum.stabilisation, stabilisation_names,
+    add("Stabilisation", continuum.stabilisation, continuum::stabilisation_names,
         "supg: streamline-upwind Petrov-Galerkin along the mixture velocity; galerkin: none "
         "(oscillates at cell Peclet numbers above 1).");
     add("Discontinuity capturing", continuum.discontinuity_capturing,
         "Add the residual viscosity min(0.25 h |b|, 8 h^2 |R|), the same for all classes, "
         "where the concentrations have fronts the mesh cannot resolve.");
 
-    add("Time scheme", continuum.time_scheme, time_scheme_names,
+    add("Time scheme", continuum.time_scheme, continuum::time_scheme_names,
         "Implicit scheme of second order; BDF2 starts with a backward Euler step.");
     add("Time step", continuum.time_step, "drum periods", continuum.time_step_range,
         "Fixed time step; 0.02 keeps zone D's share within 0.1 percentage points of 0.0025 "
@@ -521,7 +521,7 @@ namespace coupling
   }
 
   void CaseParameters::add(const std::string &name, double &value, const std::string &unit,
-                           const dem::Range &range, const std::string &description)
+                           const base::Range &range, const std::string &description)
   {
     declare(
         name, format(value), dealii::Patterns::Double(range.lower, range.upper),
@@ -529,7 +529,7 @@ namespace coupling
         [&value](const std::string &text) { value = dealii::Utilities::string_to_double(text); });
   }
 
-  void CaseParameters::add(const std::string &name, std::int64_t &value, const dem::Range &range,
+  void CaseParameters::add(const std::string &name, std::int64_t &value, const base::Range &range,
                            const std::string &description)
   {
     declare(name, std::to_string(value),
@@ -566,14 +566,14 @@ namespace coupling
 
   template <typename Enum, std::size_t n>
   void CaseParameters::add(const std::string &name, Enum &value,
-                           const dem::EnumNames<Enum, n> &names, const std::string &description)
+                           const base::EnumNames<Enum, n> &names, const std::string &description)
   {
     const std::string key = join(current_section, "/") + "/" + name;
-    declare(name, dem::to_string(names, value),
-            dealii::Patterns::Selection(dem::selection_pattern(names)),
-            Entry{{}, name, description, "", dem::selection_pattern(names), "", Kind::text},
+    declare(name, base::to_string(names, value),
+            dealii::Patterns::Selection(base::selection_pattern(names)),
+            Entry{{}, name, description, "", base::selection_pattern(names), "", Kind::text},
             [&value, &names, key](const std::string &text) {
-              value = dem::parse_enum(names, text, key);
+              value = base::parse_enum(names, text, key);
             });
   }
 
@@ -592,7 +592,7 @@ namespace coupling
         if (source.rfind("--set", 0) == 0)
           message =
               std::regex_replace(message, std::regex("^Line <\\d+> of file <(.*?)>?: "), "$1: ");
-        throw dem::InputError(message);
+        throw base::InputError(message);
       }
   }
 
@@ -600,7 +600,7 @@ namespace coupling
   {
     std::ifstream input(file);
     if (!input)
-      throw dem::InputError("cannot read parameter file " + file.string());
+      throw base::InputError("cannot read parameter file " + file.string());
     std::ostringstream text;
     text << input.rdbuf();
     const std::size_t n_set = refuse_repeated_keys(text.str(), file.string());
@@ -613,8 +613,8 @@ namespace coupling
   {
     const auto equals = assignment.find('=');
     if (equals == std::string::npos || equals == 0)
-      throw dem::InputError("--set \"" + assignment +
-                            "\": expected \"Section/Subsection/Name=value\"");
+      throw base::InputError("--set \"" + assignment +
+                             "\": expected \"Section/Subsection/Name=value\"");
     std::vector<std::string> path =
         dealii::Utilities::split_string_list(assignment.substr(0, equals), '/');
     const std::string name = path.back();
@@ -647,16 +647,16 @@ namespace coupling
     // it later without naming what the user set.
     if (continuum.closure == continuum::SegregationClosure::bidisperse &&
         sample.n_size_classes != 2)
-      throw dem::InputError("Continuum/Closure = bidisperse needs two size classes, and "
-                            "Sample/Number of size classes = " +
-                            std::to_string(sample.n_size_classes) +
-                            ": set Sample/Number of size classes = 2, or Continuum/Closure = "
-                            "polydisperse or per class");
+      throw base::InputError("Continuum/Closure = bidisperse needs two size classes, and "
+                             "Sample/Number of size classes = " +
+                             std::to_string(sample.n_size_classes) +
+                             ": set Sample/Number of size classes = 2, or Continuum/Closure = "
+                             "polydisperse or per class");
     const auto profile_values = static_cast<std::int64_t>(continuum.class_profile.size());
     if (continuum.closure == continuum::SegregationClosure::per_class &&
         continuum.coefficients == CoefficientSource::case_values &&
         profile_values != sample.n_size_classes)
-      throw dem::InputError(
+      throw base::InputError(
           "Continuum/Class segregation profile: " + std::to_string(profile_values) +
           " values; the per-class closure with Model coefficients = case needs one per size "
           "class (Sample/Number of size classes = " +

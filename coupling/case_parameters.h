@@ -19,11 +19,11 @@ namespace coupling
   /// Where and how often a run writes its results.
   struct OutputParameters
   {
-    static constexpr dem::Range interval_range{0, 1e6, true};
-    static constexpr dem::Range checkpoint_interval_range{0, 1e9};
-    static constexpr dem::Range snapshots_per_rotation_range{1, 1000};
-    static constexpr dem::Range displacement_lag_range{0, 1, true};
-    static constexpr dem::Range displacement_lags_range{0, 100};
+    static constexpr base::Range interval_range{0, 1e6, true};
+    static constexpr base::Range checkpoint_interval_range{0, 1e9};
+    static constexpr base::Range snapshots_per_rotation_range{1, 1000};
+    static constexpr base::Range displacement_lag_range{0, 1, true};
+    static constexpr base::Range displacement_lags_range{0, 100};
 
     std::string directory;            ///< empty: output/<case folder name> in the working directory
     double interval = 0.01;           ///< simulated time between outputs [s]
@@ -61,7 +61,7 @@ namespace coupling
     LammpsDumpParameters lammps_dump;
 
     /// Reads a parameter file and returns the number of its "set" lines.
-    /// Throws dem::InputError naming the file, the line and the parameter
+    /// Throws base::InputError naming the file, the line and the parameter
     /// for an unknown name, a malformed line, a value outside its range or
     /// a parameter set twice (naming both lines).
     std::size_t parse_file(const std::filesystem::path &file);
@@ -105,22 +105,22 @@ namespace coupling
     void leave();
 
     void add(const std::string &name, double &value, const std::string &unit,
-             const dem::Range &range, const std::string &description);
-    void add(const std::string &name, std::int64_t &value, const dem::Range &range,
+             const base::Range &range, const std::string &description);
+    void add(const std::string &name, std::int64_t &value, const base::Range &range,
              const std::string &description);
     void add(const std::string &name, bool &value, const std::string &description);
     void add(const std::string &name, std::string &value, const std::string &description);
     void add(const std::string &name, std::vector<double> &values, const std::string &unit,
              const std::string &description);
     template <typename Enum, std::size_t n>
-    void add(const std::string &name, Enum &value, const dem::EnumNames<Enum, n> &names,
+    void add(const std::string &name, Enum &value, const base::EnumNames<Enum, n> &names,
              const std::string &description);
 
     void declare(const std::string &name, const std::string &default_value,
                  const dealii::Patterns::PatternBase &pattern, Entry entry,
                  const std::function<void(const std::string &)> &action);
 
-    /// Runs parse_input on @p input, turning deal.II's exceptions into dem::InputError.
+    /// Runs parse_input on @p input, turning deal.II's exceptions into base::InputError.
     void parse(std::istream &input, const std::string &source);
 
     std::string value(const Entry &entry) const;

@@ -1,6 +1,6 @@
 #include <coupling/coarse_graining.h>
 
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
 #include <Eigen/Dense>
 
@@ -30,7 +30,7 @@ namespace coupling
   ParticleSnapshot read_particle_snapshot(const std::filesystem::path &file, double density,
                                           int n_classes)
   {
-    const dem::Hdf5Reader reader(file);
+    const base::Hdf5Reader reader(file);
     auto vectors = [&](const std::string &name) {
       const auto data = reader.read<double>(name);
       if (data.shape.size() != 2 || data.shape[1] != 3)

@@ -1,7 +1,7 @@
 #include <coupling/coarse_graining_io.h>
 
-#include <dem/atomic_file.h>
-#include <dem/enum_names.h>
+#include <base/atomic_file.h>
+#include <base/enum_names.h>
 
 #include <algorithm>
 #include <iomanip>
@@ -14,7 +14,7 @@ namespace coupling
   {
     namespace fs = std::filesystem;
 
-    constexpr dem::EnumNames<Coordinates, 4> coordinate_names{
+    constexpr base::EnumNames<Coordinates, 4> coordinate_names{
         {{Coordinates::volume, "volume"},
          {Coordinates::cross_section, "cross_section"},
          {Coordinates::along_y, "along_y"},
@@ -134,7 +134,7 @@ namespace coupling
 
   } // namespace
 
-  void write_coarse_grained_fields(dem::Hdf5Writer &file, const std::string &group,
+  void write_coarse_grained_fields(base::Hdf5Writer &file, const std::string &group,
                                    const CoarseGrainedFields &fields, double rotations, double time)
   {
     const std::vector<std::size_t> order = storage_order(fields.grid);
@@ -162,7 +162,7 @@ namespace coupling
     const double x0 = grid.origin[0];
     const double y0 = grid.dimension() == 3 ? grid.origin[1] : 0;
     const double z0 = grid.origin[grid.dimension() - 1];
-    dem::write_text_file_atomically(path, [&](std::ostream &out) {
+    base::write_text_file_atomically(path, [&](std::ostream &out) {
       out << std::setprecision(17);
       out << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
           << "  <Grid Name=\"fields\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
@@ -208,12 +208,12 @@ namespace coupling
     }
   } // namespace
 
-  void write_grid(dem::Hdf5Writer &file, const CoarseGrainedFields &fields)
+  void write_grid(base::Hdf5Writer &file, const CoarseGrainedFields &fields)
   {
     file.write("grid/origin_m", fields.grid.origin);
     file.write("grid/nodes", std::vector<std::int64_t>(fields.grid.n.begin(), fields.grid.n.end()));
     file.write_attribute("/", "grid_coordinates",
-                         std::string(dem::to_string(coordinate_names, fields.grid.coordinates)));
+                         std::string(base::to_string(coordinate_names, fields.grid.coordinates)));
     file.write_attribute("/", "spacing_m", fields.grid.spacing);
     file.write_attribute("/", "n_classes", static_cast<std::int64_t>(fields.n_classes));
   }
@@ -221,7 +221,7 @@ namespace coupling
   CoarseGrainedFields read_coarse_grained_fields(const std::filesystem::path &path,
                                                  const std::string &group)
   {
-    const dem::Hdf5Reader file(path);
+    const base::Hdf5Reader file(path);
     CoarseGrainedFields fields;
     fields.grid.coordinates =
         coordinates_named(file.read_attribute<std::string>("/", "grid_coordinates"));
@@ -284,7 +284,7 @@ namespace coupling
   {
     std::vector<std::string> groups;
     {
-      const dem::Hdf5Reader reader(file);
+      const base::Hdf5Reader reader(file);
       while (reader.exists("snapshot_" + std::to_string(groups.size())))
         {
           groups.push_back("snapshot_" + std::to_string(groups.size()));

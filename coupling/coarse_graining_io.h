@@ -2,7 +2,7 @@
 
 #include <coupling/coarse_graining.h>
 
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
 #include <filesystem>
 #include <string>
@@ -13,12 +13,12 @@ namespace coupling
 {
   /// Writes the grid of @p fields (grid/origin_m, grid/nodes, and the
   /// attributes grid_coordinates, spacing_m, n_classes on "/").
-  void write_grid(dem::Hdf5Writer &file, const CoarseGrainedFields &fields);
+  void write_grid(base::Hdf5Writer &file, const CoarseGrainedFields &fields);
 
   /// Writes @p fields as the datasets of @p group (docs/coarse_graining.md,
   /// "Files"), nodes z slowest and x fastest, with @p rotations and @p time
   /// as the group's attributes.
-  void write_coarse_grained_fields(dem::Hdf5Writer &file, const std::string &group,
+  void write_coarse_grained_fields(base::Hdf5Writer &file, const std::string &group,
                                    const CoarseGrainedFields &fields, double rotations,
                                    double time);
 

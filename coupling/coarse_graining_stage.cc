@@ -5,9 +5,9 @@
 
 #include <deal.II/base/data_out_base.h>
 
-#include <dem/atomic_file.h>
-#include <dem/hdf5_file.h>
-#include <dem/input_error.h>
+#include <base/atomic_file.h>
+#include <base/hdf5_file.h>
+#include <base/input_error.h>
 
 #include <algorithm>
 #include <chrono>
@@ -23,15 +23,15 @@ namespace coupling
 {
   void CoarseGrainingParameters::validate() const
   {
-    dem::require_in_range("Coarse graining/Mesh refinements", mesh_refinements,
-                          mesh_refinements_range);
-    dem::require_in_range("Coarse graining/Element degree", element_degree, element_degree_range);
-    dem::require_in_range("Coarse graining/Width", width, width_range);
-    dem::require_in_range("Coarse graining/Grid spacing", grid_spacing, grid_spacing_range);
-    dem::require_in_range("Coarse graining/Slab half length", slab_half_length,
-                          slab_half_length_range);
-    dem::require_in_range("Coarse graining/Reference solid fraction", reference_solid_fraction,
-                          reference_solid_fraction_range);
+    base::require_in_range("Coarse graining/Mesh refinements", mesh_refinements,
+                           mesh_refinements_range);
+    base::require_in_range("Coarse graining/Element degree", element_degree, element_degree_range);
+    base::require_in_range("Coarse graining/Width", width, width_range);
+    base::require_in_range("Coarse graining/Grid spacing", grid_spacing, grid_spacing_range);
+    base::require_in_range("Coarse graining/Slab half length", slab_half_length,
+                           slab_half_length_range);
+    base::require_in_range("Coarse graining/Reference solid fraction", reference_solid_fraction,
+                           reference_solid_fraction_range);
   }
 
   namespace
@@ -50,7 +50,7 @@ namespace coupling
     {
       std::vector<std::pair<double, fs::path>> found;
       auto add = [&](const fs::path &file) {
-        const double rotations = dem::Hdf5Reader(file).read_attribute<double>("/", "rotations");
+        const double rotations = base::Hdf5Reader(file).read_attribute<double>("/", "rotations");
         for (const auto &[other, path] : found)
           if (std::abs(other - rotations) < 1e-9)
             return;
@@ -65,9 +65,9 @@ namespace coupling
         add(directory / "particles.h5");
       std::sort(found.begin(), found.end());
       if (found.empty())
-        throw dem::InputError("no DEM snapshots in " + directory.string() +
-                              " (snapshots/rotation_N.h5 or particles.h5): run the DEM stage "
-                              "first, or give --from the folder of a run");
+        throw base::InputError("no DEM snapshots in " + directory.string() +
+                               " (snapshots/rotation_N.h5 or particles.h5): run the DEM stage "
+                               "first, or give --from the folder of a run");
       return found;
     }
 
@@ -90,7 +90,7 @@ namespace coupling
     void write_profile_csv(const fs::path &path, const CoarseGrainedFields &fields,
                            const std::string &coordinate)
     {
-      dem::write_text_file_atomically(path, [&](std::ostream &out) {
+      base::write_text_file_atomically(path, [&](std::ostream &out) {
         out << "# " << coordinate << " [m], solid volume per length [m^3/m]";
         for (int k = 0; k < fields.n_classes; ++k)
           out << ", c_" << k << " [1]";
@@ -122,7 +122,7 @@ namespace coupling
       std::string name;
       Grid grid;
       CoarseGrainingSettings settings;
-      std::unique_ptr<dem::Hdf5Writer> file;
+      std::unique_ptr<base::Hdf5Writer> file;
       TimeAverage average;
       /// Per rotation N: the snapshots with N < N_r <= N + 1 (the first, at
       /// N_r near 0, in rotation 0).
@@ -181,7 +181,7 @@ namespace coupling
                                                   snapshots_file, group)));
           series.emplace_back(rotations, name);
         }
-      dem::write_text_file_atomically(folder / "bed.pvd", [&](std::ostream &out) {
+      base::write_text_file_atomically(folder / "bed.pvd", [&](std::ostream &out) {
         dealii::DataOutBase::write_pvd_record(out, series);
       });
 
@@ -346,7 +346,7 @@ namespace coupling
                                            const nlohmann::json &dem_summary,
                                            const nlohmann::json &dem_parameters,
                                            const fs::path &dem_directory, const fs::path &output,
-                                           dem::ProgressReporter::Style progress)
+                                           base::ProgressReporter::Style progress)
   {
     const auto started = Clock::now();
     const auto snapshots = list_snapshots(dem_directory);
@@ -386,7 +386,7 @@ namespace coupling
       run.name = name;
       run.grid = regular_grid(coordinates, std::move(ranges), spacing);
       run.settings = settings;
-      run.file = std::make_unique<dem::Hdf5Writer>(folder / (name + ".h5"));
+      run.file = std::make_unique<base::Hdf5Writer>(folder / (name + ".h5"));
       runs.push_back(std::move(run));
     };
     add_run("cross_section", Coordinates::cross_section, {{-across, across}, {-across, across}});
@@ -401,8 +401,8 @@ namespace coupling
     const double window_start = last >= 2 * averaging_start ? averaging_start : 0.5 * last;
     nlohmann::json per_snapshot = nlohmann::json::array();
     double worst_mass_error = 0;
-    dem::ProgressReporter reporter("Coarse-graining", static_cast<std::int64_t>(snapshots.size()),
-                                   "snapshots", std::cerr, progress);
+    base::ProgressReporter reporter("Coarse-graining", static_cast<std::int64_t>(snapshots.size()),
+                                    "snapshots", std::cerr, progress);
     for (std::size_t s = 0; s < snapshots.size(); ++s)
       {
         reporter.update(static_cast<std::int64_t>(s));
@@ -477,7 +477,7 @@ namespace coupling
                                          : run.name == "profile_y"   ? "y"
                                                                      : "r"));
         file.write_attribute("/", "kernel",
-                             std::string(dem::to_string(kernel_names, settings.kernel)));
+                             std::string(base::to_string(kernel_names, settings.kernel)));
         file.write_attribute("/", "width_m", settings.width);
         file.write_attribute("/", "slab_half_length_m", settings.slab_half_length);
         file.write_attribute("/", "average_from_rotations", window_start);
@@ -523,7 +523,7 @@ namespace coupling
       timing[run.name] = {{"nodes", run.grid.n_nodes()},
                           {"particle_fields_median_s", median(run.particle_seconds)},
                           {"contact_stress_median_s", median(run.contact_seconds)}};
-    return {{"kernel", dem::to_string(kernel_names, settings.kernel)},
+    return {{"kernel", base::to_string(kernel_names, settings.kernel)},
             {"width_m", settings.width},
             {"width_in_mean_diameters", settings.width / mean_diameter},
             {"mean_diameter_m", mean_diameter},

@@ -3,10 +3,10 @@
 #include <base/physical_constants.h>
 #include <coupling/coarse_graining.h>
 
-#include <dem/enum_names.h>
+#include <base/enum_names.h>
 #include <dem/parameters.h>
 
-#include <dem/progress_reporter.h>
+#include <base/progress_reporter.h>
 
 #include <nlohmann/json.hpp>
 
@@ -14,7 +14,7 @@
 
 namespace coupling
 {
-  inline constexpr dem::EnumNames<KernelType, 2> kernel_names{
+  inline constexpr base::EnumNames<KernelType, 2> kernel_names{
       {{KernelType::lucy, "lucy"}, {KernelType::gaussian, "gaussian"}}};
 
   enum class WidthUnit
@@ -22,18 +22,18 @@ namespace coupling
     mean_diameter, ///< w in units of the volume-weighted mean diameter
     metre
   };
-  inline constexpr dem::EnumNames<WidthUnit, 2> width_unit_names{
+  inline constexpr base::EnumNames<WidthUnit, 2> width_unit_names{
       {{WidthUnit::mean_diameter, "mean diameter"}, {WidthUnit::metre, "m"}}};
 
   /// The `Coarse graining` section of a case.
   struct CoarseGrainingParameters
   {
-    static constexpr dem::Range width_range{0, 1e3, true};
-    static constexpr dem::Range grid_spacing_range{0, 1, true};
-    static constexpr dem::Range slab_half_length_range{0, 1e3};
-    static constexpr dem::Range reference_solid_fraction_range{0, 1, true};
-    static constexpr dem::Range mesh_refinements_range{0, 8};
-    static constexpr dem::Range element_degree_range{1, 4};
+    static constexpr base::Range width_range{0, 1e3, true};
+    static constexpr base::Range grid_spacing_range{0, 1, true};
+    static constexpr base::Range slab_half_length_range{0, 1e3};
+    static constexpr base::Range reference_solid_fraction_range{0, 1, true};
+    static constexpr base::Range mesh_refinements_range{0, 8};
+    static constexpr base::Range element_degree_range{1, 4};
 
     KernelType kernel = KernelType::lucy;
     double width = 1; ///< w, in units of WidthUnit
@@ -63,5 +63,5 @@ namespace coupling
       const CoarseGrainingParameters &parameters, double averaging_start,
       const nlohmann::json &dem_summary, const nlohmann::json &dem_parameters,
       const std::filesystem::path &dem_directory, const std::filesystem::path &output,
-      dem::ProgressReporter::Style progress = dem::ProgressReporter::Style::quiet);
+      base::ProgressReporter::Style progress = base::ProgressReporter::Style::quiet);
 } // namespace coupling

@@ -1,6 +1,6 @@
 #include <coupling/command_line.h>
 
-#include <dem/input_error.h>
+#include <base/input_error.h>
 
 #include <type_traits>
 
@@ -67,9 +67,9 @@ with a checkpoint; 1 any other failure (a file system or library error).
     const std::string &value_of(const std::vector<std::string> &arguments, std::size_t &index)
     {
       if (index + 1 >= arguments.size())
-        throw dem::InputError("option " + arguments[index] + " needs a value");
+        throw base::InputError("option " + arguments[index] + " needs a value");
       if (arguments[index + 1].empty())
-        throw dem::InputError("option " + arguments[index] + " needs a value, not an empty one");
+        throw base::InputError("option " + arguments[index] + " needs a value, not an empty one");
       return arguments[++index];
     }
 
@@ -90,7 +90,7 @@ with a checkpoint; 1 any other failure (a file system or library error).
           used = 0;
         }
       if (used != text.size() || !(value > 0))
-        throw dem::InputError(option + " " + text + ": expected " + expected);
+        throw base::InputError(option + " " + text + ": expected " + expected);
       return value;
     }
   } // namespace
@@ -114,7 +114,7 @@ with a checkpoint; 1 any other failure (a file system or library error).
         else if (argument == "--quiet")
           line.quiet = true;
         else if (argument == "--mode")
-          line.mode = dem::parse_enum(mode_names, value_of(arguments, i), "--mode");
+          line.mode = base::parse_enum(mode_names, value_of(arguments, i), "--mode");
         else if (argument == "--preset")
           line.preset = value_of(arguments, i);
         else if (argument == "--set")
@@ -130,25 +130,25 @@ with a checkpoint; 1 any other failure (a file system or library error).
           line.threads =
               parse_positive<int>(value_of(arguments, i), argument, "a whole number of at least 1");
         else if (!argument.empty() && argument[0] == '-')
-          throw dem::InputError("unknown option " + argument + " (see run_case --help)");
+          throw base::InputError("unknown option " + argument + " (see run_case --help)");
         else if (line.case_directory.empty())
           line.case_directory = argument;
         else
-          throw dem::InputError("a second case folder " + argument + " after " +
-                                line.case_directory + " (one case per run)");
+          throw base::InputError("a second case folder " + argument + " after " +
+                                 line.case_directory + " (one case per run)");
       }
 
     if (line.help || line.print_parameters)
       return line;
     if (line.case_directory.empty())
-      throw dem::InputError("no case folder given (see run_case --help)");
+      throw base::InputError("no case folder given (see run_case --help)");
     if (line.mode == Mode::fit && line.from_directory.empty())
-      throw dem::InputError("--mode fit needs --from DIR, the stored DEM output to fit");
+      throw base::InputError("--mode fit needs --from DIR, the stored DEM output to fit");
     if (line.mode != Mode::fit && line.mode != Mode::continuum && !line.from_directory.empty())
-      throw dem::InputError("--from is read only with --mode fit or --mode continuum");
+      throw base::InputError("--from is read only with --mode fit or --mode continuum");
     if (line.resume && line.overwrite)
-      throw dem::InputError("--resume continues the run in the output folder, --overwrite "
-                            "replaces it: give one of them");
+      throw base::InputError("--resume continues the run in the output folder, --overwrite "
+                             "replaces it: give one of them");
     return line;
   }
 } // namespace coupling

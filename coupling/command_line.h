@@ -1,6 +1,6 @@
 #pragma once
 
-#include <dem/enum_names.h>
+#include <base/enum_names.h>
 
 #include <cmath>
 #include <optional>
@@ -17,10 +17,10 @@ namespace coupling
     fit,      ///< everything after the DEM, from stored DEM output (--from)
     continuum ///< the continuum model alone, from the case (or from --from's fields)
   };
-  inline constexpr dem::EnumNames<Mode, 4> mode_names{{{Mode::full, "full"},
-                                                       {Mode::dem, "dem"},
-                                                       {Mode::fit, "fit"},
-                                                       {Mode::continuum, "continuum"}}};
+  inline constexpr base::EnumNames<Mode, 4> mode_names{{{Mode::full, "full"},
+                                                        {Mode::dem, "dem"},
+                                                        {Mode::fit, "fit"},
+                                                        {Mode::continuum, "continuum"}}};
 
   /// The options of run_case, as given on the command line.
   struct CommandLine
@@ -41,7 +41,7 @@ namespace coupling
     bool print_parameters = false;
   };
 
-  /// Parses argv. Throws dem::InputError for an unknown option, a missing
+  /// Parses argv. Throws base::InputError for an unknown option, a missing
   /// value, an unknown mode, or options that contradict each other.
   CommandLine parse_command_line(const std::vector<std::string> &arguments);
 

@@ -1,6 +1,6 @@
 #include <coupling/comparison_stage.h>
 
-#include <dem/input_error.h>
+#include <base/input_error.h>
 
 #include <algorithm>
 #include <cmath>
@@ -194,13 +194,13 @@ namespace coupling
               used = 0;
             }
           if (used == 0 || cell.find_first_not_of(" \t\r", used) != std::string::npos)
-            throw dem::InputError(where + column + ": '" + cell + "' is not a number");
+            throw base::InputError(where + column + ": '" + cell + "' is not a number");
           values.push_back(value);
         }
       if (values.size() < names.size())
-        throw dem::InputError(where + ": " + std::to_string(values.size()) +
-                              " values where the header names " + std::to_string(names.size()) +
-                              " (a truncated row)");
+        throw base::InputError(where + ": " + std::to_string(values.size()) +
+                               " values where the header names " + std::to_string(names.size()) +
+                               " (a truncated row)");
       return values;
     }
   } // namespace

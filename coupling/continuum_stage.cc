@@ -7,8 +7,8 @@
 
 #include <continuum/flowing_layer.h>
 
-#include <dem/atomic_file.h>
-#include <dem/input_error.h>
+#include <base/atomic_file.h>
+#include <base/input_error.h>
 
 #include <algorithm>
 #include <array>
@@ -27,29 +27,29 @@ namespace coupling
 
   void ContinuumParameters::validate() const
   {
-    dem::require_in_range("Continuum/Layer thickness", layer_thickness, layer_thickness_range);
-    dem::require_in_range("Continuum/Slope angle", slope_angle, slope_angle_range);
-    dem::require_in_range("Continuum/Pressure gradient scale", pressure_gradient_scale,
-                          pressure_gradient_scale_range);
-    dem::require_in_range("Continuum/Segregation coefficient", segregation_coefficient,
-                          segregation_coefficient_range);
-    dem::require_in_range("Continuum/Diffusion coefficient", diffusion_coefficient,
-                          diffusion_coefficient_range);
-    dem::require_in_range("Continuum/Minimum diffusivity", minimum_diffusivity,
-                          minimum_diffusivity_range);
-    dem::require_in_range("Continuum/Dimension", dimension, dimension_range);
-    dem::require_in_range("Continuum/Mesh refinements", mesh_refinements, mesh_refinements_range);
-    dem::require_in_range("Continuum/Layer refinements", layer_refinements,
-                          layer_refinements_range);
-    dem::require_in_range("Continuum/Axial layers", axial_layers, axial_layers_range);
-    dem::require_in_range("Continuum/Element degree", element_degree, element_degree_range);
-    dem::require_in_range("Continuum/Time step", time_step, time_step_range);
-    dem::require_in_range("Continuum/Rotations", rotations, rotations_range);
-    dem::require_in_range("Continuum/Output interval", output_interval, output_interval_range);
-    dem::require_in_range("Continuum/Nonlinear tolerance", nonlinear_tolerance, tolerance_range);
-    dem::require_in_range("Continuum/Newton forcing term", newton_forcing_term, tolerance_range);
-    dem::require_in_range("Continuum/Inverse fit maximum runs", inverse_fit_maximum_runs,
-                          inverse_fit_maximum_runs_range);
+    base::require_in_range("Continuum/Layer thickness", layer_thickness, layer_thickness_range);
+    base::require_in_range("Continuum/Slope angle", slope_angle, slope_angle_range);
+    base::require_in_range("Continuum/Pressure gradient scale", pressure_gradient_scale,
+                           pressure_gradient_scale_range);
+    base::require_in_range("Continuum/Segregation coefficient", segregation_coefficient,
+                           segregation_coefficient_range);
+    base::require_in_range("Continuum/Diffusion coefficient", diffusion_coefficient,
+                           diffusion_coefficient_range);
+    base::require_in_range("Continuum/Minimum diffusivity", minimum_diffusivity,
+                           minimum_diffusivity_range);
+    base::require_in_range("Continuum/Dimension", dimension, dimension_range);
+    base::require_in_range("Continuum/Mesh refinements", mesh_refinements, mesh_refinements_range);
+    base::require_in_range("Continuum/Layer refinements", layer_refinements,
+                           layer_refinements_range);
+    base::require_in_range("Continuum/Axial layers", axial_layers, axial_layers_range);
+    base::require_in_range("Continuum/Element degree", element_degree, element_degree_range);
+    base::require_in_range("Continuum/Time step", time_step, time_step_range);
+    base::require_in_range("Continuum/Rotations", rotations, rotations_range);
+    base::require_in_range("Continuum/Output interval", output_interval, output_interval_range);
+    base::require_in_range("Continuum/Nonlinear tolerance", nonlinear_tolerance, tolerance_range);
+    base::require_in_range("Continuum/Newton forcing term", newton_forcing_term, tolerance_range);
+    base::require_in_range("Continuum/Inverse fit maximum runs", inverse_fit_maximum_runs,
+                           inverse_fit_maximum_runs_range);
   }
 
   namespace
@@ -337,7 +337,7 @@ namespace coupling
                             parameters.direction == SegregationDirection::pressure_gradient ||
                             parameters.initial_mixture == InitialMixture::first_snapshot;
       if (from_dem && inputs.cross_section.empty())
-        throw dem::InputError(
+        throw base::InputError(
             "Continuum/Kinematics = dem fields, Continuum/Direction = pressure gradient and "
             "Continuum/Initial mixture = first snapshot need the coarse-grained DEM fields: run "
             "the DEM first, or give --from a folder with fields/cross_section.h5, or choose "
@@ -422,9 +422,9 @@ namespace coupling
                                 ? inputs.fitted_class_profile
                                 : parameters.class_profile;
       if (model.closure == continuum::SegregationClosure::per_class && model.class_profile.empty())
-        throw dem::InputError("Continuum/Closure = per class: no class profile, neither a "
-                              "kinematic fit's (run the fit stage) nor Continuum/Class "
-                              "segregation profile");
+        throw base::InputError("Continuum/Closure = per class: no class profile, neither a "
+                               "kinematic fit's (run the fit stage) nor Continuum/Class "
+                               "segregation profile");
       model.segregation_length = segregation_length;
       model.diffusion_coefficient = diffusion_coefficient;
       model.minimum_diffusivity = parameters.minimum_diffusivity * diffusion_coefficient *
@@ -576,8 +576,8 @@ namespace coupling
           failure = error.what();
         }
       if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
-        dem::write_text_file_atomically(folder / "zone_shares.csv",
-                                        [&](std::ostream &out) { out << table.str(); });
+        base::write_text_file_atomically(folder / "zone_shares.csv",
+                                         [&](std::ostream &out) { out << table.str(); });
 
       nlohmann::json result = {
           {"dimension", dim},
@@ -585,14 +585,14 @@ namespace coupling
           {"cells", problem.n_cells()},
           {"dofs_per_class", problem.n_dofs_per_class()},
           {"diameters_m", inputs.diameters},
-          {"kinematics", dem::to_string(kinematics_source_names, parameters.kinematics)},
+          {"kinematics", base::to_string(kinematics_source_names, parameters.kinematics)},
           {"initial_mixture", fields.initial_source},
           {"bed",
            {{"slope_angle_from_horizontal_deg", bed.slope_angle()},
             {"surface_offset_m", bed.offset},
             {"area_m2", bed.area()}}},
           {"segregation_length_m", model.segregation_length},
-          {"closure", dem::to_string(closure_names, model.closure)},
+          {"closure", base::to_string(continuum::closure_names, model.closure)},
           {"class_profile", model.class_profile},
           {"coefficients_source", fitted ? inputs.fitted_by : "case"},
           {"diffusion_coefficient_source",
@@ -653,7 +653,7 @@ namespace coupling
       const double gain = std::abs(own["zone_D_gain_windowed_dem"].get<double>());
       const double index = std::abs(own["radial_index_final_mean_dem"].get<double>());
       if (!(gain > 1e-3 && index > 1e-3))
-        throw dem::InputError(
+        throw base::InputError(
             "Continuum/Inverse fit target = shares: the coarse-grained DEM's zone D gain (" +
             std::to_string(gain) + ") or final radial index (" + std::to_string(index) +
             ") is below 0.001, too small to fit relative to; use Inverse fit target = fields");
@@ -675,7 +675,7 @@ namespace coupling
   nlohmann::json run_inverse_fit(const ContinuumParameters &parameters,
                                  const ContinuumInputs &inputs, double segregation_length,
                                  double diffusion_coefficient,
-                                 dem::ProgressReporter::Style progress)
+                                 base::ProgressReporter::Style progress)
   {
     const auto started = std::chrono::steady_clock::now();
     ContinuumParameters section = parameters;
@@ -709,8 +709,8 @@ namespace coupling
     if (parameters.inverse_fit_target == InverseFitTarget::shares)
       misfit_definition = fit_the_shares(problem, snapshots, rotations, inputs);
     const auto maximum_runs = static_cast<unsigned int>(parameters.inverse_fit_maximum_runs);
-    dem::ProgressReporter reporter("Fit: inverse fit", most_continuum_runs(maximum_runs),
-                                   "continuum runs", std::cerr, progress);
+    base::ProgressReporter reporter("Fit: inverse fit", most_continuum_runs(maximum_runs),
+                                    "continuum runs", std::cerr, progress);
     std::int64_t runs = 0;
     problem.after_each_run = [&] { reporter.update(++runs); };
     const InverseFit fit =

@@ -3,9 +3,9 @@
 #include <base/physical_constants.h>
 #include <continuum/segregation_problem.h>
 
-#include <dem/enum_names.h>
+#include <base/enum_names.h>
+#include <base/progress_reporter.h>
 #include <dem/parameters.h>
-#include <dem/progress_reporter.h>
 
 #include <nlohmann/json.hpp>
 
@@ -22,7 +22,7 @@ namespace coupling
     dem_fields,   ///< the coarse-grained DEM velocity (Leray-projected) and shear rate
     flowing_layer ///< the analytic flowing layer (continuum::FlowingLayer)
   };
-  inline constexpr dem::EnumNames<KinematicsSource, 2> kinematics_source_names{
+  inline constexpr base::EnumNames<KinematicsSource, 2> kinematics_source_names{
       {{KinematicsSource::dem_fields, "dem fields"},
        {KinematicsSource::flowing_layer, "flowing layer"}}};
 
@@ -32,7 +32,7 @@ namespace coupling
     surface_normal,   ///< the free surface's normal
     pressure_gradient ///< -grad p / |grad p| of the coarse-grained DEM pressure
   };
-  inline constexpr dem::EnumNames<SegregationDirection, 2> segregation_direction_names{
+  inline constexpr base::EnumNames<SegregationDirection, 2> segregation_direction_names{
       {{SegregationDirection::surface_normal, "surface normal"},
        {SegregationDirection::pressure_gradient, "pressure gradient"}}};
 
@@ -48,7 +48,7 @@ namespace coupling
     kinematic_fit, ///< the kinematic fit's S, the case's A
     case_values    ///< Continuum/Segregation coefficient and Diffusion coefficient
   };
-  inline constexpr dem::EnumNames<CoefficientSource, 3> coefficient_source_names{
+  inline constexpr base::EnumNames<CoefficientSource, 3> coefficient_source_names{
       {{CoefficientSource::inverse_fit, "inverse fit"},
        {CoefficientSource::kinematic_fit, "kinematic fit"},
        {CoefficientSource::case_values, "case"}}};
@@ -59,41 +59,31 @@ namespace coupling
     fields, ///< the coarse-grained concentrations c_k over the bed
     shares  ///< zone D's share and the radial segregation index
   };
-  inline constexpr dem::EnumNames<InverseFitTarget, 2> inverse_fit_target_names{
+  inline constexpr base::EnumNames<InverseFitTarget, 2> inverse_fit_target_names{
       {{InverseFitTarget::fields, "fields"}, {InverseFitTarget::shares, "shares"}}};
 
-  inline constexpr dem::EnumNames<InitialMixture, 2> initial_mixture_names{
+  inline constexpr base::EnumNames<InitialMixture, 2> initial_mixture_names{
       {{InitialMixture::first_snapshot, "first snapshot"}, {InitialMixture::uniform, "uniform"}}};
-
-  inline constexpr dem::EnumNames<continuum::Stabilisation, 2> stabilisation_names{
-      {{continuum::Stabilisation::galerkin, "galerkin"}, {continuum::Stabilisation::supg, "supg"}}};
-  inline constexpr dem::EnumNames<continuum::TimeScheme, 2> time_scheme_names{
-      {{continuum::TimeScheme::crank_nicolson, "crank-nicolson"},
-       {continuum::TimeScheme::bdf2, "bdf2"}}};
-  inline constexpr dem::EnumNames<continuum::SegregationClosure, 3> closure_names{
-      {{continuum::SegregationClosure::polydisperse, "polydisperse"},
-       {continuum::SegregationClosure::bidisperse, "bidisperse"},
-       {continuum::SegregationClosure::per_class, "per class"}}};
 
   /// The `Continuum` section of a case (docs/continuum.md).
   struct ContinuumParameters
   {
-    static constexpr dem::Range layer_thickness_range{0, 1, true};
-    static constexpr dem::Range slope_angle_range{0, 90, true, true};
-    static constexpr dem::Range pressure_gradient_scale_range{0, 1e3};
-    static constexpr dem::Range segregation_coefficient_range{0, 1e3};
-    static constexpr dem::Range diffusion_coefficient_range{0, 1e3};
-    static constexpr dem::Range minimum_diffusivity_range{0, 1e3, true};
-    static constexpr dem::Range dimension_range{2, 3};
-    static constexpr dem::Range mesh_refinements_range{0, 8};
-    static constexpr dem::Range layer_refinements_range{0, 4};
-    static constexpr dem::Range axial_layers_range{0, 4096};
-    static constexpr dem::Range element_degree_range{1, 4};
-    static constexpr dem::Range time_step_range{0, 1, true};
-    static constexpr dem::Range rotations_range{0, 1e4};
-    static constexpr dem::Range output_interval_range{0, 1e4, true};
-    static constexpr dem::Range tolerance_range{0, 1, true, true};
-    static constexpr dem::Range inverse_fit_maximum_runs_range{1, 10000};
+    static constexpr base::Range layer_thickness_range{0, 1, true};
+    static constexpr base::Range slope_angle_range{0, 90, true, true};
+    static constexpr base::Range pressure_gradient_scale_range{0, 1e3};
+    static constexpr base::Range segregation_coefficient_range{0, 1e3};
+    static constexpr base::Range diffusion_coefficient_range{0, 1e3};
+    static constexpr base::Range minimum_diffusivity_range{0, 1e3, true};
+    static constexpr base::Range dimension_range{2, 3};
+    static constexpr base::Range mesh_refinements_range{0, 8};
+    static constexpr base::Range layer_refinements_range{0, 4};
+    static constexpr base::Range axial_layers_range{0, 4096};
+    static constexpr base::Range element_degree_range{1, 4};
+    static constexpr base::Range time_step_range{0, 1, true};
+    static constexpr base::Range rotations_range{0, 1e4};
+    static constexpr base::Range output_interval_range{0, 1e4, true};
+    static constexpr base::Range tolerance_range{0, 1, true, true};
+    static constexpr base::Range inverse_fit_maximum_runs_range{1, 10000};
 
     KinematicsSource kinematics = KinematicsSource::dem_fields;
     double layer_thickness = 0.15; ///< delta_0 / L_f of the flowing layer
@@ -160,7 +150,7 @@ namespace coupling
   /// model on the bed, from the chosen kinematics and initial mixture, for
   /// the given number of rotations; writes continuum/concentrations.pvd (and
   /// its VTU files) and continuum/zone_shares.csv under @p output, and
-  /// returns the "continuum" section of summary.json. Throws dem::InputError
+  /// returns the "continuum" section of summary.json. Throws base::InputError
   /// when the kinematics or the mixture need fields that @p inputs lacks.
   nlohmann::json run_continuum_stage(const ContinuumParameters &parameters,
                                      const ContinuumInputs &inputs,
@@ -175,5 +165,5 @@ namespace coupling
   nlohmann::json
   run_inverse_fit(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
                   double segregation_length, double diffusion_coefficient,
-                  dem::ProgressReporter::Style progress = dem::ProgressReporter::Style::quiet);
+                  base::ProgressReporter::Style progress = base::ProgressReporter::Style::quiet);
 } // namespace coupling

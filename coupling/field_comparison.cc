@@ -1,8 +1,8 @@
 #include <coupling/coarse_graining_io.h>
 #include <coupling/field_comparison.h>
 
-#include <dem/atomic_file.h>
-#include <dem/hdf5_file.h>
+#include <base/atomic_file.h>
+#include <base/hdf5_file.h>
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/quadrature.h>
@@ -127,7 +127,7 @@ namespace coupling
     const bool writes = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
     const unsigned int n = snapshots.front().n_classes;
     if (writes)
-      dem::write_text_file_atomically(folder / "field_differences.csv", [&](std::ostream &out) {
+      base::write_text_file_atomically(folder / "field_differences.csv", [&](std::ostream &out) {
         out << "rotations,size_class,rms_difference,max_difference\n" << std::setprecision(10);
         for (const Row &row : rows)
           for (unsigned int k = 0; k < n; ++k)
@@ -160,7 +160,7 @@ namespace coupling
       {
         // As fields/cross_section.h5 stores a cross-section: (z, 1, x), x fastest.
         const Grid &grid = snapshots.front().grid;
-        dem::Hdf5Writer file(folder / "fields_on_grid.h5");
+        base::Hdf5Writer file(folder / "fields_on_grid.h5");
         for (std::size_t s = 0; s < rows.size(); ++s)
           {
             const std::string group = "snapshot_" + std::to_string(s + 1);

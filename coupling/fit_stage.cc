@@ -6,9 +6,9 @@
 #include <coupling/diffusion_fit.h>
 #include <coupling/kinematic_fit.h>
 
-#include <dem/atomic_file.h>
-#include <dem/hdf5_file.h>
-#include <dem/input_error.h>
+#include <base/atomic_file.h>
+#include <base/hdf5_file.h>
+#include <base/input_error.h>
 
 #include <algorithm>
 #include <chrono>
@@ -29,7 +29,7 @@ namespace coupling
           if (entry.path().extension() == ".h5" &&
               entry.path().filename().string().rfind("rotation_", 0) == 0)
             found.emplace_back(
-                dem::Hdf5Reader(entry.path()).read_attribute<double>("/", "rotations"),
+                base::Hdf5Reader(entry.path()).read_attribute<double>("/", "rotations"),
                 entry.path());
       std::sort(found.begin(), found.end());
       return found;
@@ -76,7 +76,7 @@ namespace coupling
               {
                 ParticleSnapshot next = read_particle_snapshot(path, inputs.density, n_classes);
                 if (next.position.size() != first.position.size())
-                  throw dem::InputError(
+                  throw base::InputError(
                       path.string() + " holds " + std::to_string(next.position.size()) +
                       " particles, its snapshot " + std::to_string(first.position.size()));
                 record.lags.push_back(next.time - first.time);
@@ -114,15 +114,16 @@ namespace coupling
                   {"diffusion_note", std::string("the fit of A failed: ") + error.what() +
                                          "; the continuum takes Continuum/Diffusion coefficient"}};
         }
-      dem::write_text_file_atomically(output / "fit" / "displacements.csv", [&](std::ostream &out) {
-        out << "bin,mixing_term_m2_per_s,particles,lag_s,variance_m2,diffusion_m2_per_s\n"
-            << std::setprecision(10);
-        for (std::size_t b = 0; b < fit.bins.size(); ++b)
-          for (std::size_t j = 0; j < fit.lags.size(); ++j)
-            out << b << ',' << fit.bins[b].mixing_term << ',' << fit.bins[b].particles << ','
-                << fit.lags[j] << ',' << fit.bins[b].variance[j] << ',' << fit.bins[b].diffusion
-                << '\n';
-      });
+      base::write_text_file_atomically(
+          output / "fit" / "displacements.csv", [&](std::ostream &out) {
+            out << "bin,mixing_term_m2_per_s,particles,lag_s,variance_m2,diffusion_m2_per_s\n"
+                << std::setprecision(10);
+            for (std::size_t b = 0; b < fit.bins.size(); ++b)
+              for (std::size_t j = 0; j < fit.lags.size(); ++j)
+                out << b << ',' << fit.bins[b].mixing_term << ',' << fit.bins[b].particles << ','
+                    << fit.lags[j] << ',' << fit.bins[b].variance[j] << ',' << fit.bins[b].diffusion
+                    << '\n';
+          });
       return {{"diffusion_coefficient", fit.coefficient.slope},
               {"diffusion_coefficient_interval", {fit.coefficient.low, fit.coefficient.high}},
               {"diffusion_displacements", fit.coefficient.points},
@@ -179,8 +180,8 @@ namespace coupling
   {
     const auto started = std::chrono::steady_clock::now();
     if (inputs.cross_section.empty() || !fs::exists(inputs.cross_section))
-      throw dem::InputError("the fit needs the coarse-grained cross-section "
-                            "(fields/cross_section.h5): run the coarse-graining first");
+      throw base::InputError("the fit needs the coarse-grained cross-section "
+                             "(fields/cross_section.h5): run the coarse-graining first");
     const CoarseGrainedFields average = read_coarse_grained_fields(inputs.cross_section, "average");
     // The averaging window's snapshots only: before it the bed is at rest or
     // the flow still setting in, which the averaged point estimate leaves out too.
@@ -189,7 +190,7 @@ namespace coupling
     {
       std::vector<CoarseGrainedFields> all =
           read_snapshot_fields(inputs.cross_section, &all_rotations);
-      const double window_start = dem::Hdf5Reader(inputs.cross_section)
+      const double window_start = base::Hdf5Reader(inputs.cross_section)
                                       .read_attribute<double>("/", "average_from_rotations");
       for (std::size_t f = 0; f < all.size(); ++f)
         if (all_rotations[f] >= window_start - 1e-9)
@@ -216,7 +217,7 @@ namespace coupling
         fit_segregation_length(average, {}, inputs.diameters, inputs.closure, e, 0, mask);
     const auto samples =
         segregation_samples(average, mask.nodes(average), inputs.diameters, inputs.closure, e, a);
-    dem::write_text_file_atomically(
+    base::write_text_file_atomically(
         output / "fit" / "segregation_velocity.csv", [&](std::ostream &out) {
           out << "size_class,shear_term_per_s,segregation_velocity_m_per_s,weight,"
                  "diffusive_velocity_m_per_s\n"
@@ -235,7 +236,7 @@ namespace coupling
         {"points", fit.points},
         {"snapshots", fit.replicas.size()},
         {"snapshot_slopes_m", fit.replicas},
-        {"closure", dem::to_string(closure_names, inputs.closure)},
+        {"closure", base::to_string(continuum::closure_names, inputs.closure)},
         {"segregation_length_without_diffusion_m", without_diffusion.slope},
         {"diffusive_velocity_coefficient", a},
         {"diffusive_velocity_coefficient_source",
@@ -259,8 +260,8 @@ namespace coupling
         }
     kinematic.update(diffusion);
     // The plot reads it before summary.json is written.
-    dem::write_text_file_atomically(output / "fit" / "kinematic_fit.json",
-                                    [&](std::ostream &out) { out << kinematic.dump(2) << '\n'; });
+    base::write_text_file_atomically(output / "fit" / "kinematic_fit.json",
+                                     [&](std::ostream &out) { out << kinematic.dump(2) << '\n'; });
     return {{"kinematic", kinematic},
             {"files",
              {{"segregation_velocity", "fit/segregation_velocity.csv"},

@@ -1,9 +1,9 @@
 #include <coupling/lammps_dump.h>
 
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
+#include <base/hdf5_file.h>
+#include <base/input_error.h>
 #include <dem/drum_run.h>
-#include <dem/hdf5_file.h>
-#include <dem/input_error.h>
 #include <dem/lammps_data.h>
 #include <dem/particle_xdmf.h>
 
@@ -59,7 +59,7 @@ namespace coupling
           , in(file)
       {
         if (!in)
-          throw dem::InputError("cannot read LAMMPS dump file " + file.string());
+          throw base::InputError("cannot read LAMMPS dump file " + file.string());
       }
 
       /// The next line; false at the end of the file.
@@ -88,8 +88,8 @@ namespace coupling
 
       [[noreturn]] void fail(const std::string &expected) const
       {
-        throw dem::InputError(file.string() + ":" + std::to_string(number) + ": expected " +
-                              expected + ", found '" + content + "'");
+        throw base::InputError(file.string() + ":" + std::to_string(number) + ": expected " +
+                               expected + ", found '" + content + "'");
       }
 
       const fs::path &path() const { return file; }
@@ -250,9 +250,9 @@ namespace coupling
       std::sort(rows.begin(), rows.end(), [](const Row &a, const Row &b) { return a.id < b.id; });
       for (std::size_t i = 0; i + 1 < rows.size(); ++i)
         if (rows[i].id == rows[i + 1].id)
-          throw dem::InputError(lines.path().string() + ":" + std::to_string(header_line) +
-                                ": timestep " + std::to_string(step) + " holds atom id " +
-                                std::to_string(rows[i].id) + " twice");
+          throw base::InputError(lines.path().string() + ":" + std::to_string(header_line) +
+                                 ": timestep " + std::to_string(step) + " holds atom id " +
+                                 std::to_string(rows[i].id) + " twice");
       for (const Row &row : rows)
         {
           block.id.push_back(row.id);
@@ -284,8 +284,8 @@ namespace coupling
       const int force[3] = {column("fx"), column("fy"), column("fz")};
       const int point[3] = {column("cx"), column("cy"), column("cz")};
       if (first < 0 || second < 0 || force[0] < 0 || force[1] < 0 || force[2] < 0)
-        throw dem::InputError("LAMMPS dump/Contact columns = '" + listed +
-                              "' must name id1, id2, fx, fy and fz (and may name cx cy cz)");
+        throw base::InputError("LAMMPS dump/Contact columns = '" + listed +
+                               "' must name id1, id2, fx, fy and fz (and may name cx cy cz)");
       const bool has_point = point[0] >= 0 && point[1] >= 0 && point[2] >= 0;
       DumpedContacts block;
       block.file = lines.path();
@@ -388,7 +388,7 @@ namespace coupling
     {
       const std::size_t n = snapshot.position.size();
       fs::create_directories(path.parent_path());
-      dem::Hdf5Writer file(path);
+      base::Hdf5Writer file(path);
       file.write("particles/id", snapshot.dump->id);
       std::vector<std::int64_t> index(n);
       std::iota(index.begin(), index.end(), 0);
@@ -423,19 +423,20 @@ namespace coupling
 
   void LammpsDumpParameters::validate() const
   {
-    dem::require_in_range("LAMMPS dump/Time step", time_step, time_step_range);
-    dem::require_in_range("LAMMPS dump/Rotation start step",
-                          static_cast<double>(rotation_start_step), rotation_start_step_range);
-    dem::require_in_range("LAMMPS dump/Drum diameter", drum_diameter, drum_size_range);
-    dem::require_in_range("LAMMPS dump/Drum length", drum_length, drum_size_range);
-    dem::require_in_range("LAMMPS dump/Angular velocity", angular_velocity, angular_velocity_range);
+    base::require_in_range("LAMMPS dump/Time step", time_step, time_step_range);
+    base::require_in_range("LAMMPS dump/Rotation start step",
+                           static_cast<double>(rotation_start_step), rotation_start_step_range);
+    base::require_in_range("LAMMPS dump/Drum diameter", drum_diameter, drum_size_range);
+    base::require_in_range("LAMMPS dump/Drum length", drum_length, drum_size_range);
+    base::require_in_range("LAMMPS dump/Angular velocity", angular_velocity,
+                           angular_velocity_range);
     if (words_of(file_pattern).size() != 1)
-      throw dem::InputError("LAMMPS dump/File pattern = '" + file_pattern +
-                            "' must be one file name pattern (with * and ?), without blanks");
+      throw base::InputError("LAMMPS dump/File pattern = '" + file_pattern +
+                             "' must be one file name pattern (with * and ?), without blanks");
     Vector3d centre;
     if (!parse_vector(drum_centre, centre))
-      throw dem::InputError("LAMMPS dump/Drum centre = '" + drum_centre +
-                            "' must be three numbers x y z [m]");
+      throw base::InputError("LAMMPS dump/Drum centre = '" + drum_centre +
+                             "' must be three numbers x y z [m]");
   }
 
   void read_lammps_dump(const fs::path &file, const std::vector<std::string> &contact_columns,
@@ -491,9 +492,9 @@ namespace coupling
     {
       auto require_given = [&](const std::string &name, double value) {
         if (!(value > 0))
-          throw dem::InputError("--from " + from.string() +
-                                " holds LAMMPS dumps: set LAMMPS dump/" + name + " (> 0; it is " +
-                                std::to_string(value) + "), which a dump does not hold");
+          throw base::InputError("--from " + from.string() +
+                                 " holds LAMMPS dumps: set LAMMPS dump/" + name + " (> 0; it is " +
+                                 std::to_string(value) + "), which a dump does not hold");
       };
       require_given("Time step", parameters.time_step);
       require_given("Drum diameter", parameters.drum_diameter);
@@ -506,23 +507,23 @@ namespace coupling
                                 const LammpsDumpParameters &parameters, const fs::path &from)
     {
       if (files.empty())
-        throw dem::InputError("--from " + from.string() + ": no file matches LAMMPS dump/File " +
-                              "pattern = " + parameters.file_pattern);
+        throw base::InputError("--from " + from.string() + ": no file matches LAMMPS dump/File " +
+                               "pattern = " + parameters.file_pattern);
       LammpsDumps dumps;
       for (const fs::path &file : files)
         read_lammps_dump(file, words_of(parameters.contact_columns), dumps);
       if (dumps.particles.empty())
-        throw dem::InputError("--from " + from.string() + ": the files matching " +
-                              parameters.file_pattern +
-                              " hold no particles ('ITEM: ATOMS' of a dump custom)");
+        throw base::InputError("--from " + from.string() + ": the files matching " +
+                               parameters.file_pattern +
+                               " hold no particles ('ITEM: ATOMS' of a dump custom)");
       std::stable_sort(
           dumps.particles.begin(), dumps.particles.end(),
           [](const DumpedParticles &a, const DumpedParticles &b) { return a.step < b.step; });
       for (std::size_t s = 0; s + 1 < dumps.particles.size(); ++s)
         if (dumps.particles[s].step == dumps.particles[s + 1].step)
-          throw dem::InputError(where(dumps.particles[s + 1]) + ": a second dump of timestep " +
-                                std::to_string(dumps.particles[s].step) + " (first in " +
-                                where(dumps.particles[s]) + ")");
+          throw base::InputError(where(dumps.particles[s + 1]) + ": a second dump of timestep " +
+                                 std::to_string(dumps.particles[s].step) + " (first in " +
+                                 where(dumps.particles[s]) + ")");
       return dumps;
     }
 
@@ -538,7 +539,7 @@ namespace coupling
       std::ostringstream listed;
       for (const double d : diameters)
         listed << (listed.tellp() > 0 ? ", " : "") << d;
-      throw dem::InputError(
+      throw base::InputError(
           where(first) + " holds " + std::to_string(diameters.size()) + " distinct diameters (" +
           (diameters.size() <= 12 ? listed.str() : "...") +
           " m), but the case has Sample/Number of size classes = " + std::to_string(n_classes) +
@@ -551,9 +552,9 @@ namespace coupling
       for (std::size_t k = 0; k < diameters.size(); ++k)
         if (std::abs(2 * radius - diameters[k]) <= 1e-3 * diameters[k])
           return static_cast<std::int64_t>(k);
-      throw dem::InputError(where(block) + ": a particle of diameter " +
-                            std::to_string(2 * radius) +
-                            " m, not one of the first dump's size classes");
+      throw base::InputError(where(block) + ": a particle of diameter " +
+                             std::to_string(2 * radius) +
+                             " m, not one of the first dump's size classes");
     }
 
     /// Each particle dump in this project's frame, with its N_r and classes.
@@ -571,10 +572,10 @@ namespace coupling
         {
           const DumpedParticles &block = dumps.particles[s];
           if (block.id != first.id)
-            throw dem::InputError(where(block) + " holds " + std::to_string(block.id.size()) +
-                                  " particles, not the same ids as the first dump " + where(first) +
-                                  " (" + std::to_string(first.id.size()) +
-                                  "): every dump must hold the same particles");
+            throw base::InputError(where(block) + " holds " + std::to_string(block.id.size()) +
+                                   " particles, not the same ids as the first dump " +
+                                   where(first) + " (" + std::to_string(first.id.size()) +
+                                   "): every dump must hold the same particles");
           ImportedSnapshot &snapshot = snapshots[s];
           snapshot.dump = &block;
           snapshot.rotations =
@@ -584,7 +585,7 @@ namespace coupling
               const Vector3d x = frame.point(block.position[i]);
               // A particle outside the drum means a wrong axis, centre or size.
               if (std::hypot(x.x(), x.z()) > 1.01 * radius || std::abs(x.y()) > 1.01 * half_length)
-                throw dem::InputError(
+                throw base::InputError(
                     where(block) + ": particle id " + std::to_string(block.id[i]) +
                     " lies outside the drum of LAMMPS dump/Drum diameter and Drum length about " +
                     "the Axis through the Drum centre; check those parameters");
@@ -615,19 +616,19 @@ namespace coupling
         {
           const auto found = snapshot_of_step.find(block.step);
           if (found == snapshot_of_step.end())
-            throw dem::InputError(where(block) +
-                                  ": contacts of a timestep that no particle dump holds");
+            throw base::InputError(where(block) +
+                                   ": contacts of a timestep that no particle dump holds");
           ImportedSnapshot &snapshot = snapshots[found->second];
           if (snapshot.has_contacts)
-            throw dem::InputError(where(block) + ": a second contact dump of timestep " +
-                                  std::to_string(block.step));
+            throw base::InputError(where(block) + ": a second contact dump of timestep " +
+                                   std::to_string(block.step));
           snapshot.has_contacts = true;
           for (std::size_t c = 0; c < block.first_id.size(); ++c)
             {
               const auto i = row_of.find(block.first_id[c]), j = row_of.find(block.second_id[c]);
               if (i == row_of.end() || j == row_of.end())
-                throw dem::InputError(where(block) + ": contact " + std::to_string(c + 1) +
-                                      " names an id that the particle dump does not hold");
+                throw base::InputError(where(block) + ": contact " + std::to_string(c + 1) +
+                                       " names an id that the particle dump does not hold");
               const Vector3d &xi = snapshot.position[i->second];
               const Vector3d &xj = snapshot.position[j->second];
               const double ri = first.radius[i->second], rj = first.radius[j->second];
@@ -758,7 +759,7 @@ namespace coupling
         {"snapshots", written},
         {"pair_contacts_in_snapshots", n_contacts},
         {"wall_contacts", "not read: the contact stress lacks the walls' share"},
-        {"axis", dem::to_string(dump_axis_names, parameters.axis)},
+        {"axis", base::to_string(dump_axis_names, parameters.axis)},
         {"drum_centre_m", {frame.centre.x(), frame.centre.y(), frame.centre.z()}},
         {"angular_velocity", dumps.particles.front().has_angular_velocity
                                  ? "from omegax omegay omegaz"
@@ -771,8 +772,8 @@ namespace coupling
                                     {"parameters", case_parameters},
                                     {"stages", {{"import", "done"}}},
                                     {"dem", dem}};
-    dem::write_text_file_atomically(destination / "summary.json",
-                                    [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
+    base::write_text_file_atomically(destination / "summary.json",
+                                     [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
     return report;
   }
 } // namespace coupling

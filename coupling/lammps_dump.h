@@ -1,6 +1,6 @@
 #pragma once
 
-#include <dem/enum_names.h>
+#include <base/enum_names.h>
 #include <dem/parameters.h>
 
 #include <Eigen/Core>
@@ -23,7 +23,7 @@ namespace coupling
     y,
     z
   };
-  inline constexpr dem::EnumNames<DumpAxis, 3> dump_axis_names{
+  inline constexpr base::EnumNames<DumpAxis, 3> dump_axis_names{
       {{DumpAxis::x, "x"}, {DumpAxis::y, "y"}, {DumpAxis::z, "z"}}};
 
   /// How to read a folder of LAMMPS/LIGGGHTS text dumps as a DEM run: which
@@ -31,10 +31,10 @@ namespace coupling
   /// does not hold (docs/lammps_dumps.md).
   struct LammpsDumpParameters
   {
-    static constexpr dem::Range time_step_range{0, 1};
-    static constexpr dem::Range rotation_start_step_range{0, 2e9};
-    static constexpr dem::Range drum_size_range{0, 100};
-    static constexpr dem::Range angular_velocity_range{0, 1e6};
+    static constexpr base::Range time_step_range{0, 1};
+    static constexpr base::Range rotation_start_step_range{0, 2e9};
+    static constexpr base::Range drum_size_range{0, 100};
+    static constexpr base::Range angular_velocity_range{0, 1e6};
 
     std::string file_pattern = "*.dump"; ///< glob of the files in the folder (* and ?)
     /// The meaning of each column of a `dump local` of contacts, in order.
@@ -90,7 +90,7 @@ namespace coupling
   /// optional; others ignored), `ITEM: ENTRIES` blocks (dump local) as
   /// contacts, their columns named by @p contact_columns (id1, id2, fx, fy,
   /// fz required; cx, cy, cz the contact point; any other name is skipped).
-  /// Throws dem::InputError naming the file, the line and what was expected.
+  /// Throws base::InputError naming the file, the line and what was expected.
   void read_lammps_dump(const std::filesystem::path &file,
                         const std::vector<std::string> &contact_columns, LammpsDumps &dumps);
 

@@ -13,11 +13,11 @@
 
 #include <continuum/library_versions.h>
 
+#include <base/atomic_file.h>
+#include <base/input_error.h>
 #include <deal.II/base/mpi.h>
-#include <dem/atomic_file.h>
 #include <dem/drum_run.h>
 #include <dem/drum_setup.h>
-#include <dem/input_error.h>
 #include <dem/stability.h>
 
 #include <algorithm>
@@ -59,17 +59,17 @@ namespace coupling
     {
       const fs::path case_directory(line.case_directory);
       if (!fs::is_directory(case_directory))
-        throw dem::InputError("case folder " + line.case_directory + " does not exist");
+        throw base::InputError("case folder " + line.case_directory + " does not exist");
       const fs::path case_file = case_directory / "case.prm";
       if (!fs::is_regular_file(case_file))
-        throw dem::InputError("case folder " + line.case_directory + " has no case.prm");
+        throw base::InputError("case folder " + line.case_directory + " has no case.prm");
       // A case file that sets nothing (empty, or cut off) would run the
       // defaults without a word: refused.
       if (parameters.parse_file(case_file) == 0)
-        throw dem::InputError(case_file.string() +
-                              " sets no parameter (it is empty or holds only comments): a case "
-                              "needs its parameters, for example Sample/Number of particles; see "
-                              "cases/drum_alpha5/case.prm");
+        throw base::InputError(case_file.string() +
+                               " sets no parameter (it is empty or holds only comments): a case "
+                               "needs its parameters, for example Sample/Number of particles; see "
+                               "cases/drum_alpha5/case.prm");
 
       if (!line.preset.empty())
         {
@@ -79,9 +79,10 @@ namespace coupling
               std::string offered;
               for (const auto &name : available_presets(case_directory))
                 offered += (offered.empty() ? "" : ", ") + name;
-              throw dem::InputError("unknown preset " + line.preset + " of case " +
-                                    line.case_directory + " (no " + preset_file.string() +
-                                    "); this case offers: " + (offered.empty() ? "none" : offered));
+              throw base::InputError(
+                  "unknown preset " + line.preset + " of case " + line.case_directory + " (no " +
+                  preset_file.string() +
+                  "); this case offers: " + (offered.empty() ? "none" : offered));
             }
           parameters.parse_file(preset_file);
         }
@@ -153,7 +154,7 @@ namespace coupling
     /// DIR/continuum, where a full run keeps its stages' files).
     fs::path folder_in_from(const CommandLine &line)
     {
-      return fs::path(line.from_directory) / (dem::to_string(mode_names, line.mode) + "_run");
+      return fs::path(line.from_directory) / (base::to_string(mode_names, line.mode) + "_run");
     }
 
     /// The output folder: --output; else, for a run --from DIR, the folder
@@ -178,11 +179,11 @@ namespace coupling
       std::error_code error;
       if (!fs::exists(output) || !fs::equivalent(output, line.from_directory, error))
         return;
-      throw dem::InputError("the output folder " + output.string() + " is the folder of --from " +
-                            line.from_directory +
-                            ": the run would write over the results it reads; give another "
-                            "--output, or none for " +
-                            folder_in_from(line).string());
+      throw base::InputError("the output folder " + output.string() + " is the folder of --from " +
+                             line.from_directory +
+                             ": the run would write over the results it reads; give another "
+                             "--output, or none for " +
+                             folder_in_from(line).string());
     }
 
     /// Creates the output folder and checks that files can be written in it,
@@ -192,13 +193,13 @@ namespace coupling
       std::error_code error;
       fs::create_directories(directory, error);
       if (error || !fs::is_directory(directory))
-        throw dem::InputError("cannot create output folder " + directory.string() + ": " +
-                              (error ? error.message() : "a file of that name exists"));
+        throw base::InputError("cannot create output folder " + directory.string() + ": " +
+                               (error ? error.message() : "a file of that name exists"));
       if (!writes)
         return;
-      dem::AtomicFile probe(directory / ".write_test");
+      base::AtomicFile probe(directory / ".write_test");
       if (!std::ofstream(probe.temporary_path()))
-        throw dem::InputError("output folder " + directory.string() + " is not writable");
+        throw base::InputError("output folder " + directory.string() + " is not writable");
     }
 
     /// The files and folders a run writes at the top of its output folder,
@@ -254,18 +255,18 @@ namespace coupling
               const auto [end, ignored] =
                   std::mismatch(removed.begin(), removed.end(), from.begin(), from.end());
               if (end == removed.end())
-                throw dem::InputError("--overwrite would remove " + (output / entry).string() +
-                                      ", which holds the folder of --from " + line.from_directory +
-                                      "; give another --output");
+                throw base::InputError("--overwrite would remove " + (output / entry).string() +
+                                       ", which holds the folder of --from " + line.from_directory +
+                                       "; give another --output");
             }
         }
       const std::string marker = run_marker_in(output);
       if (line.resume || line.overwrite || marker.empty())
         return;
-      throw dem::InputError("the output folder " + output.string() + " holds another run (" +
-                            marker +
-                            "); give another --output, --resume to continue that run, "
-                            "or --overwrite to replace it");
+      throw base::InputError("the output folder " + output.string() + " holds another run (" +
+                             marker +
+                             "); give another --output, --resume to continue that run, "
+                             "or --overwrite to replace it");
     }
 
     /// Removes the files of the run in @p output (run_entries), nothing else,
@@ -403,17 +404,17 @@ namespace coupling
           const fs::path file = fs::path(line.from_directory) / "summary.json";
           std::ifstream in(file);
           if (!in)
-            throw dem::InputError("--from " + line.from_directory +
-                                  ": no summary.json there; give the output folder of a run "
-                                  "with the DEM stage, or a folder of LAMMPS/LIGGGHTS text "
-                                  "dumps (files matching LAMMPS dump/File pattern)");
+            throw base::InputError("--from " + line.from_directory +
+                                   ": no summary.json there; give the output folder of a run "
+                                   "with the DEM stage, or a folder of LAMMPS/LIGGGHTS text "
+                                   "dumps (files matching LAMMPS dump/File pattern)");
           try
             {
               dem_run = nlohmann::json::parse(in);
             }
           catch (const nlohmann::json::exception &error)
             {
-              throw dem::InputError(file.string() + ": not JSON (" + error.what() + ")");
+              throw base::InputError(file.string() + ": not JSON (" + error.what() + ")");
             }
         }
       return dem_run;
@@ -428,12 +429,12 @@ namespace coupling
           line.from_directory.empty() ? output : fs::path(line.from_directory);
       const nlohmann::json dem_run = dem_run_of(line, summary);
       if (!dem_run.contains("dem") || !dem_run["dem"].contains("drum"))
-        throw dem::InputError((dem_directory / "summary.json").string() +
-                              " has no finished DEM stage (no dem.drum)");
+        throw base::InputError((dem_directory / "summary.json").string() +
+                               " has no finished DEM stage (no dem.drum)");
       return run_coarse_graining_stage(parameters.coarse_graining,
                                        parameters.observables.averaging_start, dem_run["dem"],
                                        dem_run["parameters"], dem_directory, output,
-                                       dem::ProgressReporter::style_for_stderr(line.quiet));
+                                       base::ProgressReporter::style_for_stderr(line.quiet));
     }
 
     /// The drum and the size classes of the DEM behind a run's @p summary:
@@ -550,10 +551,10 @@ namespace coupling
               "relative to the small ones, and the continuum"
            << (inverse ? "'s inverse fit cannot start from S <= 0" : " cannot run with S < 0")
            << " (Continuum/Model coefficients = "
-           << dem::to_string(coefficient_source_names, coefficients)
+           << base::to_string(coefficient_source_names, coefficients)
            << "); set Continuum/Model coefficients = case to run with Continuum/Segregation "
               "coefficient instead, or fit a longer DEM run (Drum/Rotations)";
-      throw dem::InputError(text.str());
+      throw base::InputError(text.str());
     }
 
     /// The kinematic fit, then (with Continuum/Model coefficients = inverse
@@ -586,7 +587,7 @@ namespace coupling
               parameters.continuum, known, fit["kinematic"]["segregation_length_m"].get<double>(),
               a.is_number() && a.get<double>() > 0 ? a.get<double>()
                                                    : parameters.continuum.diffusion_coefficient,
-              dem::ProgressReporter::style_for_stderr(line.quiet));
+              base::ProgressReporter::style_for_stderr(line.quiet));
           // It starts from the kinematic values: its first misfit is theirs.
           if (fit["inverse"].contains("misfit_at_start"))
             fit["kinematic"]["misfit"] = fit["inverse"]["misfit_at_start"];
@@ -677,7 +678,7 @@ namespace coupling
       // The DEM's series and the continuum's on one time axis, for the plot.
       fs::create_directories(output / "comparison");
       auto write = [&](const std::string &name, const ShareSeries &series) {
-        dem::write_text_file_atomically(output / "comparison" / name, [&](std::ostream &out) {
+        base::write_text_file_atomically(output / "comparison" / name, [&](std::ostream &out) {
           out << "rotations,zone_D_share,radial_segregation_index\n" << std::setprecision(10);
           for (std::size_t i = 0; i < series.rotations.size(); ++i)
             out << series.rotations[i] << ',' << series.zone_d[i] << ',' << series.radial_index[i]
@@ -707,7 +708,7 @@ namespace coupling
       // Under mpirun every process runs the stages; only the first writes.
       const Launch launch = launch_by_mpirun();
       if (launch.processes > 1 && line.mode != Mode::continuum)
-        throw dem::InputError(
+        throw base::InputError(
             "run_case under mpirun (" + std::to_string(launch.processes) +
             " processes) runs --mode continuum only: the DEM and the coarse-graining run in one "
             "process, with --threads for their OpenMP threads");
@@ -731,7 +732,7 @@ namespace coupling
             }
           bool finished =
               previous.is_object() && previous.contains("stages") &&
-              previous.value("mode", std::string()) == dem::to_string(mode_names, line.mode);
+              previous.value("mode", std::string()) == base::to_string(mode_names, line.mode);
           for (const auto &stage : stages_of(line.mode))
             finished =
                 finished && previous["stages"].contains(stage) &&
@@ -744,10 +745,10 @@ namespace coupling
             }
         }
       if (line.resume && !fs::exists(output / "checkpoint.h5"))
-        throw dem::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
-                              ", nothing to resume");
+        throw base::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
+                               ", nothing to resume");
       if (!line.from_directory.empty() && !fs::is_directory(line.from_directory))
-        throw dem::InputError("--from " + line.from_directory + ": no such folder");
+        throw base::InputError("--from " + line.from_directory + ": no such folder");
       if (writes)
         refuse_occupied_output(line, output);
       const std::vector<std::string> stages = stages_of(line.mode);
@@ -783,14 +784,14 @@ namespace coupling
         writing = true;
         if (line.overwrite)
           remove_previous_run(output);
-        dem::write_text_file_atomically(output / "parameters.prm",
-                                        [&](std::ostream &out) { parameters.print_prm(out); });
+        base::write_text_file_atomically(output / "parameters.prm",
+                                         [&](std::ostream &out) { parameters.print_prm(out); });
       };
 
       nlohmann::json summary;
       summary["case"] = case_name(line);
       summary["case_directory"] = fs::absolute(line.case_directory).string();
-      summary["mode"] = dem::to_string(mode_names, line.mode);
+      summary["mode"] = base::to_string(mode_names, line.mode);
       summary["preset"] = line.preset.empty() ? nlohmann::json() : nlohmann::json(line.preset);
       summary["overrides"] = line.overrides;
       summary["threads"] = omp_get_max_threads();
@@ -807,9 +808,9 @@ namespace coupling
           !lammps_dump_files(line.from_directory, parameters.lammps_dump.file_pattern).empty())
         {
           if (launch.processes > 1)
-            throw dem::InputError("--from " + line.from_directory +
-                                  ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
-                                  "them with --mode fit first, then give its imported_dem/");
+            throw base::InputError("--from " + line.from_directory +
+                                   ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
+                                   "them with --mode fit first, then give its imported_dem/");
           const fs::path imported = output / "imported_dem";
           begin_writing();
           summary["imported_dem"] = import_lammps_dumps(
@@ -830,10 +831,10 @@ namespace coupling
         summary["wall_seconds"] =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
         if (writes)
-          dem::write_text_file_atomically(
+          base::write_text_file_atomically(
               output / "summary.json", [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
       };
-      const auto progress = dem::ProgressReporter::style_for_stderr(line.quiet);
+      const auto progress = base::ProgressReporter::style_for_stderr(line.quiet);
       for (const auto &stage : stages)
         {
           if (stage != "dem")
@@ -986,7 +987,7 @@ namespace coupling
           }
         return run_stages(line, parameters, err);
       }
-    catch (const dem::InputError &error)
+    catch (const base::InputError &error)
       {
         err << "run_case: error: " << error.what() << '\n';
         return bad_input;

@@ -1,27 +1,21 @@
 # The particle engine: standard library, Eigen, OpenMP and HDF5 only, never deal.II.
 add_library(dem
-  atomic_file.cc
   contact_law.cc
   drum_observables.cc
   drum_run.cc
   drum_setup.cc
-  hdf5_file.cc
   lammps_data.cc
   neighbor_search.cc
   parameters.cc
   particle_set.cc
   particle_xdmf.cc
-  progress_reporter.cc
   simulation.cc
   simulation_checkpoint.cc
   stability.cc
   test_scenes.cc
   walls.cc
 )
-target_link_libraries(dem
-  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX MPI::MPI_C ${HDF5_C_LIBRARIES})
-target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(dem PUBLIC ${HDF5_C_DEFINITIONS})
+target_link_libraries(dem PUBLIC base Eigen3::Eigen OpenMP::OpenMP_CXX MPI::MPI_C)
 # No fused multiply-adds chosen by the optimiser: with them the rounding of a
 # contact force depends on how the compiler inlined the loop around it, so a
 # change of code layout (or of the thread count's schedule) would change the

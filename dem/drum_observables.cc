@@ -1,5 +1,5 @@
+#include <base/atomic_file.h>
 #include <base/physical_constants.h>
-#include <dem/atomic_file.h>
 #include <dem/drum_observables.h>
 
 #include <algorithm>
@@ -76,7 +76,7 @@ namespace dem
     template <typename Rows>
     void write_csv(const std::filesystem::path &path, const std::string &header, Rows &&rows)
     {
-      write_text_file_atomically(path, [&](std::ostream &out) {
+      base::write_text_file_atomically(path, [&](std::ostream &out) {
         out << header << '\n' << std::setprecision(10);
         rows(out);
       });
@@ -633,7 +633,7 @@ namespace dem
                       format_rotations(averaging_from) + ")",
                   profile_r, n_profile_r, -radius, 2 * radius / n_profile_r, radius);
 
-    Hdf5Writer fields(directory / "velocity_fields.h5");
+    base::Hdf5Writer fields(directory / "velocity_fields.h5");
     auto write_plane = [&](const std::string &plane, const std::vector<double> &grid, int n_first,
                            double first_lower) {
       std::vector<double> count, velocity;
@@ -665,7 +665,7 @@ namespace dem
     fields.commit();
   }
 
-  void DrumObservables::write_checkpoint(Hdf5Writer &file, const std::string &group) const
+  void DrumObservables::write_checkpoint(base::Hdf5Writer &file, const std::string &group) const
   {
     std::vector<double> rows;
     for (const auto &row : series)
@@ -685,7 +685,7 @@ namespace dem
     file.write(group + "/profile_r", profile_r);
   }
 
-  void DrumObservables::read_checkpoint(const Hdf5Reader &file, const std::string &group)
+  void DrumObservables::read_checkpoint(const base::Hdf5Reader &file, const std::string &group)
   {
     auto same_size = [&](const std::string &name, std::vector<double> &target) {
       std::vector<double> values = file.read<double>(group + "/" + name).values;

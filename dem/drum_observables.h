@@ -1,7 +1,7 @@
 #pragma once
 
+#include <base/hdf5_file.h>
 #include <dem/drum_setup.h>
-#include <dem/hdf5_file.h>
 #include <dem/parameters.h>
 #include <dem/simulation.h>
 
@@ -96,8 +96,8 @@ namespace dem
     /// stress_profiles.csv and velocity_fields.h5 in @p directory, each atomically.
     void write_files(const std::filesystem::path &directory) const;
 
-    void write_checkpoint(Hdf5Writer &file, const std::string &group) const;
-    void read_checkpoint(const Hdf5Reader &file, const std::string &group);
+    void write_checkpoint(base::Hdf5Writer &file, const std::string &group) const;
+    void read_checkpoint(const base::Hdf5Reader &file, const std::string &group);
 
     const std::vector<ObservableRow> &rows() const { return series; }
     /// The mean of each row field over the rows in the averaging window.

@@ -1,5 +1,5 @@
+#include <base/atomic_file.h>
 #include <base/physical_constants.h>
-#include <dem/atomic_file.h>
 #include <dem/drum_run.h>
 #include <dem/particle_xdmf.h>
 
@@ -66,7 +66,7 @@ namespace dem
         });
         rows << region.n_contacts << ", "
              << (region.n_contacts ? double(region.n_sliding) / region.n_contacts : 0.0) << '\n';
-        write_text_file_atomically(path, [&](std::ostream &out) { out << rows.str(); });
+        base::write_text_file_atomically(path, [&](std::ostream &out) { out << rows.str(); });
       }
 
     private:
@@ -89,7 +89,7 @@ namespace dem
       };
       const std::size_t n = p.size();
       std::filesystem::create_directories(path.parent_path());
-      Hdf5Writer file(path);
+      base::Hdf5Writer file(path);
       std::vector<std::int64_t> index(n);
       std::iota(index.begin(), index.end(), 0);
       file.write("particles/index", index);
@@ -217,9 +217,9 @@ namespace dem
     std::string checkpoint_checksum(std::uint64_t datasets, const std::string &parameters,
                                     const std::string &random_state)
     {
-      std::uint64_t hash = fnv1a_64(&datasets, sizeof datasets);
-      hash = fnv1a_64(parameters.data(), parameters.size(), hash);
-      hash = fnv1a_64(random_state.data(), random_state.size(), hash);
+      std::uint64_t hash = base::fnv1a_64(&datasets, sizeof datasets);
+      hash = base::fnv1a_64(parameters.data(), parameters.size(), hash);
+      hash = base::fnv1a_64(random_state.data(), random_state.size(), hash);
       std::ostringstream text;
       text << std::hex << std::setw(16) << std::setfill('0') << hash;
       return text.str();
@@ -241,7 +241,7 @@ namespace dem
                           const DrumObservables &observables, const RunState &state,
                           const std::mt19937_64 &random, const std::string &parameters)
     {
-      Hdf5Writer file(path);
+      base::Hdf5Writer file(path);
       engine.write_checkpoint(file, "dem");
       observables.write_checkpoint(file, "observables");
       file.write("run/phase", std::vector<std::int64_t>{state.phase});
@@ -295,7 +295,7 @@ namespace dem
     /// Throws std::runtime_error saying why, unless @p file is a checkpoint
     /// of this format and version, whose contents match its checksum,
     /// written with @p parameters.
-    void check_checkpoint_header(const Hdf5Reader &file, const std::string &parameters)
+    void check_checkpoint_header(const base::Hdf5Reader &file, const std::string &parameters)
     {
       if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
           file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
@@ -320,7 +320,7 @@ namespace dem
     {
       try
         {
-          const Hdf5Reader file(path);
+          const base::Hdf5Reader file(path);
           check_checkpoint_header(file, parameters);
           engine.read_checkpoint(file, "dem");
           observables.read_checkpoint(file, "observables");
@@ -349,7 +349,7 @@ namespace dem
         }
       catch (const std::exception &error)
         {
-          throw InputError("cannot resume from " + path.string() + ": " + error.what());
+          throw base::InputError("cannot resume from " + path.string() + ": " + error.what());
         }
     }
   } // namespace
@@ -358,11 +358,11 @@ namespace dem
   {
     try
       {
-        check_checkpoint_header(Hdf5Reader(checkpoint), parameters);
+        check_checkpoint_header(base::Hdf5Reader(checkpoint), parameters);
       }
     catch (const std::exception &error)
       {
-        throw InputError("cannot resume from " + checkpoint.string() + ": " + error.what());
+        throw base::InputError("cannot resume from " + checkpoint.string() + ": " + error.what());
       }
   }
 
@@ -386,10 +386,10 @@ namespace dem
     const bool periodic = simulation.axial_boundary == AxialBoundary::periodic;
     if (periodic && !(result.geometry.length >
                       2 * (sample.size_ratio * d_min + simulation.neighbor_skin * d_min)))
-      throw InputError("DEM/Axial boundary = periodic: the drum's length " +
-                       std::to_string(result.geometry.length) +
-                       " m must exceed twice the reach of a pair of the largest particles, "
-                       "2 (d_max + skin); set a longer Drum/Length");
+      throw base::InputError("DEM/Axial boundary = periodic: the drum's length " +
+                             std::to_string(result.geometry.length) +
+                             " m must exceed twice the reach of a pair of the largest particles, "
+                             "2 (d_max + skin); set a longer Drum/Length");
     if (!periodic && result.geometry.length < 10 * sample.size_ratio * d_min)
       result.warnings.push_back(
           "the drum is shorter than 10 d_max: the lateral walls hold the bed");
@@ -458,10 +458,10 @@ namespace dem
     const double kinetic_energy_bound =
         10 * total_mass * (gravity * result.geometry.diameter + 0.5 * wall_speed * wall_speed);
 
-    ProgressReporter settling_progress("DEM settling", settling_limit, "steps", std::cerr,
-                                       control.progress_style);
-    ProgressReporter turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
-                                      control.progress_style);
+    base::ProgressReporter settling_progress("DEM settling", settling_limit, "steps", std::cerr,
+                                             control.progress_style);
+    base::ProgressReporter turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
+                                            control.progress_style);
     settling_progress.restart(engine.step_count());
     turning_progress.restart(engine.step_count() - state.rotation_start);
     const auto started = std::chrono::steady_clock::now();
@@ -484,8 +484,8 @@ namespace dem
       const std::int64_t calibrated = engine.step_count() - phase_first_step;
       const double seconds_per_step =
           (elapsed() - phase_started) / std::max<std::int64_t>(1, calibrated);
-      if (control.progress_style != ProgressReporter::Style::quiet)
-        std::cerr << what << ProgressReporter::format_duration(seconds_per_step * steps_left)
+      if (control.progress_style != base::ProgressReporter::Style::quiet)
+        std::cerr << what << base::ProgressReporter::format_duration(seconds_per_step * steps_left)
                   << " (calibrated on " << calibrated << " steps)\n";
       if (state.phase == 1)
         result.estimated_turning_seconds =

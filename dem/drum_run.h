@@ -1,9 +1,9 @@
 #pragma once
 
+#include <base/progress_reporter.h>
 #include <dem/drum_observables.h>
 #include <dem/drum_setup.h>
 #include <dem/parameters.h>
-#include <dem/progress_reporter.h>
 #include <dem/simulation.h>
 #include <dem/stability.h>
 
@@ -54,7 +54,7 @@ namespace dem
   struct DrumRunControl
   {
     std::filesystem::path output_directory;
-    ProgressReporter::Style progress_style = ProgressReporter::Style::quiet;
+    base::ProgressReporter::Style progress_style = base::ProgressReporter::Style::quiet;
     double checkpoint_interval = 900; ///< [s] of wall time between checkpoints; 0: every output
     double max_wall_time = INFINITY;  ///< [s]; then a checkpoint, and the run stops
     std::int64_t snapshots_per_rotation = 1; ///< particle snapshots while the drum turns

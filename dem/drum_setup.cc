@@ -1,7 +1,7 @@
+#include <base/atomic_file.h>
+#include <base/input_error.h>
 #include <base/physical_constants.h>
-#include <dem/atomic_file.h>
 #include <dem/drum_setup.h>
-#include <dem/input_error.h>
 #include <dem/lammps_data.h>
 
 #include <algorithm>
@@ -127,7 +127,7 @@ namespace dem
   void write_sample_distribution(const std::filesystem::path &file,
                                  const std::vector<SampleDistributionRow> &rows)
   {
-    write_text_file_atomically(file, [&](std::ostream &out) {
+    base::write_text_file_atomically(file, [&](std::ostream &out) {
       out << "diameter_m,count,number_fraction,number_fraction_eq4,"
              "cumulative_volume_fraction,cumulative_volume_fraction_eq4,"
              "cumulative_volume_fraction_continuous\n";
@@ -228,7 +228,7 @@ namespace dem
           if (slot.next_slot == slot.per_side * slot.per_side * slot.per_side)
             {
               if (next_cell == cells.size())
-                throw InputError(
+                throw base::InputError(
                     "the drum (diameter " + std::to_string(geometry.diameter) + " m, length " +
                     std::to_string(geometry.length) + " m) cannot hold the " +
                     std::to_string(order.size()) +
@@ -304,9 +304,10 @@ namespace dem
         std::accumulate(sizes.classes.count.begin(), sizes.classes.count.end(), std::int64_t(0));
     const std::string name = "Sample/Start state = " + file.string();
     if (static_cast<std::int64_t>(particles.size()) != n_particles)
-      throw InputError(name + ": the file holds " + std::to_string(particles.size()) +
-                       " particles, Sample/Number of particles is " + std::to_string(n_particles) +
-                       ": set it to " + std::to_string(particles.size()));
+      throw base::InputError(name + ": the file holds " + std::to_string(particles.size()) +
+                             " particles, Sample/Number of particles is " +
+                             std::to_string(n_particles) + ": set it to " +
+                             std::to_string(particles.size()));
     const std::size_t n_classes = sizes.classes.diameter.size();
     std::string class_list;
     for (const double d : sizes.classes.diameter)
@@ -320,32 +321,33 @@ namespace dem
         const double d = 2 * particles.radius[i];
         const int size_class = size_class_of(d, sizes);
         if (particles.size_class[i] >= static_cast<std::int32_t>(n_classes))
-          throw InputError(where + "atom type " + std::to_string(particles.size_class[i] + 1) +
-                           ", but the case has " + std::to_string(n_classes) +
-                           " size classes (types 1 to " + std::to_string(n_classes) +
-                           ", Sample/Number of size classes)");
+          throw base::InputError(
+              where + "atom type " + std::to_string(particles.size_class[i] + 1) +
+              ", but the case has " + std::to_string(n_classes) + " size classes (types 1 to " +
+              std::to_string(n_classes) + ", Sample/Number of size classes)");
         if (size_class < 0)
-          throw InputError(where + "diameter " + format_length(d) +
-                           " is not among the case's size classes (" + class_list +
-                           ": Sample/Minimum diameter, Size ratio, Number of size classes, "
-                           "Size distribution)");
+          throw base::InputError(where + "diameter " + format_length(d) +
+                                 " is not among the case's size classes (" + class_list +
+                                 ": Sample/Minimum diameter, Size ratio, Number of size classes, "
+                                 "Size distribution)");
         if (sizes.distribution == SizeDistribution::discrete &&
             size_class != particles.size_class[i])
-          throw InputError(where + "atom type " + std::to_string(particles.size_class[i] + 1) +
-                           " with the diameter " + format_length(d) + " of size class " +
-                           std::to_string(size_class + 1) +
-                           " (type k is the k-th class, from the smallest)");
+          throw base::InputError(
+              where + "atom type " + std::to_string(particles.size_class[i] + 1) +
+              " with the diameter " + format_length(d) + " of size class " +
+              std::to_string(size_class + 1) + " (type k is the k-th class, from the smallest)");
         particles.size_class[i] = size_class;
         if (std::abs(data.density[i] - density) > 1e-6 * density)
-          throw InputError(where + "density " + std::to_string(data.density[i]) +
-                           " kg/m^3, but DEM/Density = " + std::to_string(density) + " kg/m^3");
+          throw base::InputError(where + "density " + std::to_string(data.density[i]) +
+                                 " kg/m^3, but DEM/Density = " + std::to_string(density) +
+                                 " kg/m^3");
         const Vector &x = particles.position[i];
         const double reach = std::hypot(x.x(), x.z()) + particles.radius[i] - shell_radius;
         const double axial_reach = periodic_length > 0 ? std::abs(x.y()) - half_length
                                                        : std::abs(x.y()) + particles.radius[i] -
                                                              walls.containment_half_length;
         if (reach > overlap_tolerance || axial_reach > overlap_tolerance)
-          throw InputError(
+          throw base::InputError(
               where + "the sphere at (" + std::to_string(x.x()) + ", " + std::to_string(x.y()) +
               ", " + std::to_string(x.z()) + ") m reaches " +
               format_length(std::max(reach, axial_reach)) + " beyond the case's drum (shell at " +

@@ -1,5 +1,5 @@
-#include <dem/atomic_file.h>
-#include <dem/input_error.h>
+#include <base/atomic_file.h>
+#include <base/input_error.h>
 #include <dem/lammps_data.h>
 
 #include <algorithm>
@@ -28,7 +28,7 @@ namespace dem
           , in(file)
       {
         if (!in)
-          throw InputError("cannot read LAMMPS data file " + file.string());
+          throw base::InputError("cannot read LAMMPS data file " + file.string());
       }
 
       /// The first line, whatever it holds: LAMMPS skips it.
@@ -66,8 +66,8 @@ namespace dem
       /// Throws InputError: at this line, @p expected was expected.
       [[noreturn]] void fail(const std::string &expected) const
       {
-        throw InputError(file.string() + ":" + std::to_string(line_number) + ": expected " +
-                         expected + ", found '" + content + "'");
+        throw base::InputError(file.string() + ":" + std::to_string(line_number) + ": expected " +
+                               expected + ", found '" + content + "'");
       }
 
       /// The number of the line last read, from 1.
@@ -282,7 +282,7 @@ namespace dem
         throw std::invalid_argument("LammpsData: size class " + std::to_string(size_class) +
                                     " is not an atom type of 1 ... " +
                                     std::to_string(data.n_types));
-    write_text_file_atomically(file, [&](std::ostream &out) {
+    base::write_text_file_atomically(file, [&](std::ostream &out) {
       out << (data.title.empty() ? "LAMMPS data file, atom_style granular" : data.title) << "\n\n"
           << p.size() << " atoms\n"
           << data.n_types << " atom types\n\n"

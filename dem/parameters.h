@@ -1,6 +1,7 @@
 #pragma once
 
-#include <dem/enum_names.h>
+#include <base/enum_names.h>
+#include <base/range.h>
 
 #include <cstdint>
 #include <limits>
@@ -9,42 +10,24 @@
 
 namespace dem
 {
-  /// An interval of allowed values. The parameter files check the closed
-  /// interval through their patterns; validate() checks open ends too.
-  struct Range
-  {
-    double lower;
-    double upper = std::numeric_limits<double>::max();
-    bool lower_open = false;
-    bool upper_open = false;
-
-    bool contains(double value) const;
-    /// "(0, 0.6]", "[1, inf)".
-    std::string to_string() const;
-  };
-
-  /// Throws InputError "KEY = VALUE is outside the allowed range RANGE" unless
-  /// @p range holds @p value.
-  void require_in_range(const std::string &key, double value, const Range &range);
-
   /// How the particle diameters are drawn from the seed's eq. 4.
   enum class SizeDistribution
   {
     discrete,  ///< n classes equally spaced in d, counts proportional to d^-3
     continuous ///< each diameter drawn from P(d) ~ d^-3 on [d_min, d_max]
   };
-  inline constexpr EnumNames<SizeDistribution, 2> size_distribution_names{
+  inline constexpr base::EnumNames<SizeDistribution, 2> size_distribution_names{
       {{SizeDistribution::discrete, "discrete"}, {SizeDistribution::continuous, "continuous"}}};
 
   /// The particle sample (seed paper, section 2 and eq. 4).
   struct SampleParameters
   {
-    static constexpr Range n_particles_range{1, 2.0e9};
-    static constexpr Range size_ratio_range{1, 100};
-    static constexpr Range minimum_diameter_range{0, 1, true};
-    static constexpr Range n_size_classes_range{1, 64};
-    static constexpr Range filling_degree_range{0, 0.6, true};
-    static constexpr Range random_seed_range{0, 2147483647.0};
+    static constexpr base::Range n_particles_range{1, 2.0e9};
+    static constexpr base::Range size_ratio_range{1, 100};
+    static constexpr base::Range minimum_diameter_range{0, 1, true};
+    static constexpr base::Range n_size_classes_range{1, 64};
+    static constexpr base::Range filling_degree_range{0, 0.6, true};
+    static constexpr base::Range random_seed_range{0, 2147483647.0};
 
     std::int64_t n_particles = 50000;
     double size_ratio = 5.0;         ///< d_max / d_min
@@ -63,13 +46,13 @@ namespace dem
   /// The drum and its motion. Diameter and length 0 mean "from the filling".
   struct DrumParameters
   {
-    static constexpr Range diameter_range{0, 10};
-    static constexpr Range length_range{0, 10};
-    static constexpr Range length_to_diameter_ratio_range{0, 100, true};
-    static constexpr Range froude_number_range{0, 1, true, true};
-    static constexpr Range rotations_range{0, 1e6};
-    static constexpr Range settling_energy_fraction_range{0, 1e6, true};
-    static constexpr Range maximum_settling_time_range{0, 1e3};
+    static constexpr base::Range diameter_range{0, 10};
+    static constexpr base::Range length_range{0, 10};
+    static constexpr base::Range length_to_diameter_ratio_range{0, 100, true};
+    static constexpr base::Range froude_number_range{0, 1, true, true};
+    static constexpr base::Range rotations_range{0, 1e6};
+    static constexpr base::Range settling_energy_fraction_range{0, 1e6, true};
+    static constexpr base::Range maximum_settling_time_range{0, 1e3};
 
     double diameter = 0;                   ///< d_c [m]; 0: from N_p and the filling
     double length = 0;                     ///< 2L [m]; 0: from the diameter
@@ -87,10 +70,10 @@ namespace dem
   /// forces, stresses) are sampled and averaged.
   struct ObservableParameters
   {
-    static constexpr Range averaging_start_range{0, 1e6};
-    static constexpr Range mixing_cell_size_range{0, 1000, true};
-    static constexpr Range bin_size_range{0, 100, true};
-    static constexpr Range surface_fit_share_range{0, 1, true};
+    static constexpr base::Range averaging_start_range{0, 1e6};
+    static constexpr base::Range mixing_cell_size_range{0, 1000, true};
+    static constexpr base::Range bin_size_range{0, 100, true};
+    static constexpr base::Range surface_fit_share_range{0, 1, true};
 
     double averaging_start = 5;     ///< N_r where the time averages start
     double mixing_cell_size = 2;    ///< side of the mixing cells, in units of d_max
@@ -106,7 +89,7 @@ namespace dem
     explicit_update, ///< force from the current relative velocity (limit dt < 2 m*/gamma)
     implicit_update  ///< unconditionally stable update of the damped relative velocity
   };
-  inline constexpr EnumNames<DashpotIntegration, 2> dashpot_integration_names{
+  inline constexpr base::EnumNames<DashpotIntegration, 2> dashpot_integration_names{
       {{DashpotIntegration::explicit_update, "explicit"},
        {DashpotIntegration::implicit_update, "implicit"}}};
 
@@ -116,7 +99,7 @@ namespace dem
     mesh,    ///< triangulated shell, as the seed's tetrahedral drum
     analytic ///< exact cylinder
   };
-  inline constexpr EnumNames<WallModel, 2> wall_model_names{
+  inline constexpr base::EnumNames<WallModel, 2> wall_model_names{
       {{WallModel::mesh, "mesh"}, {WallModel::analytic, "analytic"}}};
 
   /// What bounds the bed along the drum's axis.
@@ -125,7 +108,7 @@ namespace dem
     walls,   ///< two flat lateral walls turning with the drum, as the seed's
     periodic ///< none: a slice of the drum's middle, periodic along the axis
   };
-  inline constexpr EnumNames<AxialBoundary, 2> axial_boundary_names{
+  inline constexpr base::EnumNames<AxialBoundary, 2> axial_boundary_names{
       {{AxialBoundary::walls, "walls"}, {AxialBoundary::periodic, "periodic"}}};
 
   /// How the dashpot coefficients are set.
@@ -134,7 +117,7 @@ namespace dem
     absolute,   ///< gamma_n, gamma_t the same for every pair (the seed's)
     restitution ///< gamma_n per pair from its reduced mass, for one restitution coefficient
   };
-  inline constexpr EnumNames<DampingModel, 2> damping_model_names{
+  inline constexpr base::EnumNames<DampingModel, 2> damping_model_names{
       {{DampingModel::absolute, "absolute"}, {DampingModel::restitution, "restitution"}}};
 
   /// The contact law's force model.
@@ -143,7 +126,7 @@ namespace dem
     linear,       ///< the seed's linear spring-dashpot with a tangential spring
     hertz_mindlin ///< Hertz's normal force, Mindlin's no-slip tangential stiffness
   };
-  inline constexpr EnumNames<ContactModel, 2> contact_model_names{
+  inline constexpr base::EnumNames<ContactModel, 2> contact_model_names{
       {{ContactModel::linear, "linear"}, {ContactModel::hertz_mindlin, "hertz-mindlin"}}};
 
   /// One entry of DEM/Class pair coefficients: the value of one contact
@@ -162,12 +145,12 @@ namespace dem
   /// (Table 1), or Hertz-Mindlin.
   struct ContactParameters
   {
-    static constexpr Range stiffness_range{0, std::numeric_limits<double>::max(), true};
-    static constexpr Range damping_range{0};
-    static constexpr Range friction_coefficient_range{0, 10};
-    static constexpr Range restitution_range{0, 1, true};
-    static constexpr Range young_modulus_range{0, 1e13, true};
-    static constexpr Range poisson_ratio_range{-1, 0.5, true};
+    static constexpr base::Range stiffness_range{0, std::numeric_limits<double>::max(), true};
+    static constexpr base::Range damping_range{0};
+    static constexpr base::Range friction_coefficient_range{0, 10};
+    static constexpr base::Range restitution_range{0, 1, true};
+    static constexpr base::Range young_modulus_range{0, 1e13, true};
+    static constexpr base::Range poisson_ratio_range{-1, 0.5, true};
 
     ContactModel contact_model = ContactModel::linear;
 
@@ -206,11 +189,11 @@ namespace dem
   /// Everything the DEM engine needs besides the sample and the drum.
   struct SimulationParameters
   {
-    static constexpr Range time_step_range{0, 1, true};
-    static constexpr Range density_range{0, 1e5, true};
-    static constexpr Range neighbor_skin_range{0, 10, true};
-    static constexpr Range wall_mesh_segments_range{8, 100000};
-    static constexpr Range maximum_overlap_range{0, 1, true};
+    static constexpr base::Range time_step_range{0, 1, true};
+    static constexpr base::Range density_range{0, 1e5, true};
+    static constexpr base::Range neighbor_skin_range{0, 10, true};
+    static constexpr base::Range wall_mesh_segments_range{8, 100000};
+    static constexpr base::Range maximum_overlap_range{0, 1, true};
 
     double time_step = 1e-7; ///< dt [s]
     double density = 3500;   ///< particle density [kg/m^3]

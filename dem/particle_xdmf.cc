@@ -1,5 +1,5 @@
-#include <dem/atomic_file.h>
-#include <dem/hdf5_file.h>
+#include <base/atomic_file.h>
+#include <base/hdf5_file.h>
 #include <dem/particle_xdmf.h>
 
 #include <algorithm>
@@ -16,7 +16,7 @@ namespace dem
     /// @p file of @p folder as the index needs it; throws if it is no snapshot.
     ParticleSnapshotEntry entry_of(const fs::path &folder, const fs::path &file)
     {
-      const Hdf5Reader reader(folder / file);
+      const base::Hdf5Reader reader(folder / file);
       ParticleSnapshotEntry entry;
       entry.file = file;
       entry.rotations = reader.read_attribute<double>("/", "rotations");
@@ -94,7 +94,7 @@ namespace dem
     const std::vector<ParticleSnapshotEntry> entries = particle_snapshots(output_directory);
     if (entries.empty())
       return;
-    write_text_file_atomically(output_directory / "particles.xdmf", [&](std::ostream &out) {
+    base::write_text_file_atomically(output_directory / "particles.xdmf", [&](std::ostream &out) {
       out << std::setprecision(17);
       out << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
           << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";

@@ -1,8 +1,8 @@
 #pragma once
 
+#include <base/hdf5_file.h>
 #include <base/physical_constants.h>
 #include <dem/contact_law.h>
-#include <dem/hdf5_file.h>
 #include <dem/neighbor_search.h>
 #include <dem/particle_set.h>
 #include <dem/walls.h>
@@ -172,12 +172,12 @@ namespace dem
     /// with their reference positions, every contact's history and state, and
     /// the lost-particle count; so that restoring it and stepping on gives the
     /// same numbers, bit for bit, as never having stopped.
-    void write_checkpoint(Hdf5Writer &file, const std::string &group) const;
+    void write_checkpoint(base::Hdf5Writer &file, const std::string &group) const;
 
     /// Replaces the state of this simulation, built with the same walls and
     /// settings, by the one in @p group. Throws std::runtime_error if the
     /// checkpoint does not fit (another particle count, a missing dataset).
-    void read_checkpoint(const Hdf5Reader &file, const std::string &group);
+    void read_checkpoint(const base::Hdf5Reader &file, const std::string &group);
 
   private:
     /// Calls @p work(integration, law) with this run's dashpot integration

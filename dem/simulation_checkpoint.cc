@@ -20,7 +20,7 @@ namespace dem
       return values;
     }
 
-    std::vector<Vector> unflatten(const Hdf5Dataset<double> &data, const std::string &name)
+    std::vector<Vector> unflatten(const base::Hdf5Dataset<double> &data, const std::string &name)
     {
       if (data.values.size() % 3 != 0)
         throw std::runtime_error("checkpoint dataset " + name + " is not a list of 3-vectors");
@@ -38,7 +38,7 @@ namespace dem
 
     /// Reads @p name and checks it holds @p expected values (when given).
     template <typename T>
-    std::vector<T> read_values(const Hdf5Reader &file, const std::string &name,
+    std::vector<T> read_values(const base::Hdf5Reader &file, const std::string &name,
                                std::size_t expected = std::size_t(-1))
     {
       auto data = file.read<T>(name);
@@ -50,7 +50,7 @@ namespace dem
     }
   } // namespace
 
-  void Simulation::write_checkpoint(Hdf5Writer &file, const std::string &group) const
+  void Simulation::write_checkpoint(base::Hdf5Writer &file, const std::string &group) const
   {
     const std::string g = group + "/";
     const std::size_t n = set.size();
@@ -107,7 +107,7 @@ namespace dem
     file.write(g + "rebuild/mesh_candidates", as_integers(mesh_candidates));
   }
 
-  void Simulation::read_checkpoint(const Hdf5Reader &file, const std::string &group)
+  void Simulation::read_checkpoint(const base::Hdf5Reader &file, const std::string &group)
   {
     contacts_current = false;
     impulses_recorded = false;

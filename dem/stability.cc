@@ -1,5 +1,5 @@
+#include <base/input_error.h>
 #include <dem/contact_law.h>
-#include <dem/input_error.h>
 #include <dem/stability.h>
 
 #include <cmath>
@@ -117,7 +117,7 @@ namespace dem
               text << ", or a smaller stiffness (the speed-accuracy study measures what that "
                       "changes)";
             text << "; DEM/Allow unstable time step = true runs it anyway, to study the failure";
-            throw InputError(text.str());
+            throw base::InputError(text.str());
           }
         if (limit.refuses)
           text << (allow_unstable ? "; run as DEM/Allow unstable time step = true asks"

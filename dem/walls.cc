@@ -1,4 +1,4 @@
-#include <dem/input_error.h>
+#include <base/input_error.h>
 #include <dem/walls.h>
 
 #include <cmath>
@@ -95,14 +95,14 @@ namespace dem
             {
               Vector &v = facet[n_vertices % 3];
               if (!(in >> v.x() >> v.y() >> v.z()))
-                throw InputError(file.string() + ": malformed vertex in facet " +
-                                 std::to_string(facets.size() + 1));
+                throw base::InputError(file.string() + ": malformed vertex in facet " +
+                                       std::to_string(facets.size() + 1));
               if (++n_vertices % 3 == 0)
                 facets.push_back(facet);
             }
           else if (word == "endloop" && n_vertices % 3 != 0)
-            throw InputError(file.string() + ": facet " + std::to_string(facets.size() + 1) +
-                             " does not have 3 vertices");
+            throw base::InputError(file.string() + ": facet " + std::to_string(facets.size() + 1) +
+                                   " does not have 3 vertices");
         }
       return facets;
     }
@@ -113,8 +113,8 @@ namespace dem
       std::uint32_t n_facets = 0;
       std::memcpy(&n_facets, bytes.data() + 80, 4);
       if (bytes.size() < 84 + 50 * std::size_t(n_facets))
-        throw InputError(file.string() + ": binary STL announces " + std::to_string(n_facets) +
-                         " facets but is truncated");
+        throw base::InputError(file.string() + ": binary STL announces " +
+                               std::to_string(n_facets) + " facets but is truncated");
       std::vector<std::array<Vector, 3>> facets(n_facets);
       for (std::uint32_t f = 0; f < n_facets; ++f)
         for (int v = 0; v < 3; ++v)
@@ -132,7 +132,7 @@ namespace dem
   {
     std::ifstream in(file, std::ios::binary);
     if (!in)
-      throw InputError("cannot read wall mesh file " + file.string());
+      throw base::InputError("cannot read wall mesh file " + file.string());
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     // Some exporters start binary files with "solid" too: a file whose size
     // matches the facet count in its header is binary.
@@ -144,11 +144,11 @@ namespace dem
     const bool ascii =
         !binary && bytes.compare(0, 5, "solid") == 0 && bytes.find("facet") != std::string::npos;
     if (!ascii && bytes.size() < 84)
-      throw InputError(file.string() + " is not an STL file");
+      throw base::InputError(file.string() + " is not an STL file");
     std::istringstream text(bytes);
     const auto facets = ascii ? read_ascii_stl(text, file) : read_binary_stl(bytes, file);
     if (facets.empty())
-      throw InputError(file.string() + " holds no triangles");
+      throw base::InputError(file.string() + " holds no triangles");
 
     // Weld vertices that coincide to within a tolerance relative to the mesh size.
     Vector low = facets[0][0], high = facets[0][0];

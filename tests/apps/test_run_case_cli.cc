@@ -6,7 +6,7 @@
 #include <tests/support/run_case_process.h>
 #include <tests/support/scratch_files.h>
 
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
 #include <nlohmann/json.hpp>
 
@@ -1048,13 +1048,13 @@ TEST(RunCaseRestart, ACheckpointWithAFlippedBitIsRefused)
   const fs::path work = fresh_directory("restart_flipped_bit");
   ASSERT_EQ(run_case(short_drum() + " --output run --max-wall-time 0.5", work).status, 4);
   const fs::path checkpoint = work / "run" / "checkpoint.h5";
-  const double x = dem::Hdf5Reader(checkpoint).read<double>("dem/particles/position").values[0];
+  const double x = base::Hdf5Reader(checkpoint).read<double>("dem/particles/position").values[0];
   std::string bytes = read_file(checkpoint);
   const std::size_t at = bytes.find(std::string(reinterpret_cast<const char *>(&x), sizeof x));
   ASSERT_NE(at, std::string::npos);
   bytes[at] = static_cast<char>(bytes[at] ^ 1); // the last bit of the mantissa
   std::ofstream(checkpoint, std::ios::binary | std::ios::trunc) << bytes;
-  ASSERT_NO_THROW(dem::Hdf5Reader{checkpoint});
+  ASSERT_NO_THROW(base::Hdf5Reader{checkpoint});
 
   const auto flipped = test_support::contents_of(work / "run");
   expect_refused(run_case(short_drum() + " --output run --resume", work),

@@ -3,7 +3,7 @@
 // last lag of the previous (the kinematic fit of A reads them), and after a
 // stop and --resume as without the stop.
 
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
 #include <tests/support/run_case_process.h>
 
@@ -51,7 +51,7 @@ TEST(RunCaseDem, LaggedSnapshotsFollowEverySnapshotAtTheirLags)
     {
       if (entry.path().extension() != ".h5")
         continue;
-      dem::Hdf5Reader snapshot(entry.path());
+      base::Hdf5Reader snapshot(entry.path());
       const auto step = snapshot.read_attribute<std::int64_t>("/", "step");
       const double rotations = snapshot.read_attribute<double>("/", "rotations");
       for (int j = 1; j <= 3; ++j)
@@ -70,7 +70,7 @@ TEST(RunCaseDem, LaggedSnapshotsFollowEverySnapshotAtTheirLags)
               continue;
             }
           ASSERT_TRUE(fs::exists(lagged)) << lagged;
-          dem::Hdf5Reader file(lagged);
+          base::Hdf5Reader file(lagged);
           EXPECT_EQ(file.read_attribute<std::int64_t>("/", "step"), step + j * lag_steps) << lagged;
           EXPECT_EQ(file.read<std::int64_t>("contacts/first").values.size(), 0u) << lagged;
           complete += j == 3;
@@ -141,7 +141,7 @@ TEST(RunCaseRestart, LaggedSnapshotsDueAtTheStopAreWrittenAfterTheResume)
           continue;
         }
       ASSERT_EQ(stopped.status, 4) << stopped.output;
-      due = dem::Hdf5Reader(parts / "checkpoint.h5")
+      due = base::Hdf5Reader(parts / "checkpoint.h5")
                 .read<std::int64_t>("run/pending_lags")
                 .values.size() /
             3;

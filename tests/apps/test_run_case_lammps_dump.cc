@@ -3,7 +3,7 @@
 // imported, coarse-grained, fitted and run through a short continuum, and
 // the numbers that follow from the dump come out.
 
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
 #include <tests/support/run_case_process.h>
 
@@ -95,12 +95,12 @@ TEST(RunCaseLammpsDump, FitsTheStoredLiggghtsDump)
   // The same check by hand: the cross-section's solid volume, sum of
   // nu h^2 over the nodes times the slab's length, against the sum of the
   // particle volumes of the imported snapshot.
-  const dem::Hdf5Reader fields(work / "out" / "fields" / "cross_section.h5");
+  const base::Hdf5Reader fields(work / "out" / "fields" / "cross_section.h5");
   const double h = fields.read_attribute<double>("/", "spacing_m");
   const double slab = 2 * fields.read_attribute<double>("/", "slab_half_length_m");
   const std::vector<double> nu = fields.read<double>("snapshot_0/volume_fraction").values;
   const double grid_volume = std::accumulate(nu.begin(), nu.end(), 0.0) * h * h * slab;
-  const dem::Hdf5Reader first(work / "out" / "imported_dem" / "snapshots" / "rotation_0_0.h5");
+  const base::Hdf5Reader first(work / "out" / "imported_dem" / "snapshots" / "rotation_0_0.h5");
   double particle_volume = 0;
   for (const double r : first.read<double>("particles/radius").values)
     particle_volume += 4 * M_PI / 3 * r * r * r;

@@ -6,6 +6,8 @@
 
 #include "segregation_test_cases.h"
 
+#include <base/input_error.h>
+
 #include <deal.II/lac/petsc_vector.h>
 
 #include <gtest/gtest.h>
@@ -206,9 +208,9 @@ namespace
     SegregationParameters p = DrumBed::five_classes();
     p.closure = SegregationClosure::per_class;
     p.class_profile = {0, 1, 2};
-    EXPECT_THROW(p.validate(), std::invalid_argument);
+    EXPECT_THROW(p.validate(), base::InputError);
     p.class_profile = {1, 0, 0, 0, 1};
-    EXPECT_THROW(p.validate(), std::invalid_argument);
+    EXPECT_THROW(p.validate(), base::InputError);
     p.class_profile = {0, 0, 0, 0, 1};
     EXPECT_NO_THROW(p.validate());
   }

@@ -482,7 +482,7 @@ namespace
         const std::filesystem::path file =
             std::filesystem::temp_directory_path() / "drum_test_fields_round_trip.h5";
         {
-          dem::Hdf5Writer writer(file);
+          base::Hdf5Writer writer(file);
           coupling::write_coarse_grained_fields(writer, "snapshot_0", fields, 1.5, 0.25);
           coupling::write_grid(writer, fields);
           writer.commit();

@@ -1,6 +1,6 @@
 #include <coupling/command_line.h>
 
-#include <dem/input_error.h>
+#include <base/input_error.h>
 
 #include <gtest/gtest.h>
 
@@ -49,6 +49,6 @@ TEST(CommandLine, ContradictionsAndTyposAreRefused)
                                              {"c", "--presets", "quick"},
                                              {"c", "--resume", "--overwrite"},
                                              {"c", "d"}})
-    EXPECT_THROW(parse_command_line(arguments), dem::InputError)
+    EXPECT_THROW(parse_command_line(arguments), base::InputError)
         << ::testing::PrintToString(arguments);
 }

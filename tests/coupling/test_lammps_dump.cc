@@ -4,8 +4,8 @@
 
 #include <coupling/lammps_dump.h>
 
-#include <dem/hdf5_file.h>
-#include <dem/input_error.h>
+#include <base/hdf5_file.h>
+#include <base/input_error.h>
 
 #include <gtest/gtest.h>
 
@@ -52,7 +52,7 @@ namespace
   const std::vector<std::string> default_contact_columns{"id1", "id2", "periodic",
                                                          "fx",  "fy",  "fz"};
 
-  /// The message of the dem::InputError that @p read throws ("" if none).
+  /// The message of the base::InputError that @p read throws ("" if none).
   template <typename Read>
   std::string input_error_of(Read &&read)
   {
@@ -60,7 +60,7 @@ namespace
       {
         read();
       }
-    catch (const dem::InputError &error)
+    catch (const base::InputError &error)
       {
         return error.what();
       }
@@ -195,7 +195,7 @@ TEST(LammpsDump, ImportWritesSnapshotsInTheProjectsLayout)
   EXPECT_EQ(report["snapshots"][0]["lagged"][0], "snapshots/lagged/rotation_0_0_lag_1.h5");
   EXPECT_EQ(report["snapshots"][1]["file"], "snapshots/rotation_0_1.h5");
 
-  const dem::Hdf5Reader snapshot(run / "snapshots" / "rotation_0_0.h5");
+  const base::Hdf5Reader snapshot(run / "snapshots" / "rotation_0_0.h5");
   EXPECT_EQ(snapshot.read<std::int64_t>("particles/id").values, (std::vector<std::int64_t>{3, 7}));
   EXPECT_EQ(snapshot.read<std::int64_t>("particles/size_class").values,
             (std::vector<std::int64_t>{0, 1}));
@@ -208,7 +208,7 @@ TEST(LammpsDump, ImportWritesSnapshotsInTheProjectsLayout)
   // of the way from particle 7 (r = 1e-5) to particle 3 (r = 0.5e-5).
   const std::vector<double> point = snapshot.read<double>("contacts/point").values;
   EXPECT_NEAR(point[0], 1e-4 + 2.0 / 3 * (-2e-4), 1e-15);
-  const dem::Hdf5Reader lagged(run / "snapshots" / "lagged" / "rotation_0_0_lag_1.h5");
+  const base::Hdf5Reader lagged(run / "snapshots" / "lagged" / "rotation_0_0_lag_1.h5");
   EXPECT_NEAR(lagged.read_attribute<double>("/", "rotations"), 0.32, 1e-12);
   EXPECT_TRUE(lagged.read<std::int64_t>("contacts/first").values.empty());
 
@@ -230,7 +230,7 @@ TEST(LammpsDump, ImportTurnsAnAxisAlongXOrZIntoY)
   parameters.axis = coupling::DumpAxis::x;
   parameters.drum_length = 2e-3; // the dump's x extent is now the length
   coupling::import_lammps_dumps(parameters, case_parameters(2), from, folder / "run");
-  const dem::Hdf5Reader snapshot(folder / "run" / "snapshots" / "rotation_0_0.h5");
+  const base::Hdf5Reader snapshot(folder / "run" / "snapshots" / "rotation_0_0.h5");
   const std::vector<double> x = snapshot.read<double>("particles/position").values;
   // Particle 7 at (1e-4, 5e-5, -1e-4) in the dump: (-y, x, z) here.
   EXPECT_DOUBLE_EQ(x[3], -5e-5);
@@ -240,7 +240,7 @@ TEST(LammpsDump, ImportTurnsAnAxisAlongXOrZIntoY)
   // An axis along z with gravity along -y: (x, -z, y), velocities alike.
   parameters.axis = coupling::DumpAxis::z;
   coupling::import_lammps_dumps(parameters, case_parameters(2), from, folder / "run_z");
-  const dem::Hdf5Reader turned(folder / "run_z" / "snapshots" / "rotation_0_0.h5");
+  const base::Hdf5Reader turned(folder / "run_z" / "snapshots" / "rotation_0_0.h5");
   const std::vector<double> z = turned.read<double>("particles/position").values;
   EXPECT_DOUBLE_EQ(z[3], 1e-4);
   EXPECT_DOUBLE_EQ(z[4], 1e-4);

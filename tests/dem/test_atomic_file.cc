@@ -1,4 +1,4 @@
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
 #include <tests/support/scratch_files.h>
 
 #include <gtest/gtest.h>
@@ -19,7 +19,7 @@ TEST(AtomicFile, ReplacesTheFileOnlyOnCommit)
   const fs::path path = fresh_directory("atomic_commit") / "data.txt";
   std::ofstream(path) << "old";
 
-  dem::AtomicFile file(path);
+  base::AtomicFile file(path);
   std::ofstream(file.temporary_path()) << "new";
   EXPECT_EQ(read_file(path), "old");
   file.commit();
@@ -33,7 +33,7 @@ TEST(AtomicFile, WithoutCommitLeavesTheOldFileAndRemovesTheTemporary)
   std::ofstream(path) << "old";
   fs::path temporary;
   {
-    dem::AtomicFile file(path);
+    base::AtomicFile file(path);
     temporary = file.temporary_path();
     std::ofstream(temporary) << "half-writ";
   }
@@ -44,13 +44,13 @@ TEST(AtomicFile, WithoutCommitLeavesTheOldFileAndRemovesTheTemporary)
 TEST(AtomicFile, TextWriterThatThrowsLeavesTheOldFile)
 {
   const fs::path path = fresh_directory("atomic_throw") / "summary.json";
-  dem::write_text_file_atomically(path, [](std::ostream &out) { out << "first"; });
+  base::write_text_file_atomically(path, [](std::ostream &out) { out << "first"; });
   EXPECT_EQ(read_file(path), "first");
-  EXPECT_THROW(dem::write_text_file_atomically(path,
-                                               [](std::ostream &out) {
-                                                 out << "sec";
-                                                 throw std::runtime_error("died");
-                                               }),
+  EXPECT_THROW(base::write_text_file_atomically(path,
+                                                [](std::ostream &out) {
+                                                  out << "sec";
+                                                  throw std::runtime_error("died");
+                                                }),
                std::runtime_error);
   EXPECT_EQ(read_file(path), "first");
   EXPECT_EQ(std::distance(fs::directory_iterator(path.parent_path()), fs::directory_iterator()), 1);
@@ -60,7 +60,7 @@ TEST(AtomicFile, UnwritableFolderIsReported)
 {
   const fs::path blocker = fresh_directory("atomic_unwritable") / "a_file";
   std::ofstream(blocker) << "x";
-  EXPECT_THROW(dem::write_text_file_atomically(blocker / "inside.txt",
-                                               [](std::ostream &out) { out << "x"; }),
+  EXPECT_THROW(base::write_text_file_atomically(blocker / "inside.txt",
+                                                [](std::ostream &out) { out << "x"; }),
                std::runtime_error);
 }

@@ -75,7 +75,7 @@ namespace
     for (int s = 0; s < n; ++s)
       uninterrupted.step();
     {
-      dem::Hdf5Writer writer(file);
+      base::Hdf5Writer writer(file);
       uninterrupted.write_checkpoint(writer, "dem");
       writer.commit();
     }
@@ -86,7 +86,7 @@ namespace
 
     omp_set_num_threads(threads_resumed);
     dem::Simulation resumed = turning_drum(n_particles, axial);
-    resumed.read_checkpoint(dem::Hdf5Reader(file), "dem");
+    resumed.read_checkpoint(base::Hdf5Reader(file), "dem");
     for (int s = 0; s < n; ++s)
       resumed.step();
     omp_set_num_threads(1);
@@ -125,12 +125,12 @@ TEST(Checkpoint, ACheckpointOfAnotherSceneIsRefused)
   settings.skin = 3e-6;
   const dem::Simulation small(std::move(two), dem::Walls{}, settings);
   {
-    dem::Hdf5Writer writer(file);
+    base::Hdf5Writer writer(file);
     small.write_checkpoint(writer, "dem");
     writer.commit();
   }
   dem::Simulation drum = turning_drum();
-  EXPECT_THROW(drum.read_checkpoint(dem::Hdf5Reader(file), "dem"), std::runtime_error);
+  EXPECT_THROW(drum.read_checkpoint(base::Hdf5Reader(file), "dem"), std::runtime_error);
 }
 
 TEST(Threads, OneAndTwoThreadsGiveTheSameBits)

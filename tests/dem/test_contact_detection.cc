@@ -303,10 +303,10 @@ TEST(TriangleMesh, ReadsAsciiStlWeldingSharedVerticesAndRefusesBadFiles)
 
   write("solid broken\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
         "   vertex 1 0 0\n  endloop\n endfacet\nendsolid broken\n");
-  EXPECT_THROW(dem::TriangleMesh::read_stl(file), dem::InputError);
+  EXPECT_THROW(dem::TriangleMesh::read_stl(file), base::InputError);
   write("solid empty\nendsolid empty\n");
-  EXPECT_THROW(dem::TriangleMesh::read_stl(file), dem::InputError);
-  EXPECT_THROW(dem::TriangleMesh::read_stl(file.string() + ".missing"), dem::InputError);
+  EXPECT_THROW(dem::TriangleMesh::read_stl(file), base::InputError);
+  EXPECT_THROW(dem::TriangleMesh::read_stl(file.string() + ".missing"), base::InputError);
 }
 
 TEST(TriangleMesh, SphereRollingAcrossManyTrianglesKeepsItsHistoryAndRollsWithoutSlip)

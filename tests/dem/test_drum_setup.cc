@@ -1,5 +1,5 @@
+#include <base/input_error.h>
 #include <dem/drum_setup.h>
-#include <dem/input_error.h>
 #include <dem/lammps_data.h>
 #include <dem/neighbor_search.h>
 #include <dem/stability.h>
@@ -85,7 +85,7 @@ TEST(DrumSetup, FillPlacesEveryParticleInsideWithoutOverlapAndMixed)
   sample.n_particles = 20000; // into the drum of 2,000
   EXPECT_THROW(dem::fill_drum(dem::sample_sizes(sample, random), geometry, 0.5 * geometry.diameter,
                               3500, random),
-               dem::InputError);
+               base::InputError);
 }
 
 TEST(DrumSetup, GeneratedSampleFollowsTheSeedsEquationFour)
@@ -219,15 +219,15 @@ TEST(Stability, LimitsOfThePhysicsNotesForTheSeedsSmallestPair)
   // The seed's dt is beyond three cluster limits (normal with 12 contacts,
   // tangential with 6 and 12): refused unless they are accepted, then warned;
   // refused with explicit dashpots whatever the clusters.
-  EXPECT_THROW(dem::check_time_step(limits, 1e-7, false, false), dem::InputError);
+  EXPECT_THROW(dem::check_time_step(limits, 1e-7, false, false), base::InputError);
   EXPECT_EQ(dem::check_time_step(limits, 1e-7, false, true).size(), 3u);
   EXPECT_TRUE(dem::check_time_step(limits, 0.5e-7, false, false).empty());
   dem::ContactParameters explicit_ = seed;
   explicit_.dashpot_integration = dem::DashpotIntegration::explicit_update;
   EXPECT_THROW(
       dem::check_time_step(dem::time_step_limits(explicit_, 10e-6, 3500), 1e-7, false, true),
-      dem::InputError);
-  EXPECT_THROW(dem::check_time_step(limits, 2e-7, false, true), dem::InputError);
+      base::InputError);
+  EXPECT_THROW(dem::check_time_step(limits, 2e-7, false, true), base::InputError);
   // Both pair springs and all four clusters.
   EXPECT_EQ(dem::check_time_step(limits, 2e-7, true, false).size(), 6u);
 

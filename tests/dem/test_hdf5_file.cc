@@ -1,4 +1,4 @@
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
 #include <gtest/gtest.h>
 
@@ -19,7 +19,7 @@ namespace
 
   void write_example(const fs::path &path, double scale)
   {
-    dem::Hdf5Writer writer(path);
+    base::Hdf5Writer writer(path);
     writer.write("particles/position", std::vector<double>{0, 1, 2, 3, 4, 5.5 * scale}, {2, 3});
     writer.write("particles/id", std::vector<std::int64_t>{7, -8});
     writer.write_attribute("/", "format", std::string("drum checkpoint"));
@@ -34,7 +34,7 @@ TEST(Hdf5File, DatasetsAndAttributesRoundTripExactly)
   const fs::path path = fresh_file("roundtrip");
   write_example(path, 1.0);
 
-  const dem::Hdf5Reader reader(path);
+  const base::Hdf5Reader reader(path);
   const auto position = reader.read<double>("particles/position");
   EXPECT_EQ(position.shape, (std::vector<std::size_t>{2, 3}));
   EXPECT_EQ(position.values, (std::vector<double>{0, 1, 2, 3, 4, 5.5}));
@@ -52,13 +52,13 @@ TEST(Hdf5File, CommitReplacesAndAbandonedWriterLeavesTheOldFile)
   const fs::path path = fresh_file("replace");
   write_example(path, 1.0);
   {
-    dem::Hdf5Writer abandoned(path);
+    base::Hdf5Writer abandoned(path);
     abandoned.write("particles/position", std::vector<double>{9});
   }
-  EXPECT_EQ(dem::Hdf5Reader(path).read<double>("particles/position").values.back(), 5.5);
+  EXPECT_EQ(base::Hdf5Reader(path).read<double>("particles/position").values.back(), 5.5);
 
   write_example(path, 2.0);
-  EXPECT_EQ(dem::Hdf5Reader(path).read<double>("particles/position").values.back(), 11.0);
+  EXPECT_EQ(base::Hdf5Reader(path).read<double>("particles/position").values.back(), 11.0);
   EXPECT_EQ(std::distance(fs::directory_iterator(path.parent_path()), fs::directory_iterator()), 1);
 }
 
@@ -66,7 +66,7 @@ TEST(Hdf5File, ErrorsNameTheFileAndTheObject)
 {
   const fs::path path = fresh_file("errors");
   write_example(path, 1.0);
-  const dem::Hdf5Reader reader(path);
+  const base::Hdf5Reader reader(path);
   try
     {
       reader.read<double>("particles/velocity");
@@ -81,7 +81,7 @@ TEST(Hdf5File, ErrorsNameTheFileAndTheObject)
   EXPECT_THROW(reader.read_attribute<double>("/", "format"), std::runtime_error);
   EXPECT_THROW(reader.read_attribute<double>("/", "missing"), std::runtime_error);
   EXPECT_THROW(
-      dem::Hdf5Writer(path.parent_path() / "x.h5").write("a", std::vector<double>{1, 2}, {3}),
+      base::Hdf5Writer(path.parent_path() / "x.h5").write("a", std::vector<double>{1, 2}, {3}),
       std::invalid_argument);
 }
 
@@ -90,8 +90,8 @@ TEST(Hdf5File, TruncatedOrMissingFileIsRefused)
   const fs::path path = fresh_file("truncated");
   write_example(path, 1.0);
   fs::resize_file(path, fs::file_size(path) / 2);
-  EXPECT_THROW(dem::Hdf5Reader{path}, std::runtime_error);
-  EXPECT_THROW(dem::Hdf5Reader{path.parent_path() / "none.h5"}, std::runtime_error);
+  EXPECT_THROW(base::Hdf5Reader{path}, std::runtime_error);
+  EXPECT_THROW(base::Hdf5Reader{path.parent_path() / "none.h5"}, std::runtime_error);
 }
 
 // The checksum the writer computes from the values it was given is the one
@@ -103,7 +103,7 @@ TEST(Hdf5File, TheReadersChecksumIsTheWritersAndAFlippedBitChangesIt)
   std::uint64_t written = 0;
   const double marker = 0.123456789012345;
   {
-    dem::Hdf5Writer writer(path);
+    base::Hdf5Writer writer(path);
     writer.write("particles/position", std::vector<double>{0, 1, 2, 3, 4, marker}, {2, 3});
     writer.write("particles/id", std::vector<std::int64_t>{7, -8});
     writer.write("contacts/point", std::vector<double>{}, {0, 3});
@@ -115,7 +115,7 @@ TEST(Hdf5File, TheReadersChecksumIsTheWritersAndAFlippedBitChangesIt)
     written = writer.checksum();
     writer.commit();
   }
-  EXPECT_EQ(dem::Hdf5Reader(path).checksum(), written);
+  EXPECT_EQ(base::Hdf5Reader(path).checksum(), written);
 
   std::string bytes;
   {
@@ -126,7 +126,7 @@ TEST(Hdf5File, TheReadersChecksumIsTheWritersAndAFlippedBitChangesIt)
   ASSERT_NE(at, std::string::npos);
   bytes[at] = static_cast<char>(bytes[at] ^ 1);
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-  const dem::Hdf5Reader flipped(path);
+  const base::Hdf5Reader flipped(path);
   EXPECT_NE(flipped.read<double>("particles/position").values.back(), marker);
   EXPECT_NE(flipped.checksum(), written);
 }

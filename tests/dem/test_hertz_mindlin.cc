@@ -1,5 +1,5 @@
+#include <base/input_error.h>
 #include <dem/contact_law.h>
-#include <dem/input_error.h>
 #include <dem/simulation.h>
 #include <dem/stability.h>
 
@@ -259,7 +259,7 @@ TEST(ClassPairCoefficients, BadEntriesNameTheEntryAndWhatIsWrong)
       {
         contact.validate(n_classes);
       }
-    catch (const dem::InputError &error)
+    catch (const base::InputError &error)
       {
         return std::string(error.what());
       }

@@ -8,13 +8,13 @@ using testing_support::input_error_of;
 
 TEST(Range, OpenAndClosedEnds)
 {
-  const dem::Range filling{0, 0.6, true};
+  const base::Range filling{0, 0.6, true};
   EXPECT_FALSE(filling.contains(0));
   EXPECT_TRUE(filling.contains(1e-9));
   EXPECT_TRUE(filling.contains(0.6));
   EXPECT_FALSE(filling.contains(0.6000001));
   EXPECT_EQ(filling.to_string(), "(0, 0.6]");
-  EXPECT_EQ((dem::Range{1}.to_string()), "[1, inf)");
+  EXPECT_EQ((base::Range{1}.to_string()), "[1, inf)");
 }
 
 TEST(Parameters, DefaultsAreTheSeedsTable1AndValid)
@@ -62,10 +62,11 @@ TEST(Parameters, OutOfRangeValuesNameKeyValueAndRange)
 
 TEST(EnumNames, OneTableForPatternParsingAndPrinting)
 {
-  EXPECT_EQ(dem::selection_pattern(dem::dashpot_integration_names), "explicit|implicit");
-  EXPECT_EQ(dem::parse_enum(dem::wall_model_names, "analytic", "DEM/Wall model"),
+  EXPECT_EQ(base::selection_pattern(dem::dashpot_integration_names), "explicit|implicit");
+  EXPECT_EQ(base::parse_enum(dem::wall_model_names, "analytic", "DEM/Wall model"),
             dem::WallModel::analytic);
-  EXPECT_EQ(dem::to_string(dem::wall_model_names, dem::WallModel::mesh), "mesh");
-  EXPECT_EQ(input_error_of([] { dem::parse_enum(dem::wall_model_names, "stl", "DEM/Wall model"); }),
-            "DEM/Wall model = stl is not one of mesh|analytic");
+  EXPECT_EQ(base::to_string(dem::wall_model_names, dem::WallModel::mesh), "mesh");
+  EXPECT_EQ(
+      input_error_of([] { base::parse_enum(dem::wall_model_names, "stl", "DEM/Wall model"); }),
+      "DEM/Wall model = stl is not one of mesh|analytic");
 }

@@ -1,4 +1,4 @@
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 #include <dem/particle_xdmf.h>
 #include <tests/support/scratch_files.h>
 
@@ -19,7 +19,7 @@ namespace
                       std::size_t n_pairs)
   {
     fs::create_directories(path.parent_path());
-    dem::Hdf5Writer file(path);
+    base::Hdf5Writer file(path);
     std::vector<std::int64_t> index(n);
     for (std::size_t i = 0; i < n; ++i)
       index[i] = static_cast<std::int64_t>(i);

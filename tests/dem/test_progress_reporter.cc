@@ -1,4 +1,4 @@
-#include <dem/progress_reporter.h>
+#include <base/progress_reporter.h>
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@ TEST(ProgressReporter, PlainLinesAtTheIntervalWithAverageRateAndEta)
 {
   double now = 0;
   std::ostringstream out;
-  dem::ProgressReporter progress("DEM", 100, "steps", out,
-                                 dem::ProgressReporter::Style::plain_lines, 10.0,
-                                 [&] { return now; });
+  base::ProgressReporter progress("DEM", 100, "steps", out,
+                                  base::ProgressReporter::Style::plain_lines, 10.0,
+                                  [&] { return now; });
   now = 10;
   progress.update(25); // 2.5 steps/s on average: 75 steps left take 30 s
   now = 12;
@@ -31,9 +31,9 @@ TEST(ProgressReporter, RestartCountsTheRateFromWhatFollows)
   // rate and the ETA come from the steps since the restart only.
   double now = 100;
   std::ostringstream out;
-  dem::ProgressReporter progress("DEM", 100, "steps", out,
-                                 dem::ProgressReporter::Style::plain_lines, 10.0,
-                                 [&] { return now; });
+  base::ProgressReporter progress("DEM", 100, "steps", out,
+                                  base::ProgressReporter::Style::plain_lines, 10.0,
+                                  [&] { return now; });
   now = 150;
   progress.restart(60);
   now = 160;
@@ -45,9 +45,9 @@ TEST(ProgressReporter, TerminalBarRedrawsInPlaceAndQuietPrintsNothing)
 {
   double now = 0;
   std::ostringstream bar;
-  dem::ProgressReporter progress("DEM", 10, "steps", bar,
-                                 dem::ProgressReporter::Style::terminal_bar, 10.0,
-                                 [&] { return now; });
+  base::ProgressReporter progress("DEM", 10, "steps", bar,
+                                  base::ProgressReporter::Style::terminal_bar, 10.0,
+                                  [&] { return now; });
   now = 1;
   progress.update(5);
   now = 2;
@@ -56,7 +56,7 @@ TEST(ProgressReporter, TerminalBarRedrawsInPlaceAndQuietPrintsNothing)
   EXPECT_NE(bar.str().find("[===============               ] 50.0%"), std::string::npos);
 
   std::ostringstream silent;
-  dem::ProgressReporter quiet("DEM", 10, "steps", silent, dem::ProgressReporter::Style::quiet);
+  base::ProgressReporter quiet("DEM", 10, "steps", silent, base::ProgressReporter::Style::quiet);
   quiet.update(5);
   quiet.finish();
   EXPECT_TRUE(silent.str().empty());
@@ -64,8 +64,8 @@ TEST(ProgressReporter, TerminalBarRedrawsInPlaceAndQuietPrintsNothing)
 
 TEST(ProgressReporter, DurationsReadAsHoursMinutesSeconds)
 {
-  EXPECT_EQ(dem::ProgressReporter::format_duration(45.4), "45s");
-  EXPECT_EQ(dem::ProgressReporter::format_duration(192), "3m 12s");
-  EXPECT_EQ(dem::ProgressReporter::format_duration(3720), "1h 02m");
-  EXPECT_EQ(dem::ProgressReporter::format_duration(1.0 / 0.0), "?");
+  EXPECT_EQ(base::ProgressReporter::format_duration(45.4), "45s");
+  EXPECT_EQ(base::ProgressReporter::format_duration(192), "3m 12s");
+  EXPECT_EQ(base::ProgressReporter::format_duration(3720), "1h 02m");
+  EXPECT_EQ(base::ProgressReporter::format_duration(1.0 / 0.0), "?");
 }

@@ -1,12 +1,12 @@
 #pragma once
 
-#include <dem/input_error.h>
+#include <base/input_error.h>
 
 #include <string>
 
 namespace testing_support
 {
-  /// The message of the dem::InputError that @p action throws, or "" if none.
+  /// The message of the base::InputError that @p action throws, or "" if none.
   template <typename Action>
   std::string input_error_of(Action action)
   {
@@ -14,7 +14,7 @@ namespace testing_support
       {
         action();
       }
-    catch (const dem::InputError &error)
+    catch (const base::InputError &error)
       {
         return error.what();
       }

@@ -1,6 +1,6 @@
 #pragma once
 
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace dem
+namespace base
 {
   /// A dataset as read back: the values in row-major order and the extent of
   /// each dimension.
@@ -101,4 +101,4 @@ namespace dem
     std::filesystem::path path;
     std::int64_t handle;
   };
-} // namespace dem
+} // namespace base

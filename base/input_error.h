@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace dem
+namespace base
 {
   /// Bad input: a parameter out of range, a malformed file, a refused set-up.
   /// `run_case` turns it into exit status 2. The message names the parameter,
@@ -16,4 +16,4 @@ namespace dem
     {
     }
   };
-} // namespace dem
+} // namespace base

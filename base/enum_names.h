@@ -1,13 +1,13 @@
 #pragma once
 
-#include <dem/input_error.h>
+#include <base/input_error.h>
 
 #include <array>
 #include <string>
 #include <string_view>
 #include <utility>
 
-namespace dem
+namespace base
 {
   /// The one table of names of an enum: used for the parameter pattern
   /// ("explicit|implicit"), for parsing and for printing, so a name is
@@ -42,4 +42,4 @@ namespace dem
         return std::string(name);
     return "unknown";
   }
-} // namespace dem
+} // namespace base

@@ -1,4 +1,4 @@
-#include <dem/atomic_file.h>
+#include <base/atomic_file.h>
 
 #include <fstream>
 #include <stdexcept>
@@ -6,7 +6,7 @@
 
 #include <unistd.h>
 
-namespace dem
+namespace base
 {
   AtomicFile::AtomicFile(std::filesystem::path final_path)
       : destination(std::move(final_path))
@@ -48,4 +48,4 @@ namespace dem
     }
     file.commit();
   }
-} // namespace dem
+} // namespace base

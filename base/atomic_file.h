@@ -4,7 +4,7 @@
 #include <functional>
 #include <ostream>
 
-namespace dem
+namespace base
 {
   /// A file that appears under its final name only when it is complete.
   ///
@@ -38,4 +38,4 @@ namespace dem
   /// Writes what @p write puts into the stream to @p path, atomically.
   void write_text_file_atomically(const std::filesystem::path &path,
                                   const std::function<void(std::ostream &)> &write);
-} // namespace dem
+} // namespace base

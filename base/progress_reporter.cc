@@ -1,4 +1,4 @@
-#include <dem/progress_reporter.h>
+#include <base/progress_reporter.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <unistd.h>
 
-namespace dem
+namespace base
 {
   namespace
   {
@@ -110,4 +110,4 @@ namespace dem
     else
       out << line.str() << std::endl;
   }
-} // namespace dem
+} // namespace base

@@ -6,7 +6,7 @@
 #include <ostream>
 #include <string>
 
-namespace dem
+namespace base
 {
   /// Reports the progress of a long loop: on a terminal one bar redrawn in
   /// place, otherwise a plain line every `line_interval` seconds (log files,
@@ -63,4 +63,4 @@ namespace dem
     std::int64_t last_done = 0;
     std::int64_t first_done = 0; ///< done at the start of the clock
   };
-} // namespace dem
+} // namespace base

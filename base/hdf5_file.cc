@@ -1,6 +1,6 @@
-#include <dem/hdf5_file.h>
+#include <base/hdf5_file.h>
 
-#include <dem/input_error.h>
+#include <base/input_error.h>
 
 #include <hdf5.h>
 
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <type_traits>
 
-namespace dem
+namespace base
 {
   namespace
   {
@@ -400,4 +400,4 @@ namespace dem
   template double Hdf5Reader::read_attribute(const std::string &, const std::string &) const;
   template std::int64_t Hdf5Reader::read_attribute(const std::string &, const std::string &) const;
   template std::string Hdf5Reader::read_attribute(const std::string &, const std::string &) const;
-} // namespace dem
+} // namespace base
