@@ -7,6 +7,8 @@
 #include <string>
 #include <tuple>
 
+#include <omp.h>
+
 namespace dem
 {
   namespace
@@ -110,36 +112,52 @@ namespace dem
           grids.push_back(build_grid(position, radius, members[l], skin));
         }
 
-    for (std::size_t p = 0; p < n; ++p)
-      for (int l = level[p]; l < n_levels; ++l)
-        {
-          if (grid_of_level[l] < 0)
-            continue;
-          const LevelGrid &grid = grids[grid_of_level[l]];
-          const double reach = radius[p] + grid.largest_radius + skin;
-          std::array<long, 3> low, high;
-          for (int d = 0; d < 3; ++d)
-            {
-              low[d] = grid.coordinate(Vector(position[p] - Vector::Constant(reach)), d);
-              high[d] = grid.coordinate(Vector(position[p] + Vector::Constant(reach)), d);
-            }
-          for (long k = low[2]; k <= high[2]; ++k)
-            for (long j = low[1]; j <= high[1]; ++j)
-              for (long i = low[0]; i <= high[0]; ++i)
-                {
-                  const long cell = grid.cell_index(i, j, k);
-                  for (auto m = grid.cell_start[cell]; m < grid.cell_start[cell + 1]; ++m)
-                    {
-                      const std::uint32_t q = grid.members[m];
-                      if (l == level[p] && q <= p)
-                        continue;
-                      const double limit = radius[p] + radius[q] + skin;
-                      if ((position[p] - position[q]).squaredNorm() < limit * limit)
-                        pairs.push_back({static_cast<std::uint32_t>(std::min<std::size_t>(p, q)),
-                                         static_cast<std::uint32_t>(std::max<std::size_t>(p, q))});
-                    }
-                }
-        }
+    // Each thread searches a contiguous block of particles into its own
+    // list; the lists are joined and sorted, so the result is the same for
+    // any number of threads.
+    std::vector<std::vector<ParticlePair>> found_by_thread(omp_get_max_threads());
+#pragma omp parallel if (n >= 1000)
+    {
+      std::vector<ParticlePair> &found = found_by_thread[omp_get_thread_num()];
+#pragma omp for schedule(static)
+      for (std::size_t p = 0; p < n; ++p)
+        for (int l = level[p]; l < n_levels; ++l)
+          {
+            if (grid_of_level[l] < 0)
+              continue;
+            const LevelGrid &grid = grids[grid_of_level[l]];
+            const double reach = radius[p] + grid.largest_radius + skin;
+            std::array<long, 3> low, high;
+            for (int d = 0; d < 3; ++d)
+              {
+                low[d] = grid.coordinate(Vector(position[p] - Vector::Constant(reach)), d);
+                high[d] = grid.coordinate(Vector(position[p] + Vector::Constant(reach)), d);
+              }
+            for (long k = low[2]; k <= high[2]; ++k)
+              for (long j = low[1]; j <= high[1]; ++j)
+                for (long i = low[0]; i <= high[0]; ++i)
+                  {
+                    const long cell = grid.cell_index(i, j, k);
+                    for (auto m = grid.cell_start[cell]; m < grid.cell_start[cell + 1]; ++m)
+                      {
+                        const std::uint32_t q = grid.members[m];
+                        if (l == level[p] && q <= p)
+                          continue;
+                        const double limit = radius[p] + radius[q] + skin;
+                        if ((position[p] - position[q]).squaredNorm() < limit * limit)
+                          found.push_back(
+                              {static_cast<std::uint32_t>(std::min<std::size_t>(p, q)),
+                               static_cast<std::uint32_t>(std::max<std::size_t>(p, q))});
+                      }
+                  }
+          }
+    }
+    std::size_t total = 0;
+    for (const auto &found : found_by_thread)
+      total += found.size();
+    pairs.reserve(total);
+    for (const auto &found : found_by_thread)
+      pairs.insert(pairs.end(), found.begin(), found.end());
     std::sort(pairs.begin(), pairs.end());
     return pairs;
   }

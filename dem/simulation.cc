@@ -69,6 +69,17 @@ namespace dem
     /// the spring's share it stays bounded.
     constexpr double resolved_dashpot = 3.0;
 
+    /// a += s b, component by component (the same operations as Eigen's):
+    /// in the per-particle gather GCC's heuristics left Eigen's scaled
+    /// accumulation out of line, a call per contact that cost 5 % of a step
+    /// after an unrelated change to a header.
+    [[gnu::always_inline]] inline void add_scaled(Vector &a, double s, const Vector &b)
+    {
+      a.x() += s * b.x();
+      a.y() += s * b.y();
+      a.z() += s * b.z();
+    }
+
     /// Whether a step of @p dt resolves the normal dashpot of a contact of
     /// effective mass @p normal_mass (resolved_dashpot).
     [[gnu::always_inline]] inline bool dashpot_resolved(double gamma_n, double dt,
@@ -656,8 +667,8 @@ namespace dem
       set.torque[i] = torque;
       if (finish_step)
         {
-          set.velocity[i] += half_dt * set.inverse_mass[i] * force;
-          set.angular_velocity[i] += half_dt * set.inverse_inertia[i] * torque;
+          add_scaled(set.velocity[i], half_dt * set.inverse_mass[i], force);
+          add_scaled(set.angular_velocity[i], half_dt * set.inverse_inertia[i], torque);
         }
     };
 
@@ -693,10 +704,12 @@ namespace dem
             const double overlap = reach - distance;
             const double lever_i = sphere[i][3] - 0.5 * overlap;
             const double lever_j = sphere[j][3] - 0.5 * overlap;
+            // A plain vector crossed (Eigen's cross of an expression stays out
+            // of line in these loops).
+            const Vector lever_spin =
+                lever_i * contact_angular_velocity[i] + lever_j * contact_angular_velocity[j];
             const Vector velocity =
-                contact_velocity[i] - contact_velocity[j] -
-                (lever_i * contact_angular_velocity[i] + lever_j * contact_angular_velocity[j])
-                    .cross(normal);
+                contact_velocity[i] - contact_velocity[j] - lever_spin.cross(normal);
             const double normal_mass = 1.0 / inverse_mass;
             const bool new_contact = !(pair_flags[c] & touching_flag);
             const ContactForces forces = contact_forces<integration_>(
@@ -736,12 +749,12 @@ namespace dem
               if (entry & 1)
                 {
                   force -= load.force;
-                  torque += load.lever_second * load.torque_direction;
+                  add_scaled(torque, load.lever_second, load.torque_direction);
                 }
               else
                 {
                   force += load.force;
-                  torque += load.lever_first * load.torque_direction;
+                  add_scaled(torque, load.lever_first, load.torque_direction);
                 }
             }
 
@@ -855,10 +868,9 @@ namespace dem
       const double distance = offset.norm();
       const Vector normal = offset / distance;
       const double overlap = set.radius[i] + set.radius[j] - distance;
-      const Vector velocity =
-          set.velocity[i] - set.velocity[j] -
-          (load.lever_first * set.angular_velocity[i] + load.lever_second * set.angular_velocity[j])
-              .cross(normal);
+      const Vector lever_spin =
+          load.lever_first * set.angular_velocity[i] + load.lever_second * set.angular_velocity[j];
+      const Vector velocity = set.velocity[i] - set.velocity[j] - lever_spin.cross(normal);
       const double inverse_mass = set.inverse_mass[i] + set.inverse_mass[j];
       const double tangential_mass =
           1.0 / (inverse_mass + load.lever_first * load.lever_first * set.inverse_inertia[i] +
@@ -869,11 +881,12 @@ namespace dem
       // this contact's share of it divided by the larger contact count of
       // its bodies: each of a particle's contacts sees the same forces.
       const int sharing = std::max<int>(1, std::max(contact_count[i], contact_count[j]));
+      const Vector lever_angular_acceleration =
+          load.lever_first * set.inverse_inertia[i] * set.torque[i] +
+          load.lever_second * set.inverse_inertia[j] * set.torque[j];
       const Vector acceleration = set.inverse_mass[i] * set.force[i] -
                                   set.inverse_mass[j] * set.force[j] -
-                                  (load.lever_first * set.inverse_inertia[i] * set.torque[i] +
-                                   load.lever_second * set.inverse_inertia[j] * set.torque[j])
-                                      .cross(normal);
+                                  lever_angular_acceleration.cross(normal);
       double overlap_correction;
       const Vector impulse = impulse_of(
           pair_law<Law>(i, j, 1.0 / inverse_mass, overlap), normal, overlap, 1.0 / inverse_mass,

@@ -26,6 +26,59 @@ namespace dem
             (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]);
         unit_normals.push_back(normal.norm() > 0 ? Vector(normal.normalized()) : Vector::Zero());
       }
+    index_cells();
+  }
+
+  long TriangleMesh::CellIndex::coordinate(double x, int d) const
+  {
+    const double c = std::floor((x - origin[d]) / cell_size);
+    return c < 0 ? 0 : c >= n_cells[d] ? n_cells[d] - 1 : static_cast<long>(c);
+  }
+
+  void TriangleMesh::index_cells()
+  {
+    if (triangles.empty())
+      return;
+    Vector low = vertices[triangles[0][0]], high = low;
+    for (const auto &t : triangles)
+      for (int v : t)
+        {
+          low = low.cwiseMin(vertices[v]);
+          high = high.cwiseMax(vertices[v]);
+        }
+    // 32 cells along the longest side: a drum's shell facets then fall in
+    // the cells next to the shell, its end caps in those next to the caps.
+    constexpr double cells_along_longest = 32;
+    auto index = std::make_shared<CellIndex>();
+    CellIndex &cells = *index;
+    cells.origin = low;
+    cells.cell_size = std::max((high - low).maxCoeff() / cells_along_longest, 1e-300);
+    for (int d = 0; d < 3; ++d)
+      cells.n_cells[d] = std::max(1L, static_cast<long>((high[d] - low[d]) / cells.cell_size) + 1);
+    // Two passes over the triangles' cell boxes: count, then fill (CSR).
+    auto for_each_cell_of = [&](std::size_t t, auto &&visit) {
+      Vector box_low = vertices[triangles[t][0]], box_high = box_low;
+      for (int v : triangles[t])
+        {
+          box_low = box_low.cwiseMin(vertices[v]);
+          box_high = box_high.cwiseMax(vertices[v]);
+        }
+      for (long k = cells.coordinate(box_low[2], 2); k <= cells.coordinate(box_high[2], 2); ++k)
+        for (long j = cells.coordinate(box_low[1], 1); j <= cells.coordinate(box_high[1], 1); ++j)
+          for (long i = cells.coordinate(box_low[0], 0); i <= cells.coordinate(box_high[0], 0); ++i)
+            visit((k * cells.n_cells[1] + j) * cells.n_cells[0] + i);
+    };
+    const long n_cells = cells.n_cells[0] * cells.n_cells[1] * cells.n_cells[2];
+    cells.start.assign(n_cells + 1, 0);
+    for (std::size_t t = 0; t < triangles.size(); ++t)
+      for_each_cell_of(t, [&](long cell) { ++cells.start[cell + 1]; });
+    for (long c = 0; c < n_cells; ++c)
+      cells.start[c + 1] += cells.start[c];
+    cells.triangles.resize(cells.start.back());
+    std::vector<std::uint32_t> fill(cells.start.begin(), cells.start.end() - 1);
+    for (std::size_t t = 0; t < triangles.size(); ++t)
+      for_each_cell_of(t, [&](long cell) { cells.triangles[fill[cell]++] = static_cast<int>(t); });
+    this->cells = std::move(index);
   }
 
   void TriangleMesh::face_the_axis()
@@ -184,13 +237,39 @@ namespace dem
   void TriangleMesh::find_candidates(const Vector &x, double reach,
                                      std::vector<int> &candidates) const
   {
-    for (std::size_t t = 0; t < triangles.size(); ++t)
+    if (triangles.empty())
+      return;
+    // The triangles listed in the cells that the sphere's box overlaps (a
+    // triangle within reach has a point in the box, so its own box overlaps
+    // one of those cells), once each and in ascending order, as a loop over
+    // every triangle would give them; then the exact test.
+    const CellIndex &cells = *this->cells;
+    const std::size_t first = candidates.size();
+    std::array<long, 3> low, high;
+    for (int d = 0; d < 3; ++d)
       {
-        const double bound = radii[t] + reach;
-        if ((x - centres[t]).squaredNorm() < bound * bound &&
-            (x - closest_point(x, static_cast<int>(t))).squaredNorm() < reach * reach)
-          candidates.push_back(static_cast<int>(t));
+        low[d] = cells.coordinate(x[d] - reach, d);
+        high[d] = cells.coordinate(x[d] + reach, d);
       }
+    for (long k = low[2]; k <= high[2]; ++k)
+      for (long j = low[1]; j <= high[1]; ++j)
+        for (long i = low[0]; i <= high[0]; ++i)
+          {
+            const long cell = (k * cells.n_cells[1] + j) * cells.n_cells[0] + i;
+            candidates.insert(candidates.end(), cells.triangles.begin() + cells.start[cell],
+                              cells.triangles.begin() + cells.start[cell + 1]);
+          }
+    std::sort(candidates.begin() + first, candidates.end());
+    const auto listed = std::unique(candidates.begin() + first, candidates.end());
+    auto kept = candidates.begin() + first;
+    for (auto t = candidates.begin() + first; t != listed; ++t)
+      {
+        const double bound = radii[*t] + reach;
+        if ((x - centres[*t]).squaredNorm() < bound * bound &&
+            (x - closest_point(x, *t)).squaredNorm() < reach * reach)
+          *kept++ = *t;
+      }
+    candidates.erase(kept, candidates.end());
   }
 
 } // namespace dem

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -108,6 +110,24 @@ namespace dem
     std::vector<double> radii;        ///< of each triangle's bounding sphere
     std::vector<Vector> unit_normals; ///< of each triangle's plane (zero if degenerate)
     bool one_sided = false;           ///< contact only in front of a triangle's plane
+
+    /// A uniform grid of cells over the mesh's bounding box, each listing the
+    /// triangles whose bounding box overlaps it: find_candidates looks only
+    /// at the triangles of the cells a sphere's box overlaps, not at all of
+    /// them (a drum's interior cells list none).
+    struct CellIndex
+    {
+      Vector origin = Vector::Zero();
+      double cell_size = 1;
+      std::array<long, 3> n_cells{1, 1, 1};
+      std::vector<std::uint32_t> start; ///< CSR into triangles, per cell
+      std::vector<int> triangles;
+
+      long coordinate(double x, int d) const;
+    };
+    /// Shared by copies of the mesh (it never changes once built).
+    std::shared_ptr<const CellIndex> cells;
+    void index_cells();
   };
 
   /// Every wall of a scene. All of them turn together with the drum at

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <array>
 
 #include <algorithm>
@@ -39,10 +41,44 @@ TEST(NeighborSearch, FindsExactlyTheBruteForcePairsAtSizeRatioFive)
             if ((position[i] - position[j]).squaredNorm() < reach * reach)
               brute_force.push_back({i, j});
           }
-      const auto found = dem::find_pairs_within(position, radius, skin);
       EXPECT_GT(brute_force.size(), 1000u);
-      EXPECT_EQ(found, brute_force) << "seed " << seed;
+      // The search splits the particles between the threads: any count
+      // gives the same list.
+      const int threads = omp_get_max_threads();
+      for (int n_threads : {1, 2, 3})
+        {
+          omp_set_num_threads(n_threads);
+          EXPECT_EQ(dem::find_pairs_within(position, radius, skin), brute_force)
+              << "seed " << seed << ", " << n_threads << " threads";
+        }
+      omp_set_num_threads(threads);
     }
+}
+
+TEST(TriangleMesh, CandidatesAreExactlyTheTrianglesWithinReachInAscendingOrder)
+{
+  // A closed drum (shell and end-cap fans): the cell index must give what a
+  // loop over every triangle gives, near the shell, the caps and the axis.
+  const dem::TriangleMesh mesh = dem::TriangleMesh::drum(4e-4, 3e-4, 96, true);
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> unit(-1, 1), share(0, 1);
+  std::size_t n_found = 0;
+  for (int sample = 0; sample < 3000; ++sample)
+    {
+      const dem::Vector x(4.2e-4 * unit(random), 1.7e-4 * unit(random), 4.2e-4 * unit(random));
+      const double reach = 5e-6 + 3e-5 * share(random);
+      std::vector<int> brute_force;
+      for (std::size_t t = 0; t < mesh.n_triangles(); ++t)
+        if ((x - mesh.closest_point(x, static_cast<int>(t))).squaredNorm() < reach * reach)
+          brute_force.push_back(static_cast<int>(t));
+      std::vector<int> found{-1}; // appended to what the list held
+      mesh.find_candidates(x, reach, found);
+      ASSERT_EQ(found.front(), -1);
+      EXPECT_EQ(std::vector<int>(found.begin() + 1, found.end()), brute_force)
+          << "at (" << x.transpose() << "), reach " << reach;
+      n_found += brute_force.size();
+    }
+  EXPECT_GT(n_found, 500u);
 }
 
 TEST(NeighborSearch, PeriodicPairsAreTheBruteForcePairsOfTheNearestImage)
