@@ -497,7 +497,8 @@ namespace coupling
 
     template <int dim>
     nlohmann::json run_in(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
-                          const fs::path &output)
+                          const fs::path &output, base::ProgressReporter::Style progress,
+                          const std::string &label)
     {
       const auto started = std::chrono::steady_clock::now();
       SectionFields fields = section_fields(parameters, inputs);
@@ -553,6 +554,13 @@ namespace coupling
       if constexpr (dim == 2)
         if (parameters.initial_mixture == InitialMixture::first_snapshot)
           comparison.emplace(inputs.cross_section, rotations, bed, inputs.diameters);
+      const auto n_outputs = static_cast<std::int64_t>(
+          std::max(1.0, std::ceil(rotations / parameters.output_interval - 1e-9)));
+      base::ProgressReporter reporter(label, n_outputs, "outputs", std::cerr,
+                                      dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0
+                                          ? progress
+                                          : base::ProgressReporter::Style::quiet);
+      std::int64_t n_done = 0;
       try
         {
           // Outputs every interval and at the end, which need not fall on
@@ -569,12 +577,14 @@ namespace coupling
                   }
               problem.run(done * period, INFINITY, {});
               record();
+              reporter.update(++n_done);
             }
         }
       catch (const continuum::ConvergenceFailure &error)
         {
           failure = error.what();
         }
+      reporter.finish();
       if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
         base::write_text_file_atomically(folder / "zone_shares.csv",
                                          [&](std::ostream &out) { out << table.str(); });
@@ -628,10 +638,12 @@ namespace coupling
   } // namespace
 
   nlohmann::json run_continuum_stage(const ContinuumParameters &parameters,
-                                     const ContinuumInputs &inputs, const fs::path &output)
+                                     const ContinuumInputs &inputs, const fs::path &output,
+                                     base::ProgressReporter::Style progress,
+                                     const std::string &label)
   {
-    return parameters.dimension == 3 ? run_in<3>(parameters, inputs, output)
-                                     : run_in<2>(parameters, inputs, output);
+    return parameters.dimension == 3 ? run_in<3>(parameters, inputs, output, progress, label)
+                                     : run_in<2>(parameters, inputs, output, progress, label);
   }
 
   namespace

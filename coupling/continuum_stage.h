@@ -152,9 +152,13 @@ namespace coupling
   /// its VTU files) and continuum/zone_shares.csv under @p output, and
   /// returns the "continuum" section of summary.json. Throws base::InputError
   /// when the kinematics or the mixture need fields that @p inputs lacks.
-  nlohmann::json run_continuum_stage(const ContinuumParameters &parameters,
-                                     const ContinuumInputs &inputs,
-                                     const std::filesystem::path &output);
+  /// Reports its progress in output intervals on stderr, as @p label, in the
+  /// style @p progress (the first MPI process only).
+  nlohmann::json
+  run_continuum_stage(const ContinuumParameters &parameters, const ContinuumInputs &inputs,
+                      const std::filesystem::path &output,
+                      base::ProgressReporter::Style progress = base::ProgressReporter::Style::quiet,
+                      const std::string &label = "Continuum");
 
   /// The inverse fit (docs/fit.md): S and A that minimise the rms difference
   /// between the 2-D continuum's concentrations, started from the first

@@ -619,7 +619,8 @@ namespace coupling
             inputs.fitted_diffusion_coefficient = a.get<double>();
           inputs.fitted_by = "kinematic fit";
         }
-      return run_continuum_stage(parameters.continuum, inputs, output);
+      return run_continuum_stage(parameters.continuum, inputs, output,
+                                 base::ProgressReporter::style_for_stderr(line.quiet));
     }
 
     /// The continuum's zone shares against the DEM's, from the particles and
@@ -658,7 +659,9 @@ namespace coupling
       without.diffusion_coefficient =
           summary.at("continuum").at("diffusion_coefficient").get<double>();
       const nlohmann::json reference =
-          run_continuum_stage(without, inputs, output / "without_segregation");
+          run_continuum_stage(without, inputs, output / "without_segregation",
+                              base::ProgressReporter::style_for_stderr(line.quiet),
+                              "Comparison: the continuum with S = 0");
 
       // The continuum starts at the first snapshot's N_r when it starts from
       // its concentrations.
@@ -755,7 +758,8 @@ namespace coupling
       const bool runs_dem = std::find(stages.begin(), stages.end(), "dem") != stages.end();
       // A checkpoint that cannot be resumed is refused before anything is written.
       if (line.resume && runs_dem)
-        dem::check_checkpoint(output / "checkpoint.h5", checkpoint_parameters(parameters));
+        dem::check_checkpoint(output / "checkpoint.h5", checkpoint_parameters(parameters),
+                              checkpoint_parameters(CaseParameters()));
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
@@ -855,6 +859,7 @@ namespace coupling
               control.max_wall_time = line.max_wall_time;
               control.resume = line.resume;
               control.parameters = checkpoint_parameters(parameters);
+              control.default_parameters = checkpoint_parameters(CaseParameters());
               control.on_set_up = begin_writing;
               control.stop_signal = &stop_signal;
               {

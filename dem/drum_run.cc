@@ -265,37 +265,11 @@ namespace dem
       file.commit();
     }
 
-    /// The parameters that differ between the lines of @p stored and those
-    /// of @p expected ("Section/Name = value"), with both values.
-    std::string differing_parameters(const std::string &stored, const std::string &expected)
-    {
-      auto values_of = [](const std::string &text) {
-        std::map<std::string, std::string> values;
-        std::istringstream lines(text);
-        for (std::string line; std::getline(lines, line);)
-          if (const std::size_t at = line.find(" = "); at != std::string::npos)
-            values[line.substr(0, at)] = line.substr(at + 3);
-        return values;
-      };
-      const auto there = values_of(stored), here = values_of(expected);
-      std::map<std::string, std::pair<std::string, std::string>> differing;
-      for (const auto &[name, value] : there)
-        if (!here.count(name) || here.at(name) != value)
-          differing[name] = {value, here.count(name) ? here.at(name) : "none"};
-      for (const auto &[name, value] : here)
-        if (!there.count(name))
-          differing[name] = {"none", value};
-      std::string text;
-      for (const auto &[name, values] : differing)
-        text += (text.empty() ? "" : "; ") + name + " = " + values.first + " there, " +
-                values.second + " now";
-      return text;
-    }
-
     /// Throws std::runtime_error saying why, unless @p file is a checkpoint
     /// of this format and version, whose contents match its checksum,
     /// written with @p parameters.
-    void check_checkpoint_header(const base::Hdf5Reader &file, const std::string &parameters)
+    void check_checkpoint_header(const base::Hdf5Reader &file, const std::string &parameters,
+                                 const std::string &default_parameters)
     {
       if (file.read_attribute<std::string>("/", "format") != checkpoint_format ||
           file.read_attribute<std::int64_t>("/", "version") != checkpoint_version)
@@ -309,19 +283,20 @@ namespace dem
         throw std::runtime_error("its contents do not match its checksum (" + computed +
                                  ", recorded " + recorded +
                                  "): the file is damaged; resume from a copy, or start afresh");
-      if (stored != parameters)
-        throw std::runtime_error("it was written with other parameters: " +
-                                 differing_parameters(stored, parameters));
+      if (const std::string differing =
+              differing_parameters(stored, parameters, default_parameters);
+          !differing.empty())
+        throw std::runtime_error("it was written with other parameters: " + differing);
     }
 
     RunState read_checkpoint(const std::filesystem::path &path, Simulation &engine,
                              DrumObservables &observables, std::mt19937_64 &random,
-                             const std::string &parameters)
+                             const DrumRunControl &control)
     {
       try
         {
           const base::Hdf5Reader file(path);
-          check_checkpoint_header(file, parameters);
+          check_checkpoint_header(file, control.parameters, control.default_parameters);
           engine.read_checkpoint(file, "dem");
           observables.read_checkpoint(file, "observables");
           std::istringstream random_state(file.read_attribute<std::string>("/", "random_state"));
@@ -354,11 +329,39 @@ namespace dem
     }
   } // namespace
 
-  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters)
+  std::string differing_parameters(const std::string &stored, const std::string &expected,
+                                   const std::string &defaults)
+  {
+    auto values_of = [](const std::string &text) {
+      std::map<std::string, std::string> values;
+      std::istringstream lines(text);
+      for (std::string line; std::getline(lines, line);)
+        if (const std::size_t at = line.find(" = "); at != std::string::npos)
+          values[line.substr(0, at)] = line.substr(at + 3);
+      return values;
+    };
+    const auto there = values_of(stored), here = values_of(expected),
+               default_value = values_of(defaults);
+    std::map<std::string, std::pair<std::string, std::string>> differing;
+    for (const auto &[name, value] : there)
+      if (!here.count(name) || here.at(name) != value)
+        differing[name] = {value, here.count(name) ? here.at(name) : "none"};
+    for (const auto &[name, value] : here)
+      if (!there.count(name) && !(default_value.count(name) && default_value.at(name) == value))
+        differing[name] = {"none", value};
+    std::string text;
+    for (const auto &[name, values] : differing)
+      text += (text.empty() ? "" : "; ") + name + " = " + values.first + " there, " +
+              values.second + " now";
+    return text;
+  }
+
+  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters,
+                        const std::string &default_parameters)
   {
     try
       {
-        check_checkpoint_header(base::Hdf5Reader(checkpoint), parameters);
+        check_checkpoint_header(base::Hdf5Reader(checkpoint), parameters, default_parameters);
       }
     catch (const std::exception &error)
       {
@@ -425,7 +428,7 @@ namespace dem
     state.settled = from_file;
     if (control.resume)
       {
-        state = read_checkpoint(checkpoint, engine, observables, random, control.parameters);
+        state = read_checkpoint(checkpoint, engine, observables, random, control);
         result.resumed = true;
       }
     // The set-up is accepted: from here on the run writes.

@@ -67,6 +67,9 @@ namespace dem
     /// What identifies the run, one "Section/Name = value" line per
     /// parameter: a checkpoint of other parameters is refused, naming them.
     std::string parameters;
+    /// The same lines for the default parameters: a parameter that a
+    /// checkpoint of an earlier version lacks is accepted at its default.
+    std::string default_parameters;
     /// Read at each output: nonzero (the number of a signal that asked the
     /// run to stop), a checkpoint and the run stops, as at max_wall_time.
     const volatile std::sig_atomic_t *stop_signal = nullptr;
@@ -103,7 +106,16 @@ namespace dem
   /// the run of @p parameters (DrumRunControl::parameters): its format and
   /// version, its checksum, and its parameters. Throws InputError naming the
   /// file and what is wrong (the parameters that differ).
-  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters);
+  void check_checkpoint(const std::filesystem::path &checkpoint, const std::string &parameters,
+                        const std::string &default_parameters);
+
+  /// The parameters that differ between the lines "Section/Name = value" of
+  /// @p stored (a checkpoint's) and of @p expected (this run's), with both
+  /// values, "; "-separated; empty if none. A line of @p expected that
+  /// @p stored lacks (a parameter added since that checkpoint was written)
+  /// differs only if its value is not the one in @p defaults.
+  std::string differing_parameters(const std::string &stored, const std::string &expected,
+                                   const std::string &defaults);
 
   /// Removes the snapshots (rotation_*.h5, and those of its lagged/) that a
   /// previous run left in @p folder, which the coarse-graining stage would

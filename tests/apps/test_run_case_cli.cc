@@ -173,6 +173,20 @@ TEST(RunCaseFit, FoldersWithoutAFinishedDemRunAreRefused)
                  {"--mode fit needs --from"});
 }
 
+// Without --quiet the continuum stage reports its progress in output
+// intervals, with a rate and an estimate, as the DEM does in steps.
+TEST(RunCaseContinuum, ReportsItsProgressInOutputIntervals)
+{
+  const fs::path work = fresh_directory("continuum_progress");
+  const Result result =
+      run_case("'" + case_alpha5.string() + "' --mode continuum --preset ci --output b" +
+                   flowing_layer_half_rotation,
+               work);
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("Continuum 100.0%"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("outputs/s"), std::string::npos) << result.output;
+}
+
 TEST(RunCaseContinuum, FlowingLayerRunsFromTheCaseAlone)
 {
   const fs::path work = fresh_directory("continuum_alone");

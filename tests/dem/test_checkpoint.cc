@@ -1,5 +1,6 @@
 // A checkpointed Simulation continues bit for bit.
 
+#include <dem/drum_run.h>
 #include <dem/drum_setup.h>
 #include <dem/simulation.h>
 
@@ -150,4 +151,24 @@ TEST(Threads, OneAndTwoThreadsGiveTheSameBits)
   omp_set_num_threads(1);
   ASSERT_GT(one.contact_statistics().n_particle_contacts, 0u);
   expect_identical(one, two);
+}
+
+// A checkpoint names its run's parameters; one written before a parameter
+// existed resumes only where this run leaves that parameter at its default.
+TEST(Checkpoint, AParameterAddedSinceTheCheckpointIsAcceptedAtItsDefaultOnly)
+{
+  const std::string stored = "Drum/Rotations = 5\nSample/Random seed = 1\n";
+  const std::string defaults =
+      "Drum/Rotations = 20\nSample/Random seed = 1\nSample/Start state = \"\"\n";
+  EXPECT_EQ(dem::differing_parameters(stored, stored, defaults), "");
+  EXPECT_EQ(dem::differing_parameters(stored, stored + "Sample/Start state = \"\"\n", defaults),
+            "");
+  EXPECT_EQ(
+      dem::differing_parameters(stored, stored + "Sample/Start state = \"bed.data\"\n", defaults),
+      "Sample/Start state = none there, \"bed.data\" now");
+  EXPECT_EQ(
+      dem::differing_parameters(stored, "Drum/Rotations = 6\nSample/Random seed = 1\n", defaults),
+      "Drum/Rotations = 5 there, 6 now");
+  EXPECT_EQ(dem::differing_parameters(stored, "Drum/Rotations = 5\n", defaults),
+            "Sample/Random seed = 1 there, none now");
 }
