@@ -370,6 +370,68 @@ namespace
     EXPECT_GT(checked, 20u);
   }
 
+  // With friction the contact stress is asymmetric, and the order of the
+  // dyad l (x) f says which index is the plane's normal: through a
+  // horizontal level (normal z), the vertical chains below push those above
+  // with their contacts' whole force, so that the level carries, per unit
+  // length along y, sigma_zz = F_n and sigma_zx = F_t (the friction) per
+  // chain and area, integrated across x, and nothing in sigma_xz or
+  // sigma_xx, which no contact's branch has a component of. The count of
+  // what crosses the level is the expected value; with each contact spread
+  // along its branch it holds for any kernel away from the chains' ends.
+  TEST(CoarseGraining, AFrictionalChainsShearLoadIsSigmaZxNotSigmaXz)
+  {
+    const double d = 10e-6, spacing = d, f_normal = 2e-6, f_tangential = 0.7e-6;
+    const int across = 12, along = 4, high = 14;
+    coupling::ParticleSnapshot chains;
+    chains.n_classes = 1;
+    for (int m = 0; m < across; ++m)
+      for (int n = 0; n < along; ++n)
+        for (int k = 0; k < high; ++k)
+          {
+            chains.position.emplace_back((m + 0.5) * spacing, (n + 0.5) * spacing, (k + 0.5) * d);
+            chains.velocity.push_back(Vector3d::Zero());
+            chains.radius.push_back(0.5 * d);
+            chains.mass.push_back(3500 * M_PI / 6 * d * d * d);
+            chains.size_class.push_back(0);
+            if (k > 0) // on this particle from the one below it
+              {
+                const auto i = static_cast<std::int64_t>(chains.position.size() - 1);
+                chains.contacts.push_back({i, i - 1,
+                                           chains.position.back() - Vector3d(0, 0, 0.5 * d),
+                                           Vector3d(f_tangential, 0, f_normal), Vector3d(0, 0, d)});
+              }
+          }
+    const Vector3d side(across * spacing, along * spacing, high * d);
+    const auto settings = settings_for(KernelType::lucy, d, side);
+    const Grid grid = grid_over(Coordinates::cross_section, Vector3d::Zero(), side, d / 4, 2 * d);
+    const auto fields = coupling::coarse_grain(chains, grid, settings);
+    const std::size_t nx = grid.n[0], nz = grid.n[1];
+    auto across_x = [&](std::size_t k, int component) {
+      double sum = 0;
+      for (std::size_t i = 0; i < nx; ++i)
+        sum += fields.contact_stress[9 * (i * nz + k) + component];
+      return sum * grid.spacing;
+    };
+    const double per_chain_and_length = across / spacing; // chains across x per unit length in y
+    std::size_t checked = 0;
+    for (std::size_t k = 0; k < nz; ++k)
+      {
+        const double z = grid.origin[1] + k * grid.spacing;
+        if (z < 3 * d || z > (high - 3) * d)
+          continue;
+        ++checked;
+        // Components a * 3 + b of sigma_ab, a and b in x, y, z; to the
+        // grid's quadrature of the kernel (2e-5 for one kernel, see
+        // LucyDensityIntegratesToTheMassOnAGridOfQuarterWidth).
+        EXPECT_NEAR(across_x(k, 8) / (per_chain_and_length * f_normal), 1.0, 1e-4) << z / d;
+        EXPECT_NEAR(across_x(k, 6) / (per_chain_and_length * f_tangential), 1.0, 1e-4) << z / d;
+        EXPECT_NEAR(across_x(k, 2), 0.0, 1e-12 * per_chain_and_length * f_normal) << z / d;
+        EXPECT_NEAR(across_x(k, 0), 0.0, 1e-12 * per_chain_and_length * f_normal) << z / d;
+      }
+    EXPECT_GT(checked, 20u);
+  }
+
   /// A homogeneous jammed packing without gravity: 13^3 frictionless
   /// spheres (diameters 0.9 d to 1.1 d) on a jittered lattice 0.917 d apart,
   /// so that they overlap, relaxed with strong damping inside a closed box of
