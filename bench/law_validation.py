@@ -103,6 +103,16 @@ def finished(folder, line):
             record["exit_status"] == 0 and (folder / "summary.json").exists())
 
 
+def cpu_seconds_of(pid):
+    """User and system CPU seconds of the running process @p pid (0 if gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 def run(line, folder, seconds):
     """Runs @p line for at most @p seconds of wall time: a fresh run, or the
     resumption of the same command's checkpoint; returns its record."""
@@ -120,11 +130,25 @@ def run(line, folder, seconds):
         log.flush()
         started = time.monotonic()
         process = subprocess.Popen(full, stdout=log, stderr=subprocess.STDOUT)
-        _, wait_status, usage = os.wait4(process.pid, 0)
+        # The record is kept current while the run goes on, so that a
+        # wrapper killed with the session loses at most half a minute of the
+        # count, and the run stays resumable from its checkpoint.
+        cpu_before, wall_before = record["cpu_seconds"], record["wall_seconds"]
+        record["invocations"] += 1
+        while True:
+            pid, wait_status, usage = os.wait4(process.pid, os.WNOHANG)
+            if pid != 0:
+                break
+            record.update(exit_status=EXIT_WALL_TIME, running=True,
+                          cpu_seconds=cpu_before + cpu_seconds_of(process.pid),
+                          wall_seconds=wall_before + time.monotonic() - started,
+                          updated_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+            write_record(folder, record)
+            time.sleep(30)
+    record.pop("running", None)
     record["exit_status"] = os.waitstatus_to_exitcode(wait_status)
-    record["wall_seconds"] += time.monotonic() - started
-    record["cpu_seconds"] += usage.ru_utime + usage.ru_stime
-    record["invocations"] += 1
+    record["wall_seconds"] = wall_before + time.monotonic() - started
+    record["cpu_seconds"] = cpu_before + usage.ru_utime + usage.ru_stime
     record["threads"] = int(line[line.index("--threads") + 1])
     record["machine"] = os.uname().nodename
     record["updated_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
