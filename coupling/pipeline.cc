@@ -899,6 +899,8 @@ namespace coupling
                   write_summary();
                   std::raise(stop_signal);
                 }
+              // The figures read the DEM's summary (the drum, zone D's radius).
+              write_summary();
               summary["plots"] = draw_plots("plot_drum.py", output, line.quiet, err);
               continue;
             }

@@ -237,6 +237,71 @@ def bed_by_size(output, plots):
     save(figure, plots, "bed_by_size.png")
 
 
+def zone_map(output, plots):
+    """The seed's Fig. 8 on the run's own drum and bed, at the end: the axial
+    zones C|B|A|B|C (five equal slabs of the length, seen from +x, Y-Z) and
+    zone D (within its radius of the bed's centroid in X-Z), each particle a
+    disc coloured by its zone."""
+    _, last = bed_snapshots(output)
+    try:
+        with open(os.path.join(output, "summary.json")) as handle:
+            dem = json.load(handle)["dem"]
+        length = 1e3 * dem["drum"]["length_m"]
+        drum_radius = 0.5e3 * dem["drum"]["diameter_m"]
+        zone_d_radius = 1e3 * dem["observables"]["zone_D_radius_m"]
+    except (OSError, KeyError, TypeError, ValueError):
+        return
+    series = read_csv(os.path.join(output, "observables.csv"))
+    if last is None or not zone_d_radius:
+        return
+    centroid = 1e3 * np.array([np.atleast_1d(series["centroid x [m]"])[-1],
+                               np.atleast_1d(series["centroid z [m]"])[-1]])
+    position, radius, _, rotations = last
+    position, radius = 1e3 * position, 1e3 * radius  # [mm]
+    # Slab 0 to 4 from -L to +L: zones C, B, A, B, C.
+    slab = np.clip(((position[:, 1] + 0.5 * length) / (length / 5)).astype(int), 0, 4)
+    axial_zone = np.array([2, 1, 0, 1, 2])[slab]
+    axial_colours = np.array(["tab:red", "tab:orange", "tab:blue"])
+    in_d = np.hypot(position[:, 0] - centroid[0], position[:, 2] - centroid[1]) < zone_d_radius
+    figure, axes = plt.subplots(1, 2, figsize=(12, 5.5),
+                                gridspec_kw={"width_ratios": [max(length, 0.3), 2 * drum_radius]})
+    # Y-Z, the nearest to the viewer (largest x) drawn last.
+    order = np.argsort(position[:, 0])
+    axes[0].add_collection(EllipseCollection(
+        2 * radius[order], 2 * radius[order], 0, units="xy",
+        offsets=position[order][:, [1, 2]], offset_transform=axes[0].transData,
+        facecolors=axial_colours[axial_zone[order]], edgecolors="k", linewidths=0.2))
+    for k in range(6):
+        axes[0].axvline(-0.5 * length + k * length / 5, color="0.3", lw=0.8)
+    for k, name in enumerate("CBABC"):
+        axes[0].text(-0.5 * length + (k + 0.5) * length / 5, 1.02 * drum_radius, name,
+                     ha="center", va="bottom")
+    axes[0].set(xlim=(-0.55 * length, 0.55 * length), ylim=(-1.05 * drum_radius,
+                                                             1.12 * drum_radius),
+                aspect="equal", xlabel="y (axis) [mm]", ylabel="z [mm]",
+                title="axial zones: five slabs C|B|A|B|C")
+    axes[0].legend(handles=[Patch(facecolor=axial_colours[k], edgecolor="k", label=f"zone {name}")
+                            for k, name in enumerate("ABC")], fontsize=8, loc="center")
+    # X-Z, seen from -y (the nearest drawn last).
+    order = np.argsort(-position[:, 1])
+    axes[1].add_collection(EllipseCollection(
+        2 * radius[order], 2 * radius[order], 0, units="xy",
+        offsets=position[order][:, [0, 2]], offset_transform=axes[1].transData,
+        facecolors=np.where(in_d[order], "tab:green", "0.8"), edgecolors="k", linewidths=0.2))
+    axes[1].add_patch(Circle((0, 0), drum_radius, fill=False, color="0.4"))
+    axes[1].add_patch(Circle(tuple(centroid), zone_d_radius, fill=False, color="tab:green",
+                             lw=1.5))
+    axes[1].plot(*centroid, "k+")
+    axes[1].set(xlim=(-1.05 * drum_radius, 1.05 * drum_radius),
+                ylim=(-1.05 * drum_radius, 1.05 * drum_radius), aspect="equal", xlabel="x [mm]",
+                title=f"zone D: within {zone_d_radius:.3g} mm of the bed's centroid")
+    axes[1].legend(handles=[Patch(facecolor="tab:green", edgecolor="k", label="zone D"),
+                            Patch(facecolor="0.8", edgecolor="k", label="outside")],
+                   fontsize=8, loc="upper right")
+    figure.suptitle(f"The zones of the seed's Fig. 8 on this drum, N_r = {rotations:.3g}")
+    save(figure, plots, "zone_map.png")
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -247,6 +312,7 @@ def main():
     bed_by_size(output, plots)
     if os.path.exists(os.path.join(output, "observables.csv")):
         time_series(output, plots)
+        zone_map(output, plots)
         trajectories(output, plots)
         velocity_fields(output, plots)
         forces(output, plots)

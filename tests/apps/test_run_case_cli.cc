@@ -581,8 +581,9 @@ TEST(RunCaseDem, CiPresetRunsSettleAndRotationWithoutLoss)
     EXPECT_GT(fs::file_size(work / "run" / file), 100u) << file;
   EXPECT_EQ(summary["plots"], "done");
   for (const std::string figure :
-       {"sample_distribution", "bed_by_size", "slope", "active_passive", "zones", "mixing_indices",
-        "trajectories", "velocity_xz", "velocity_yz", "forces", "forces_axial", "stress_profiles"})
+       {"sample_distribution", "bed_by_size", "slope", "active_passive", "zones", "zone_map",
+        "mixing_indices", "trajectories", "velocity_xz", "velocity_yz", "forces", "forces_axial",
+        "stress_profiles"})
     EXPECT_TRUE(fs::is_regular_file(work / "run" / "plots" / (figure + ".png"))) << figure;
   // One row per output of the rotation (0.0025 s of a 0.079 s period).
   const std::string series = read_file(work / "run" / "observables.csv");
