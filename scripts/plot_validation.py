@@ -6,7 +6,9 @@ Usage: plot_validation.py OUTPUT_DIR [OUTPUT_DIR ...] --figures PREFIX
 Reads each run's observables.csv and summary.json (run_case --mode dem) and
 writes PREFIX_shares.png (n+ and n-, zones A, B, C and D against N_r, the
 seed's values dashed), PREFIX_slope.png (beta from the vertical against
-N_r, the seed's 40.75 +- 1.75 degrees shaded) and PREFIX_zones_by_size.png
+N_r, the seed's 40.75 +- 1.75 degrees shaded), PREFIX_shares_by_alpha.png (the
+seed's Fig. 7b: the window averages of n+ and n- against alpha, with fitted
+lines where the runs span two size ratios) and PREFIX_zones_by_size.png
 (from the snapshots of each rotation: the share of the small and of the large
 particles in zones A and D); it prints Markdown tables of the window averages
 beside the seed's, with the regime, the range of beta and the period of its
@@ -65,6 +67,27 @@ def zones_by_size(run, summary):
     return np.array(sorted(rows))
 
 
+def shares_by_alpha(points, path):
+    """The seed's Fig. 7b: the window averages of n+ and n- against alpha,
+    one point per run, each with its least-squares line where the runs span
+    two size ratios or more; the seed's 37.5 % and 62.5 % dotted."""
+    figure, axes = plt.subplots(figsize=(6, 4))
+    for column, name, marker in ((1, "active n+", "o"), (2, "passive n-", "s")):
+        dots = axes.plot(points[:, 0], points[:, column], marker, label=name)[0]
+        if len(np.unique(points[:, 0])) >= 2:
+            slope, intercept = np.polyfit(points[:, 0], points[:, column], 1)
+            print(f"| {name} against alpha | {intercept:.3f} % | {slope:+.3f} % per unit alpha |")
+            alphas = np.linspace(points[:, 0].min(), points[:, 0].max(), 2)
+            axes.plot(alphas, slope * alphas + intercept, color=dots.get_color(),
+                      label=f"{name}: {intercept:.1f} % {slope:+.2f} % per unit alpha")
+    for seed in (37.5, 62.5):
+        axes.axhline(seed, color="k", ls=":", lw=0.8)
+    axes.set(xlabel="size ratio alpha", ylabel="n [%] (window average)",
+             title="Active and passive shares against alpha (seed Fig. 7b; seed dotted)")
+    axes.legend(fontsize=7)
+    save(figure, *os.path.split(path))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+")
@@ -79,12 +102,15 @@ def main():
           "| zone A | zone B | zone C | zone D (start -> average) | radial segregation index "
           "| Lacey |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    by_alpha = []  # (alpha, n+, n-) of each run's window average
     for run in arguments.runs:
         with open(os.path.join(run, "summary.json")) as handle:
             summary = json.load(handle)
         dem = summary["dem"]
         observables = dem["observables"]
         alpha = summary["parameters"]["Sample"]["Size ratio"]
+        by_alpha.append((alpha, 100 * observables["average"]["active_share"],
+                         100 * observables["average"]["passive_share"]))
         label = f"alpha = {alpha:g}, N_p = {dem['particles']}"
         series = read_csv(os.path.join(run, "observables.csv"))
         n_r = series["rotations [1]"]
@@ -154,6 +180,11 @@ def main():
     for axes in axes_shares:
         axes.legend(fontsize=7)
     save(shares, *os.path.split(arguments.figures + "_shares.png"))
+
+    print()
+    print("| fitted line | n at alpha = 0 | slope |")
+    print("| --- | --- | --- |")
+    shares_by_alpha(np.array(by_alpha, dtype=float), arguments.figures + "_shares_by_alpha.png")
 
     axes_slope.axhspan(40.75 - 1.75, 40.75 + 1.75, color="0.85", label="seed")
     axes_slope.set(xlabel="N_r", ylabel="beta from the vertical [deg]",

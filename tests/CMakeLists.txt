@@ -75,6 +75,14 @@ add_test(NAME RunCaseParticlesXdmf.ParaViewReadsTheParticlesOverTime
 set_tests_properties(RunCaseParticlesXdmf.ParaViewReadsTheParticlesOverTime PROPERTIES
   LABELS case ENVIRONMENT "${DRUM_TEST_ENVIRONMENT}" TIMEOUT 300)
 
+# The validation figures over runs at two size ratios: the seed's Fig. 7b
+# with the least-squares lines through the runs' shares.
+add_test(NAME PlotValidation.FitsTheSharesAgainstAlphaThroughTheRunsAverages
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/test_plot_validation.py"
+    "${CMAKE_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/plot_validation")
+set_tests_properties(PlotValidation.FitsTheSharesAgainstAlphaThroughTheRunsAverages
+  PROPERTIES LABELS unit TIMEOUT 120)
+
 # A run's particle snapshot as a LAMMPS data file, read back to the last bit
 # and taken by run_case as its Sample/Start state.
 add_test(NAME SnapshotToData.TheStoredRunsParticlesBackToTheLastBitAndAsAStartState
