@@ -32,7 +32,8 @@ namespace dem
   long TriangleMesh::CellIndex::coordinate(double x, int d) const
   {
     const double c = std::floor((x - origin[d]) / cell_size);
-    return c < 0 ? 0 : c >= n_cells[d] ? n_cells[d] - 1 : static_cast<long>(c);
+    // Not a number (a state the blow-up check is about to report) goes to 0.
+    return !(c >= 0) ? 0 : c >= n_cells[d] ? n_cells[d] - 1 : static_cast<long>(c);
   }
 
   void TriangleMesh::index_cells()
