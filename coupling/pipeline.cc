@@ -756,10 +756,13 @@ namespace coupling
         refuse_occupied_output(line, output);
       const std::vector<std::string> stages = stages_of(line.mode);
       const bool runs_dem = std::find(stages.begin(), stages.end(), "dem") != stages.end();
+      // What identifies this run's checkpoint, and the defaults at which a
+      // parameter that an older checkpoint lacks is accepted.
+      const std::string fingerprint = checkpoint_parameters(parameters);
+      const std::string default_fingerprint = checkpoint_parameters(CaseParameters());
       // A checkpoint that cannot be resumed is refused before anything is written.
       if (line.resume && runs_dem)
-        dem::check_checkpoint(output / "checkpoint.h5", checkpoint_parameters(parameters),
-                              checkpoint_parameters(CaseParameters()));
+        dem::check_checkpoint(output / "checkpoint.h5", fingerprint, default_fingerprint);
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
@@ -858,8 +861,8 @@ namespace coupling
               control.displacement_lags = parameters.output.displacement_lags;
               control.max_wall_time = line.max_wall_time;
               control.resume = line.resume;
-              control.parameters = checkpoint_parameters(parameters);
-              control.default_parameters = checkpoint_parameters(CaseParameters());
+              control.parameters = fingerprint;
+              control.default_parameters = default_fingerprint;
               control.on_set_up = begin_writing;
               control.stop_signal = &stop_signal;
               {

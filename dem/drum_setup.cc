@@ -1,13 +1,13 @@
 #include <base/atomic_file.h>
 #include <base/input_error.h>
 #include <base/physical_constants.h>
+#include <base/range.h>
 #include <dem/drum_setup.h>
 #include <dem/lammps_data.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <sstream>
 
 namespace dem
 {
@@ -264,10 +264,7 @@ namespace dem
   {
     std::string format_length(double value)
     {
-      std::ostringstream text;
-      text.precision(6);
-      text << value << " m";
-      return text.str();
+      return base::format_number(value) + " m";
     }
 
     /// The size class of diameter @p d, or -1 if it is none of @p sizes'.

@@ -193,11 +193,19 @@ def bed_snapshots(output):
     return (snapshots[0] if snapshots else None), last
 
 
-def bed_by_size(output, plots):
-    """The bed at the first snapshot and at the end, projected on the X-Z
-    cross-section (seen from -y, the nearest particles in front), each
-    particle a disc of its diameter coloured by its size class."""
-    first, last = bed_snapshots(output)
+def dem_summary(output):
+    """The `dem` section of the run's summary.json, or None where it has none."""
+    try:
+        with open(os.path.join(output, "summary.json")) as handle:
+            return json.load(handle)["dem"]
+    except (OSError, KeyError, TypeError, ValueError):
+        return None
+
+
+def bed_by_size(output, plots, first, last, dem):
+    """The bed at the first snapshot and at the end (bed_snapshots), projected
+    on the X-Z cross-section (seen from -y, the nearest particles in front),
+    each particle a disc of its diameter coloured by its size class."""
     if first is None or last is None:
         return
     table = os.path.join(output, "sample_distribution.csv")
@@ -208,12 +216,10 @@ def bed_by_size(output, plots):
         diameters = np.array([2 * radius[size_class == k].max(initial=0)
                               for k in range(size_class.max() + 1)])
     colours = plt.cm.viridis(np.linspace(0, 1, len(diameters)))
-    drum_radius = None
     try:
-        with open(os.path.join(output, "summary.json")) as handle:
-            drum_radius = 0.5e3 * json.load(handle)["dem"]["drum"]["diameter_m"]
-    except (OSError, KeyError, TypeError, ValueError):
-        pass
+        drum_radius = 0.5e3 * dem["drum"]["diameter_m"]
+    except (KeyError, TypeError):
+        drum_radius = None
     figure, axes = plt.subplots(1, 2, figsize=(11, 5.5), sharex=True, sharey=True)
     for axes_k, (position, radius, size_class, rotations), when in (
             (axes[0], first, "first snapshot"), (axes[1], last, "end")):
@@ -237,23 +243,20 @@ def bed_by_size(output, plots):
     save(figure, plots, "bed_by_size.png")
 
 
-def zone_map(output, plots):
-    """The seed's Fig. 8 on the run's own drum and bed, at the end: the axial
-    zones C|B|A|B|C (five equal slabs of the length, seen from +x, Y-Z) and
-    zone D (within its radius of the bed's centroid in X-Z), each particle a
-    disc coloured by its zone."""
-    _, last = bed_snapshots(output)
+def zone_map(output, plots, last, dem):
+    """The seed's Fig. 8 on the run's own drum and bed, at the end (the last
+    of bed_snapshots): the axial zones C|B|A|B|C (five equal slabs of the
+    length, seen from +x, Y-Z) and zone D (within its radius of the bed's
+    centroid in X-Z), each particle a disc coloured by its zone."""
     try:
-        with open(os.path.join(output, "summary.json")) as handle:
-            dem = json.load(handle)["dem"]
         length = 1e3 * dem["drum"]["length_m"]
         drum_radius = 0.5e3 * dem["drum"]["diameter_m"]
         zone_d_radius = 1e3 * dem["observables"]["zone_D_radius_m"]
-    except (OSError, KeyError, TypeError, ValueError):
+    except (KeyError, TypeError):
         return
-    series = read_csv(os.path.join(output, "observables.csv"))
     if last is None or not zone_d_radius:
         return
+    series = read_csv(os.path.join(output, "observables.csv"))
     centroid = 1e3 * np.array([np.atleast_1d(series["centroid x [m]"])[-1],
                                np.atleast_1d(series["centroid z [m]"])[-1]])
     position, radius, _, rotations = last
@@ -309,10 +312,12 @@ def main():
     plots = os.path.join(output, "plots")
     os.makedirs(plots, exist_ok=True)
     sample_distribution(output, plots)
-    bed_by_size(output, plots)
+    first, last = bed_snapshots(output)  # every snapshot read once
+    dem = dem_summary(output)
+    bed_by_size(output, plots, first, last, dem)
     if os.path.exists(os.path.join(output, "observables.csv")):
         time_series(output, plots)
-        zone_map(output, plots)
+        zone_map(output, plots, last, dem)
         trajectories(output, plots)
         velocity_fields(output, plots)
         forces(output, plots)
