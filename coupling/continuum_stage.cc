@@ -229,7 +229,7 @@ namespace coupling
 
       void find_centroid()
       {
-        centroid = {0, 0};
+        centroid = {{0, 0}};
         total = number([](const Point<dim> &) { return 1.0; });
         centroid[0] = number([](const Point<dim> &p) { return p[0]; }) / total;
         centroid[1] = number([](const Point<dim> &p) { return p[dim - 1]; }) / total;

@@ -25,51 +25,51 @@ namespace coupling
           summary[column.json_key] = number(column.get(row));
       return summary;
     }
-
-    /// The last sample, the averages over the window, and the flow regime:
-    /// rolling (a steady surface) unless beta or the active share swing as a
-    /// slumping bed's avalanches make them (beta by more than 3 degrees rms,
-    /// or the active share below half its mean at some sample).
-    nlohmann::json observables_summary(const dem::DrumObservables &observables)
-    {
-      const auto spread = observables.window_spread();
-      const dem::ObservableRow mean = observables.window_average();
-      const bool rolling = spread.samples > 0 && spread.beta_deviation < 3 &&
-                           spread.active_min > 0.5 * mean.active_share;
-      nlohmann::json forces = nlohmann::json::array();
-      for (const auto &f : observables.class_forces())
-        forces.push_back({{"diameter_m", f.diameter},
-                          {"samples", f.samples},
-                          {"f_x_N", {number(f.mean[0]), number(f.deviation[0])}},
-                          {"f_z_N", {number(f.mean[1]), number(f.deviation[1])}},
-                          {"f_r_N", {number(f.mean[2]), number(f.deviation[2])}},
-                          {"f_y_left_N", {number(f.mean[3]), number(f.deviation[3])}},
-                          {"f_y_right_N", {number(f.mean[4]), number(f.deviation[4])}}});
-      return {{"last", row_summary(observables.rows().back())},
-              {"average", row_summary(mean)},
-              {"averaging_from_rotations", observables.window_start()},
-              {"samples_averaged", spread.samples},
-              {"beta_from_vertical_spread_deg",
-               {{"deviation", number(spread.beta_deviation)},
-                {"min", number(spread.beta_min)},
-                {"max", number(spread.beta_max)}}},
-              {"active_share_spread",
-               {{"deviation", number(spread.active_deviation)},
-                {"min", number(spread.active_min)},
-                {"max", number(spread.active_max)}}},
-              {"regime", spread.samples == 0 ? "unknown"
-                         : rolling           ? "rolling"
-                                             : "slumping"},
-              {"mixing_cell_size_m", observables.mixing_cell_size()},
-              {"zone_D_radius_m", observables.zone_d_radius()},
-              {"forces_by_diameter", forces},
-              {"seed",
-               {{"beta_from_vertical_deg", {40.75, 1.75}},
-                {"active_share", 0.375},
-                {"passive_share", 0.625},
-                {"zone_D_share_start", 0.52}}}};
-    }
   } // namespace
+
+  /// The last sample, the averages over the window, and the flow regime:
+  /// rolling (a steady surface) unless beta or the active share swing as a
+  /// slumping bed's avalanches make them (beta by more than 3 degrees rms,
+  /// or the active share below half its mean at some sample).
+  nlohmann::json observables_summary(const dem::DrumObservables &observables)
+  {
+    const auto spread = observables.window_spread();
+    const dem::ObservableRow mean = observables.window_average();
+    const bool rolling = spread.samples > 0 && spread.beta_deviation < 3 &&
+                         spread.active_min > 0.5 * mean.active_share;
+    nlohmann::json forces = nlohmann::json::array();
+    for (const auto &f : observables.class_forces())
+      forces.push_back({{"diameter_m", f.diameter},
+                        {"samples", f.samples},
+                        {"f_x_N", {number(f.mean[0]), number(f.deviation[0])}},
+                        {"f_z_N", {number(f.mean[1]), number(f.deviation[1])}},
+                        {"f_r_N", {number(f.mean[2]), number(f.deviation[2])}},
+                        {"f_y_left_N", {number(f.mean[3]), number(f.deviation[3])}},
+                        {"f_y_right_N", {number(f.mean[4]), number(f.deviation[4])}}});
+    return {{"last", row_summary(observables.rows().back())},
+            {"average", row_summary(mean)},
+            {"averaging_from_rotations", observables.window_start()},
+            {"samples_averaged", spread.samples},
+            {"beta_from_vertical_spread_deg",
+             {{"deviation", number(spread.beta_deviation)},
+              {"min", number(spread.beta_min)},
+              {"max", number(spread.beta_max)}}},
+            {"active_share_spread",
+             {{"deviation", number(spread.active_deviation)},
+              {"min", number(spread.active_min)},
+              {"max", number(spread.active_max)}}},
+            {"regime", spread.samples == 0 ? "unknown"
+                       : rolling           ? "rolling"
+                                           : "slumping"},
+            {"mixing_cell_size_m", observables.mixing_cell_size()},
+            {"zone_D_radius_m", observables.zone_d_radius()},
+            {"forces_by_diameter", forces},
+            {"seed",
+             {{"beta_from_vertical_deg", {40.75, 1.75}},
+              {"active_share", 0.375},
+              {"passive_share", 0.625},
+              {"zone_D_share_start", 0.52}}}};
+  }
 
   std::string signal_name(int signal)
   {

@@ -20,6 +20,11 @@ namespace coupling
   nlohmann::json run_dem_stage(const CaseParameters &parameters,
                                const dem::DrumRunControl &control);
 
+  /// The "observables" section of a DEM run's "dem" summary (this engine's
+  /// or one imported from dumps): the last sample, the averages over the
+  /// window, the flow regime, zone D's radius and the forces by diameter.
+  nlohmann::json observables_summary(const dem::DrumObservables &observables);
+
   /// "SIGTERM", "SIGINT", or "signal N".
   std::string signal_name(int signal);
 } // namespace coupling

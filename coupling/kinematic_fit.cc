@@ -270,8 +270,8 @@ namespace coupling
 
   double student_t_95(std::size_t degrees)
   {
-    static constexpr std::array<double, 10> table{12.7062, 4.30265, 3.18245, 2.77645, 2.57058,
-                                                  2.44691, 2.36462, 2.30600, 2.26216, 2.22814};
+    static constexpr std::array<double, 10> table{
+        {12.7062, 4.30265, 3.18245, 2.77645, 2.57058, 2.44691, 2.36462, 2.30600, 2.26216, 2.22814}};
     if (degrees == 0)
       throw std::invalid_argument("Student's t needs at least one degree of freedom");
     if (degrees <= table.size())

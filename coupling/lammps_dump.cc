@@ -3,8 +3,10 @@
 #include <base/atomic_file.h>
 #include <base/hdf5_file.h>
 #include <base/input_error.h>
+#include <coupling/dem_stage.h>
 #include <dem/drum_run.h>
 #include <dem/lammps_data.h>
+#include <dem/neighbor_search.h>
 #include <dem/particle_xdmf.h>
 
 #include <algorithm>
@@ -335,20 +337,24 @@ namespace coupling
     std::vector<double> distinct_diameters(std::vector<double> radius)
     {
       std::sort(radius.begin(), radius.end());
-      std::vector<double> diameters;
+      // Each class's mean as its smallest diameter plus the mean excess, so
+      // that a class of one diameter gets that diameter to the last bit.
+      std::vector<double> smallest, excess;
       std::vector<std::size_t> members;
       for (const double r : radius)
         {
-          if (diameters.empty() || 2 * r > diameters.back() / members.back() * (1 + 1e-3))
+          if (smallest.empty() || 2 * r > smallest.back() * (1 + 1e-3))
             {
-              diameters.push_back(0);
+              smallest.push_back(2 * r);
+              excess.push_back(0);
               members.push_back(0);
             }
-          diameters.back() += 2 * r;
+          excess.back() += 2 * r - smallest.back();
           ++members.back();
         }
-      for (std::size_t k = 0; k < diameters.size(); ++k)
-        diameters[k] /= members[k];
+      std::vector<double> diameters;
+      for (std::size_t k = 0; k < smallest.size(); ++k)
+        diameters.push_back(smallest[k] + excess[k] / members[k]);
       return diameters;
     }
 
@@ -697,6 +703,105 @@ namespace coupling
       return written;
     }
 
+    /// The particles of @p snapshot as the observables read them (the mass
+    /// is not among what they measure: unit density).
+    dem::ParticleSet particles_of(const ImportedSnapshot &snapshot)
+    {
+      dem::ParticleSet particles;
+      for (std::size_t i = 0; i < snapshot.position.size(); ++i)
+        {
+          particles.add(snapshot.position[i], snapshot.dump->radius[i], 1.0,
+                        static_cast<std::int32_t>(snapshot.size_class[i]));
+          particles.velocity.back() = snapshot.velocity[i];
+          particles.angular_velocity.back() = snapshot.angular_velocity[i];
+        }
+      return particles;
+    }
+
+    /// The pair contacts of @p snapshot as dem::Simulation lists them: the
+    /// dumped ones with their forces, or, where the timestep has no contact
+    /// dump, the overlapping pairs (this engine's criterion of touching)
+    /// without forces.
+    std::vector<dem::Simulation::ContactRecord> contacts_of(const ImportedSnapshot &snapshot,
+                                                            const dem::ParticleSet &particles)
+    {
+      std::vector<dem::Simulation::ContactRecord> contacts;
+      auto add = [&](std::size_t i, std::size_t j, const Vector3d &point, const Vector3d &force) {
+        contacts.push_back({static_cast<std::uint32_t>(i), static_cast<std::int32_t>(j), point,
+                            force, particles.position[i] - particles.position[j]});
+      };
+      if (snapshot.has_contacts)
+        for (std::size_t c = 0; c < snapshot.first.size(); ++c)
+          add(snapshot.first[c], snapshot.second[c], snapshot.point[c], snapshot.force[c]);
+      else
+        for (const dem::ParticlePair &pair :
+             dem::find_pairs_within(particles.position, particles.radius, 0.0))
+          {
+            const Vector3d &xi = particles.position[pair.first];
+            const Vector3d &xj = particles.position[pair.second];
+            const double ri = particles.radius[pair.first], rj = particles.radius[pair.second];
+            if ((xi - xj).norm() < ri + rj)
+              add(pair.first, pair.second, xi + ri / (ri + rj) * (xj - xi), Vector3d::Zero());
+          }
+      return contacts;
+    }
+
+    /// The seed's observables of the imported run with this engine's code
+    /// (dem::DrumObservables), one sample per particle dump from the
+    /// rotation's start on, zone D and the tracked particles fixed at the
+    /// first of them; written beside the snapshots as the DEM stage writes
+    /// them. Returns the "observables" section of the summary's "dem", or
+    /// nothing when no dump follows the rotation's start.
+    nlohmann::json measure_observables(const std::vector<ImportedSnapshot> &snapshots,
+                                       const LammpsDumpParameters &parameters,
+                                       const dem::ObservableParameters &observable_parameters,
+                                       const std::vector<double> &diameters,
+                                       const fs::path &destination)
+    {
+      std::vector<const ImportedSnapshot *> turning;
+      for (const ImportedSnapshot &snapshot : snapshots)
+        if (snapshot.rotations >= 0)
+          turning.push_back(&snapshot);
+      if (turning.empty())
+        return nullptr;
+      const double period = 2 * M_PI / parameters.angular_velocity;
+      const dem::DrumGeometry geometry{parameters.drum_diameter, parameters.drum_length,
+                                       parameters.angular_velocity, period};
+      dem::SizeClasses classes;
+      classes.diameter = diameters;
+      classes.lower_edge = diameters; // a class stands for its own diameter
+      classes.count.assign(diameters.size(), 0);
+      for (const std::int64_t k : snapshots.front().size_class)
+        ++classes.count[k];
+      for (const std::int64_t count : classes.count)
+        classes.number_fraction.push_back(double(count) / snapshots.front().size_class.size());
+      dem::DrumObservables observables(geometry, classes, observable_parameters,
+                                       turning.back()->rotations);
+
+      std::size_t with_forces = 0, in_window = 0;
+      for (const ImportedSnapshot *snapshot : turning)
+        {
+          const dem::ParticleSet particles = particles_of(*snapshot);
+          if (snapshot == turning.front())
+            observables.begin_turning(particles);
+          observables.sample(particles, contacts_of(*snapshot, particles), snapshot->dump->step,
+                             snapshot->dump->step * parameters.time_step, snapshot->rotations,
+                             snapshot->has_contacts);
+          if (snapshot->rotations >= observables.window_start())
+            {
+              ++in_window;
+              with_forces += snapshot->has_contacts;
+            }
+        }
+      observables.write_files(destination);
+      nlohmann::json summary = observables_summary(observables);
+      summary["samples"] = turning.size();
+      summary["forces_and_stress_from"] =
+          std::to_string(with_forces) + " of the window's " + std::to_string(in_window) +
+          " dumps, those with a contact dump; pair contacts only (the walls' share is not dumped)";
+      return summary;
+    }
+
     /// The "dem" section of the imported run's summary.json, as the DEM
     /// stage's for what the later stages read.
     nlohmann::json dem_section(const LammpsDumpParameters &parameters,
@@ -729,7 +834,8 @@ namespace coupling
 
   nlohmann::json import_lammps_dumps(const LammpsDumpParameters &parameters,
                                      const nlohmann::json &case_parameters, const fs::path &from,
-                                     const fs::path &destination)
+                                     const fs::path &destination,
+                                     const dem::ObservableParameters &observable_parameters)
   {
     require_drum_and_time_base(parameters, from);
     const std::vector<fs::path> files = lammps_dump_files(from, parameters.file_pattern);
@@ -766,6 +872,10 @@ namespace coupling
                                  : "not dumped: zero"}};
 
     nlohmann::json dem = dem_section(parameters, diameters, snapshots);
+    if (nlohmann::json observables = measure_observables(
+            snapshots, parameters, observable_parameters, diameters, destination);
+        !observables.is_null())
+      dem["observables"] = std::move(observables);
     dem["import"] = report;
     const nlohmann::json summary = {{"case", "imported LAMMPS dumps"},
                                     {"mode", "import"},

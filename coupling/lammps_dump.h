@@ -105,10 +105,14 @@ namespace coupling
   /// Output/Displacement lag, and summary.json with "dem" and "parameters"
   /// (@p case_parameters, the case's resolved parameters as JSON). Size
   /// classes are the distinct diameters of the first dump; their number must
-  /// be the case's Sample/Number of size classes. Returns the import's
-  /// report (also summary.json's dem.import).
+  /// be the case's Sample/Number of size classes. The seed's observables
+  /// (observables.csv and the files beside it, dem.observables) come from
+  /// every particle dump from the rotation's start on, with
+  /// @p observable_parameters, as this engine's runs measure them. Returns
+  /// the import's report (also summary.json's dem.import).
   nlohmann::json import_lammps_dumps(const LammpsDumpParameters &parameters,
                                      const nlohmann::json &case_parameters,
                                      const std::filesystem::path &from,
-                                     const std::filesystem::path &destination);
+                                     const std::filesystem::path &destination,
+                                     const dem::ObservableParameters &observable_parameters = {});
 } // namespace coupling

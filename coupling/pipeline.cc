@@ -637,11 +637,8 @@ namespace coupling
         }
       catch (const std::runtime_error &error)
         {
-          // A run too short to have a series (a test's hundredth of a rotation).
-          if (summary.contains("imported_dem"))
-            return {{"skipped", "the run imported from LAMMPS/LIGGGHTS dumps has no series of "
-                                "the particles' zone shares (observables.csv) to compare the "
-                                "continuum with"}};
+          // A run too short to have a series (a test's hundredth of a rotation,
+          // dumps from before the rotation's start only).
           return {{"skipped", std::string("no DEM series to compare with: ") + error.what()}};
         }
       const ContinuumInputs inputs = continuum_inputs(line, parameters, summary, output);
@@ -820,8 +817,9 @@ namespace coupling
                                    "them with --mode fit first, then give its imported_dem/");
           const fs::path imported = output / "imported_dem";
           begin_writing();
-          summary["imported_dem"] = import_lammps_dumps(
-              parameters.lammps_dump, summary["parameters"], line.from_directory, imported);
+          summary["imported_dem"] =
+              import_lammps_dumps(parameters.lammps_dump, summary["parameters"],
+                                  line.from_directory, imported, parameters.observables);
           line.from_directory = imported.string();
         }
       if (!line.from_directory.empty())

@@ -353,14 +353,22 @@ namespace dem
 
   const ObservableRow &DrumObservables::sample(const Simulation &simulation, double rotations)
   {
-    const ParticleSet &particles = simulation.particles();
+    return sample(simulation.particles(), simulation.contacts(), simulation.step_count(),
+                  simulation.time(), rotations, true);
+  }
+
+  const ObservableRow &
+  DrumObservables::sample(const ParticleSet &particles,
+                          const std::vector<Simulation::ContactRecord> &contacts, std::int64_t step,
+                          double time, double rotations, bool forces_known)
+  {
     const std::size_t n = particles.size();
 
     // Each particle's count of particle contacts, contact force and virial.
     std::vector<int> contact_count(n, 0);
     std::vector<Vector> contact_force(n, Vector::Zero());
     std::vector<Eigen::Matrix3d> virial(n, Eigen::Matrix3d::Zero());
-    for (const auto &contact : simulation.contacts())
+    for (const auto &contact : contacts)
       {
         const std::uint32_t i = contact.i;
         contact_count[i] += contact.j >= 0;
@@ -378,8 +386,8 @@ namespace dem
       }
 
     ObservableRow row;
-    row.step = simulation.step_count();
-    row.time = simulation.time();
+    row.step = step;
+    row.time = time;
     row.mixing_cell_size = cell_size;
     row.rotations = rotations;
 
@@ -444,14 +452,15 @@ namespace dem
         trajectory.push_back(particles.position[i][a]);
 
     if (rotations >= averaging_from)
-      accumulate_window(particles, surface, contact_force, virial);
+      accumulate_window(particles, surface, contact_force, virial, forces_known);
     series.push_back(row);
     return series.back();
   }
 
   void DrumObservables::accumulate_window(const ParticleSet &particles, const Surface &surface,
                                           const std::vector<Vector> &contact_force,
-                                          const std::vector<Eigen::Matrix3d> &virial)
+                                          const std::vector<Eigen::Matrix3d> &virial,
+                                          bool forces_known)
   {
     const double radius = 0.5 * geometry.diameter;
     const double half_length = 0.5 * geometry.length;
@@ -475,6 +484,8 @@ namespace dem
         add_velocity(velocity_xz, bin_of(x.x(), -radius, bin, nx) + std::size_t(nx) * iz);
         if (std::abs(x.x()) < bin)
           add_velocity(velocity_yz, bin_of(x.y(), -half_length, bin, ny) + std::size_t(ny) * iz);
+        if (!forces_known)
+          continue;
 
         const Vector &f = contact_force[i];
         const double theta = std::atan2(x.z(), x.x());

@@ -92,6 +92,16 @@ namespace dem
     /// forces the simulation must have recorded.
     const ObservableRow &sample(const Simulation &simulation, double rotations);
 
+    /// One sample of particles that no Simulation holds (a run imported from
+    /// dumps), @p contacts as Simulation::contacts() lists them. With
+    /// @p forces_known false the contacts say only which particles touch (the
+    /// free surface's criterion): the window's force and stress sums leave
+    /// the sample out, so that they average the samples with forces.
+    const ObservableRow &sample(const ParticleSet &particles,
+                                const std::vector<Simulation::ContactRecord> &contacts,
+                                std::int64_t step, double time, double rotations,
+                                bool forces_known);
+
     /// observables.csv, trajectories.csv, forces_by_diameter.csv,
     /// stress_profiles.csv and velocity_fields.h5 in @p directory, each atomically.
     void write_files(const std::filesystem::path &directory) const;
@@ -137,9 +147,11 @@ namespace dem
     };
     Kind kind_of(std::int32_t size_class) const;
     void mixing_indices(const ParticleSet &particles, ObservableRow &row) const;
+    /// The window's sums of one sample; the forces and the virials only
+    /// where @p forces_known.
     void accumulate_window(const ParticleSet &particles, const Surface &surface,
                            const std::vector<Vector> &contact_force,
-                           const std::vector<Eigen::Matrix3d> &virial);
+                           const std::vector<Eigen::Matrix3d> &virial, bool forces_known);
 
     DrumGeometry geometry;
     SizeClasses classes;

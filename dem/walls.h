@@ -119,7 +119,7 @@ namespace dem
     {
       Vector origin = Vector::Zero();
       double cell_size = 1;
-      std::array<long, 3> n_cells{1, 1, 1};
+      std::array<long, 3> n_cells{{1, 1, 1}};
       std::vector<std::uint32_t> start; ///< CSR into triangles, per cell
       std::vector<int> triangles;
 

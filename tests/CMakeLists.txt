@@ -95,6 +95,7 @@ set_tests_properties(SnapshotToData.TheStoredRunsParticlesBackToTheLastBitAndAsA
 # dump and on the stored output of this project's DEM; the DEM's lagged snapshots.
 drum_add_test(test_lammps_dump LABEL unit LIBRARIES coupling DEAL_II SOURCES
   coupling/test_lammps_dump.cc)
+target_compile_definitions(test_lammps_dump PRIVATE SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 drum_add_test(test_run_case_stored_runs LABEL case LIBRARIES dem nlohmann_json::nlohmann_json
   SOURCES apps/test_run_case_lammps_dump.cc apps/test_run_case_stored_run.cc
   apps/test_run_case_lagged_snapshots.cc)

@@ -1,7 +1,8 @@
 // run_case --mode fit --from a folder of LIGGGHTS dumps: the stored dump of
 // the reference scene (tests/data/liggghts_drum_alpha5_n2000/README.md) is
-// imported, coarse-grained, fitted and run through a short continuum, and
-// the numbers that follow from the dump come out.
+// imported, measured (the seed's observables), coarse-grained, fitted, run
+// through a short continuum and compared, and the numbers that follow from
+// the dump come out.
 
 #include <base/hdf5_file.h>
 
@@ -13,7 +14,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numeric>
+#include <sstream>
 #include <string>
 
 namespace
@@ -113,7 +116,38 @@ TEST(RunCaseLammpsDump, FitsTheStoredLiggghtsDump)
   const double s = summary["fit"]["kinematic"]["segregation_length_m"].get<double>();
   EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
   EXPECT_EQ(summary["continuum"]["coefficients_source"], "kinematic fit");
-  EXPECT_EQ(summary["stages"]["comparison"], "skipped");
+
+  // The seed's observables of every dump from N_r = 0.30 on, measured as
+  // this engine's runs are: the slabs of zones A, B (two) and C (two) hold
+  // the whole bed, and zone D its inner half at the first dump.
+  const nlohmann::json &observables = imported["dem"]["observables"];
+  EXPECT_EQ(observables["samples"], 8);
+  std::ifstream csv(work / "out" / "imported_dem" / "observables.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(csv, line))
+    {
+      std::vector<double> row;
+      std::istringstream fields(line);
+      for (std::string field; std::getline(fields, field, ',');)
+        row.push_back(std::stod(field));
+      rows.push_back(row);
+    }
+  ASSERT_EQ(rows.size(), 8u);
+  constexpr std::size_t rotations = 2, zone_a = 9, zone_b = 10, zone_c = 11, zone_d = 12;
+  for (const auto &row : rows)
+    EXPECT_NEAR(row[zone_a] + 2 * row[zone_b] + 2 * row[zone_c], 1, 1e-9) << row[rotations];
+  EXPECT_NEAR(rows[0][zone_d], 0.5, 1.0 / 2000 + 1e-12);
+
+  // The comparison runs on them: the DEM's gain of zone D over the
+  // continuum's 0.1 rotations is the series' own, 0.30 to 0.40 (row 4).
+  EXPECT_EQ(summary["stages"]["comparison"], "done");
+  const nlohmann::json &compared = summary["comparison"]["continuum"];
+  EXPECT_NEAR(compared["from_rotations"].get<double>(), 0.30, 1e-5);
+  EXPECT_NEAR(compared["to_rotations"].get<double>(), 0.40, 1e-5);
+  EXPECT_NEAR(rows[4][rotations], 0.40, 1e-5);
+  EXPECT_NEAR(compared["zone_D_gain_dem"].get<double>(), rows[4][zone_d] - rows[0][zone_d], 1e-6);
 }
 
 TEST(RunCaseLammpsDump, DumpsWithoutTheDrumOrWithOtherClassesAreRefused)

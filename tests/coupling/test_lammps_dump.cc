@@ -9,9 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -277,4 +281,137 @@ TEST(LammpsDump, ImportRefusesAnotherNumberOfClassesAndMissingDrumParameters)
   message = input_error_of(
       [&] { coupling::import_lammps_dumps(small_drum, case_parameters(2), from, folder / "run"); });
   EXPECT_NE(message.find("lies outside the drum"), std::string::npos) << message;
+}
+
+namespace
+{
+  /// The rows of an observables.csv by step, every column.
+  std::map<long, std::vector<double>> observable_rows(const fs::path &file)
+  {
+    std::ifstream in(file);
+    std::map<long, std::vector<double>> rows;
+    std::string line;
+    std::getline(in, line); // the header
+    while (std::getline(in, line))
+      {
+        std::vector<double> values;
+        std::istringstream fields(line);
+        for (std::string field; std::getline(fields, field, ',');)
+          values.push_back(std::stod(field));
+        rows[std::lround(values.at(0))] = values;
+      }
+    return rows;
+  }
+
+  /// One snapshot of this engine's run as LAMMPS dump text: the particles
+  /// (ids from 1, every number to the last digit) and, with @p contacts,
+  /// its pair contacts (the walls' ones a LIGGGHTS pair/gran/local lacks).
+  void append_as_dumps(const base::Hdf5Reader &snapshot, std::ostream &particles,
+                       std::ostream *contacts)
+  {
+    const long step = snapshot.read_attribute<std::int64_t>("/", "step");
+    const std::vector<double> x = snapshot.read<double>("particles/position").values;
+    const std::vector<double> v = snapshot.read<double>("particles/velocity").values;
+    const std::vector<double> w = snapshot.read<double>("particles/angular_velocity").values;
+    const std::vector<double> r = snapshot.read<double>("particles/radius").values;
+    const std::vector<std::int64_t> k = snapshot.read<std::int64_t>("particles/size_class").values;
+    particles << std::setprecision(17) << "ITEM: TIMESTEP\n"
+              << step << "\nITEM: NUMBER OF ATOMS\n"
+              << r.size() << '\n'
+              << box() << "ITEM: ATOMS id type radius x y z vx vy vz omegax omegay omegaz\n";
+    for (std::size_t i = 0; i < r.size(); ++i)
+      {
+        particles << i + 1 << ' ' << k[i] + 1 << ' ' << r[i];
+        for (const std::vector<double> *values : {&x, &v, &w})
+          for (int a = 0; a < 3; ++a)
+            particles << ' ' << (*values)[3 * i + a];
+        particles << '\n';
+      }
+    if (!contacts)
+      return;
+    const std::vector<std::int64_t> first = snapshot.read<std::int64_t>("contacts/first").values;
+    const std::vector<std::int64_t> second = snapshot.read<std::int64_t>("contacts/second").values;
+    const std::vector<double> force = snapshot.read<double>("contacts/force").values;
+    std::ostringstream entries;
+    entries << std::setprecision(17);
+    std::size_t n_pairs = 0;
+    for (std::size_t c = 0; c < first.size(); ++c)
+      if (second[c] >= 0)
+        {
+          ++n_pairs;
+          entries << first[c] + 1 << ' ' << second[c] + 1 << " 0 " << force[3 * c] << ' '
+                  << force[3 * c + 1] << ' ' << force[3 * c + 2] << '\n';
+        }
+    *contacts << "ITEM: TIMESTEP\n"
+              << step << "\nITEM: NUMBER OF ENTRIES\n"
+              << n_pairs << '\n'
+              << box() << "ITEM: ENTRIES c_pc[1] c_pc[2] c_pc[3] c_pc[4] c_pc[5] c_pc[6]\n"
+              << entries.str();
+  }
+} // namespace
+
+// A run of this engine written as dumps and imported gets the observables
+// that the engine measured itself at those steps (its observables.csv, an
+// independent record of the same particles): the free surface, beta, n+ and
+// n-, zones A to C, the mixing and radial indices, to the last digits the
+// file keeps; from the contact dumps where there are, from the overlaps
+// where the dumps have no contacts. Zone D is fixed at the first dump (the
+// engine fixed it at the rotation's start): it holds half the bed there.
+// The dumps keep every digit, as the window of the free surface's fit is
+// decided by the bins' edges: at 181,250 two columns lie at its edge.
+TEST(LammpsDump, ImportedDumpsGetTheObservablesTheEngineMeasured)
+{
+  const fs::path stored = fs::path(SOURCE_DIR) / "tests" / "data" / "dem_alpha5_n1000_seed1";
+  const nlohmann::json dem = nlohmann::json::parse(std::ifstream(stored / "summary.json"))["dem"];
+  const fs::path folder = fresh_directory("observables");
+  const fs::path from = folder / "dumps";
+  fs::create_directories(from);
+  std::ofstream particles(from / "particles.dump"), contacts(from / "contacts.dump");
+  coupling::LammpsDumpParameters parameters;
+  parameters.time_step = dem["time_step_s"];
+  parameters.drum_diameter = dem["drum"]["diameter_m"];
+  parameters.drum_length = dem["drum"]["length_m"];
+  parameters.angular_velocity = dem["drum"]["angular_velocity_rad_per_s"];
+  const double steps_per_rotation = dem["drum"]["period_s"].get<double>() / parameters.time_step;
+  std::vector<long> steps;
+  for (const std::string name : {"rotation_0_0", "rotation_0_1", "rotation_0_2", "rotation_0_3",
+                                 "rotation_1_0", "rotation_1_1"})
+    {
+      const base::Hdf5Reader snapshot(stored / "snapshots" / (name + ".h5"));
+      steps.push_back(snapshot.read_attribute<std::int64_t>("/", "step"));
+      parameters.rotation_start_step = std::llround(
+          steps.back() - snapshot.read_attribute<double>("/", "rotations") * steps_per_rotation);
+      // The last two without contacts.
+      append_as_dumps(snapshot, particles, steps.size() <= 4 ? &contacts : nullptr);
+    }
+  particles.close();
+  contacts.close();
+
+  const fs::path run = folder / "run";
+  nlohmann::json case_parameters = {{"Sample", {{"Number of size classes", 5}}},
+                                    {"Output", {{"Displacement lag", 0.0}}}};
+  coupling::import_lammps_dumps(parameters, case_parameters, from, run);
+  const auto engine = observable_rows(stored / "observables.csv");
+  const auto imported = observable_rows(run / "observables.csv");
+  ASSERT_EQ(imported.size(), steps.size());
+  constexpr std::size_t zone_d = 12, n_columns = 21;
+  for (const long step : steps)
+    {
+      ASSERT_TRUE(engine.count(step) && imported.count(step)) << step;
+      const std::vector<double> &expected = engine.at(step), &measured = imported.at(step);
+      ASSERT_EQ(measured.size(), n_columns);
+      for (std::size_t c = 1; c < n_columns; ++c)
+        {
+          if (c == zone_d)
+            continue;
+          EXPECT_NEAR(measured[c], expected[c], 1e-8 * std::max(1.0, std::abs(expected[c])))
+              << "step " << step << ", column " << c;
+        }
+    }
+  // Half the bed, give or take the particle at the median distance (1 / N).
+  EXPECT_NEAR(imported.at(steps.front())[zone_d], 0.5, 1.0 / 1000 + 1e-12);
+
+  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(run / "summary.json"));
+  EXPECT_EQ(summary["dem"]["observables"]["samples"], 6);
+  EXPECT_EQ(summary["dem"]["observables"]["last"]["zone_A_share"], imported.at(steps.back())[9]);
 }
