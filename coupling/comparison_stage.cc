@@ -1,6 +1,7 @@
 #include <coupling/comparison_stage.h>
 
 #include <base/input_error.h>
+#include <dem/drum_zones.h>
 
 #include <algorithm>
 #include <cmath>
@@ -64,11 +65,29 @@ namespace coupling
 
   namespace
   {
-    /// The number density of each node's classes and the node's position.
+    /// The number density of each node's classes and the node's position,
+    /// as dem::BedZones reads a number density (the grid's cell area, the
+    /// same at every node, cancels from every share).
     struct NumberField
     {
       std::vector<double> x, z;
       std::vector<std::vector<double>> density; // [node][class], per m^3 of solid
+
+      /// The sum over the nodes of f(x, 0, z) sum_k class_weight[k] n_k.
+      template <typename F>
+      double number(F f, const std::vector<double> &class_weight) const
+      {
+        double total = 0;
+        for (std::size_t node = 0; node < x.size(); ++node)
+          {
+            double n = 0;
+            for (std::size_t k = 0; k < class_weight.size(); ++k)
+              n += class_weight[k] * density[node][k];
+            if (n > 0)
+              total += n * f(x[node], 0.0, z[node]);
+          }
+        return total;
+      }
     };
 
     NumberField number_field(const CoarseGrainedFields &fields,
@@ -87,68 +106,27 @@ namespace coupling
         }
       return field;
     }
-
-    /// sum over nodes and the classes with weight 1 of f(x, z) n_k.
-    template <typename F>
-    double number(const NumberField &field, const std::vector<double> &class_weight, F f)
-    {
-      double total = 0;
-      for (std::size_t node = 0; node < field.x.size(); ++node)
-        {
-          double n = 0;
-          for (std::size_t k = 0; k < class_weight.size(); ++k)
-            n += class_weight[k] * field.density[node][k];
-          if (n > 0)
-            total += n * f(field.x[node], field.z[node]);
-        }
-      return total;
-    }
   } // namespace
 
   ShareSeries field_share_series(const std::vector<CoarseGrainedFields> &snapshots,
                                  const std::vector<double> &rotations,
                                  const std::vector<double> &diameters)
   {
-    const std::size_t n = diameters.size();
-    std::vector<double> inverse_volume, all(n, 1.0), small(n, 0.0), large(n, 0.0);
-    for (std::size_t k = 0; k < n; ++k)
-      {
-        inverse_volume.push_back(6 / (M_PI * std::pow(diameters[k], 3)));
-        // The DEM's split: below the middle class small, above it large.
-        if (2 * k + 1 < n)
-          small[k] = 1;
-        else if (2 * k + 1 > n)
-          large[k] = 1;
-      }
+    std::vector<double> inverse_volume;
+    for (const double d : diameters)
+      inverse_volume.push_back(6 / (M_PI * std::pow(d, 3)));
     ShareSeries series;
     double radius = -1;
     for (std::size_t s = 0; s < snapshots.size(); ++s)
       {
         const NumberField field = number_field(snapshots[s], inverse_volume);
-        const double total = number(field, all, [](double, double) { return 1.0; });
-        const double cx = number(field, all, [](double x, double) { return x; }) / total;
-        const double cz = number(field, all, [](double, double z) { return z; }) / total;
-        auto distance = [&](double x, double z) { return std::hypot(x - cx, z - cz); };
-        auto share_within = [&](double r) {
-          return number(field, all, [&](double x, double z) { return distance(x, z) < r; }) / total;
-        };
-        const double mean_distance = number(field, all, distance) / total;
+        const dem::BedZones<NumberField> zones(field, diameters.size());
+        // Zone D: the radius that holds half the bed in the first snapshot.
         if (radius < 0)
-          {
-            // Bisection for the radius that holds half, in the first snapshot.
-            double low = 0, high = 4 * mean_distance;
-            for (int i = 0; i < 50; ++i)
-              (share_within(0.5 * (low + high)) < 0.5 ? low : high) = 0.5 * (low + high);
-            radius = 0.5 * (low + high);
-          }
-        auto mean_distance_of = [&](const std::vector<double> &weight) {
-          return number(field, weight, distance) /
-                 number(field, weight, [](double, double) { return 1.0; });
-        };
+          radius = zones.radius_holding_half();
         series.rotations.push_back(rotations[s]);
-        series.zone_d.push_back(share_within(radius));
-        series.radial_index.push_back((mean_distance_of(large) - mean_distance_of(small)) /
-                                      mean_distance);
+        series.zone_d.push_back(zones.share_within(radius));
+        series.radial_index.push_back(zones.radial_segregation_index());
       }
     return series;
   }

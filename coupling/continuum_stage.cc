@@ -9,6 +9,7 @@
 
 #include <base/atomic_file.h>
 #include <base/input_error.h>
+#include <dem/drum_zones.h>
 
 #include <algorithm>
 #include <array>
@@ -149,52 +150,57 @@ namespace coupling
       double layer, half_length;
     };
 
-    /// Shares and indices of the continuum's fields, computed as the DEM's
-    /// observables are but by number from the volume concentrations:
-    /// the number density of class k is c_k / v_k, v_k = pi d_k^3 / 6
-    /// (the bulk solid fraction, taken uniform, cancels from every share).
+    /// The continuum's fields as dem::BedZones reads a number density: the
+    /// number density of class k is c_k / v_k, v_k = pi d_k^3 / 6 (the bulk
+    /// solid fraction, taken uniform, cancels from every share); in 2-D the
+    /// cross-section (x, z), y = 0.
+    template <int dim>
+    struct FieldNumbers
+    {
+      const continuum::SegregationProblem<dim> &problem;
+      std::vector<double> inverse_volume;
+
+      /// sum_k class_weight_k int f c_k / v_k.
+      template <typename F>
+      double number(F f, const std::vector<double> &class_weight) const
+      {
+        const auto integrals = problem.integrate(
+            [&f](const Point<dim> &p) { return f(p[0], dim == 3 ? p[1] : 0.0, p[dim - 1]); });
+        double total = 0;
+        for (std::size_t k = 0; k < integrals.size(); ++k)
+          total += class_weight[k] * inverse_volume[k] * integrals[k];
+        return total;
+      }
+    };
+
+    /// Zone D's share and the radial index of the continuum's fields over
+    /// time (zones A to C in 3-D), zone D's radius the one that holds half
+    /// the bed at the start, as the DEM's observables measure them.
     template <int dim>
     class ZoneShares
     {
     public:
       ZoneShares(const continuum::SegregationProblem<dim> &problem,
                  const std::vector<double> &diameters, double half_length)
-          : problem(problem)
+          : numbers{problem, {}}
           , half_length(half_length)
       {
-        const std::size_t n = diameters.size();
-        for (std::size_t k = 0; k < n; ++k)
-          {
-            inverse_volume.push_back(6 / (M_PI * std::pow(diameters[k], 3)));
-            // The DEM's split: below the middle class small, above it large.
-            kind.push_back(2 * k + 1 < n ? -1 : 2 * k + 1 > n ? 1 : 0);
-          }
-        find_centroid();
-        radius_d = zone_d_radius();
+        for (const double d : diameters)
+          numbers.inverse_volume.push_back(6 / (M_PI * std::pow(d, 3)));
+        radius_d = zones().radius_holding_half();
       }
 
-      double zone_d_radius() const
+      nlohmann::json row() const
       {
-        double low = 0, high = 4 * centroid_distance_scale();
-        for (int i = 0; i < 50; ++i)
-          {
-            const double r = 0.5 * (low + high);
-            (zone_d_share(r) < 0.5 ? low : high) = r;
-          }
-        return 0.5 * (low + high);
-      }
-
-      nlohmann::json row()
-      {
-        find_centroid();
-        nlohmann::json result = {{"zone_D_share", zone_d_share(radius_d)},
-                                 {"radial_segregation_index", radial_segregation_index()}};
+        const dem::BedZones<FieldNumbers<dim>> now = zones();
+        nlohmann::json result = {{"zone_D_share", now.share_within(radius_d)},
+                                 {"radial_segregation_index", now.radial_segregation_index()}};
         if (dim == 3)
           {
-            const auto slabs = axial_slabs();
-            result["zone_A_share"] = slabs[2];
-            result["zone_B_share"] = 0.5 * (slabs[1] + slabs[3]);
-            result["zone_C_share"] = 0.5 * (slabs[0] + slabs[4]);
+            const auto shares = now.axial_shares(half_length);
+            result["zone_A_share"] = shares[0];
+            result["zone_B_share"] = shares[1];
+            result["zone_C_share"] = shares[2];
           }
         return result;
       }
@@ -202,79 +208,14 @@ namespace coupling
       double radius() const { return radius_d; }
 
     private:
-      /// sum_k weight_k int f c_k / v_k.
-      double number(const std::function<double(const Point<dim> &)> &f,
-                    const std::vector<double> &class_weight) const
+      dem::BedZones<FieldNumbers<dim>> zones() const
       {
-        const auto integrals = problem.integrate(f);
-        double total = 0;
-        for (std::size_t k = 0; k < integrals.size(); ++k)
-          total += class_weight[k] * inverse_volume[k] * integrals[k];
-        return total;
-      }
-      double number(const std::function<double(const Point<dim> &)> &f) const
-      {
-        return number(f, std::vector<double>(inverse_volume.size(), 1.0));
+        return {numbers, numbers.inverse_volume.size()};
       }
 
-      double distance(const Point<dim> &p) const
-      {
-        return std::hypot(p[0] - centroid[0], p[dim - 1] - centroid[1]);
-      }
-
-      double centroid_distance_scale() const
-      {
-        return number([this](const Point<dim> &p) { return distance(p); }) / total;
-      }
-
-      void find_centroid()
-      {
-        centroid = {{0, 0}};
-        total = number([](const Point<dim> &) { return 1.0; });
-        centroid[0] = number([](const Point<dim> &p) { return p[0]; }) / total;
-        centroid[1] = number([](const Point<dim> &p) { return p[dim - 1]; }) / total;
-      }
-
-      double zone_d_share(double r) const
-      {
-        return number([this, r](const Point<dim> &p) { return distance(p) < r ? 1.0 : 0.0; }) /
-               total;
-      }
-
-      /// (<rho>_large - <rho>_small) / <rho>, rho the distance to the centroid.
-      double radial_segregation_index() const
-      {
-        auto of_kind = [this](int wanted) {
-          std::vector<double> weight;
-          for (const int k : kind)
-            weight.push_back(k == wanted ? 1.0 : 0.0);
-          const auto rho = [this](const Point<dim> &p) { return distance(p); };
-          const auto one = [](const Point<dim> &) { return 1.0; };
-          return number(rho, weight) / number(one, weight);
-        };
-        return (of_kind(1) - of_kind(-1)) / centroid_distance_scale();
-      }
-
-      /// The number share in each of five slabs of the length, C|B|A|B|C.
-      std::array<double, 5> axial_slabs() const
-      {
-        std::array<double, 5> share{};
-        for (int s = 0; s < 5; ++s)
-          share[s] = number([this, s](const Point<dim> &p) {
-                       const int slab = std::clamp(
-                           int(std::floor((p[1] + half_length) / (0.4 * half_length))), 0, 4);
-                       return slab == s ? 1.0 : 0.0;
-                     }) /
-                     total;
-        return share;
-      }
-
-      const continuum::SegregationProblem<dim> &problem;
+      FieldNumbers<dim> numbers;
       double half_length;
-      std::vector<double> inverse_volume;
-      std::vector<int> kind;
-      std::array<double, 2> centroid{};
-      double total = 0, radius_d = 0;
+      double radius_d = 0;
     };
 
     /// Refines the cells of the flowing layer @p levels more times: those

@@ -1,6 +1,7 @@
 #include <base/atomic_file.h>
 #include <base/physical_constants.h>
 #include <dem/drum_observables.h>
+#include <dem/drum_zones.h>
 
 #include <algorithm>
 #include <cmath>
@@ -48,6 +49,25 @@ namespace dem
         return 0;
       return std::clamp(static_cast<int>(std::floor((value - lower) / width)), 0, n - 1);
     }
+
+    /// The particles as BedZones reads a number density: each counts once,
+    /// weighted by its class's weight.
+    struct ParticleNumbers
+    {
+      const ParticleSet &particles;
+
+      template <typename F>
+      double number(F f, const std::vector<double> &class_weight) const
+      {
+        double sum = 0;
+        for (std::size_t i = 0; i < particles.size(); ++i)
+          {
+            const Vector &x = particles.position[i];
+            sum += class_weight[particles.size_class[i]] * f(x.x(), x.y(), x.z());
+          }
+        return sum;
+      }
+    };
 
     double sphere_volume(double radius)
     {
@@ -161,19 +181,17 @@ namespace dem
   void DrumObservables::begin_turning(const ParticleSet &particles)
   {
     const std::size_t n = particles.size();
-    double cx = 0, cz = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        cx += particles.position[i].x() / n;
-        cz += particles.position[i].z() / n;
-      }
+    const ParticleNumbers numbers{particles};
+    const BedZones<ParticleNumbers> zones(numbers, classes.diameter.size());
+    const double cx = zones.centroid_x(), cz = zones.centroid_z();
     std::vector<double> distance(n);
     double squares = 0;
     for (std::size_t i = 0; i < n; ++i)
       {
-        distance[i] = std::hypot(particles.position[i].x() - cx, particles.position[i].z() - cz);
+        distance[i] = zones.distance(particles.position[i].x(), particles.position[i].z());
         squares += distance[i] * distance[i] / n;
       }
+    // The radius holding half the bed, for a finite sample its median distance.
     std::nth_element(distance.begin(), distance.begin() + n / 2, distance.end());
     radius_d = distance[n / 2];
 
@@ -274,14 +292,6 @@ namespace dem
     return surface;
   }
 
-  DrumObservables::Kind DrumObservables::kind_of(std::int32_t size_class) const
-  {
-    const auto n = static_cast<std::int32_t>(classes.diameter.size());
-    return 2 * size_class + 1 < n   ? Kind::small
-           : 2 * size_class + 1 > n ? Kind::large
-                                    : Kind::middle;
-  }
-
   void DrumObservables::mixing_indices(const ParticleSet &particles, ObservableRow &row) const
   {
     // The volume fraction c of small particles among the small and large ones
@@ -301,13 +311,13 @@ namespace dem
                                        std::size_t(cy) * bin_of(x.z(), -radius, cell_size, cx));
         count[cell] += 1;
         solid[cell] += sphere_volume(particles.radius[i]);
-        const Kind kind = kind_of(particles.size_class[i]);
-        if (kind == Kind::middle)
+        const SizeSide side = size_side(particles.size_class[i], classes.diameter.size());
+        if (side == SizeSide::middle)
           continue;
         const double v = sphere_volume(particles.radius[i]);
         volume[cell] += v;
-        (kind == Kind::small ? n_small : n_large)[cell] += 1;
-        if (kind == Kind::small)
+        (side == SizeSide::small ? n_small : n_large)[cell] += 1;
+        if (side == SizeSide::small)
           small[cell] += v;
       }
     double n_cells = 0, particles_in_cells = 0, small_volume = 0, total_volume = 0;
@@ -402,48 +412,19 @@ namespace dem
     const double norm = std::hypot(1.0, surface.slope);
     const double sign = surface.slope > 0 ? -1 : 1;
     const double tx = sign / norm, tz = sign * surface.slope / norm;
-    const double length = geometry.length;
-    std::array<double, 5> slab{};
-    double active = 0, cx = 0, cz = 0;
+    double active = 0;
     for (std::size_t i = 0; i < n; ++i)
-      {
-        const Vector &x = particles.position[i];
-        const Vector &v = particles.velocity[i];
-        active += v.x() * tx + v.z() * tz > 0;
-        slab[bin_of(x.y(), -0.5 * length, 0.2 * length, 5)] += 1;
-        cx += x.x();
-        cz += x.z();
-      }
-    row.centroid_x = cx / n;
-    row.centroid_z = cz / n;
+      active += particles.velocity[i].x() * tx + particles.velocity[i].z() * tz > 0;
     row.active_share = std::isfinite(surface.slope) ? active / n : NAN;
     row.passive_share = std::isfinite(surface.slope) ? 1 - row.active_share : NAN;
-    row.axial_share = {slab[2] / n, 0.5 * (slab[1] + slab[3]) / n, 0.5 * (slab[0] + slab[4]) / n};
 
-    // Zone D, and the radial segregation index from the distances rho to
-    // the centroid: positive when the large particles lie farther out.
-    double in_d = 0, rho_small = 0, rho_large = 0, rho_all = 0, n_small = 0, n_large = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        const double rho = std::hypot(particles.position[i].x() - row.centroid_x,
-                                      particles.position[i].z() - row.centroid_z);
-        in_d += rho < radius_d;
-        rho_all += rho / n;
-        const Kind kind = kind_of(particles.size_class[i]);
-        if (kind == Kind::small)
-          {
-            rho_small += rho;
-            n_small += 1;
-          }
-        else if (kind == Kind::large)
-          {
-            rho_large += rho;
-            n_large += 1;
-          }
-      }
-    row.radial_share = in_d / n;
-    row.radial_segregation_index =
-        n_small > 0 && n_large > 0 ? (rho_large / n_large - rho_small / n_small) / rho_all : NAN;
+    const ParticleNumbers numbers{particles};
+    const BedZones<ParticleNumbers> zones(numbers, classes.diameter.size());
+    row.centroid_x = zones.centroid_x();
+    row.centroid_z = zones.centroid_z();
+    row.axial_share = zones.axial_shares(0.5 * geometry.length);
+    row.radial_share = zones.share_within(radius_d);
+    row.radial_segregation_index = zones.radial_segregation_index();
     mixing_indices(particles, row);
 
     trajectory.push_back(rotations);

@@ -137,15 +137,6 @@ namespace dem
     };
     Surface fit_free_surface(const ParticleSet &particles,
                              const std::vector<int> &contacts_per_particle) const;
-    /// Small: the classes below the middle one (k < (n - 1)/2), large: those
-    /// above; with an odd number of classes the middle one is neither.
-    enum class Kind
-    {
-      small,
-      middle,
-      large
-    };
-    Kind kind_of(std::int32_t size_class) const;
     void mixing_indices(const ParticleSet &particles, ObservableRow &row) const;
     /// The window's sums of one sample; the forces and the virials only
     /// where @p forces_known.

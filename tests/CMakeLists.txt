@@ -37,7 +37,7 @@ drum_add_test(test_dem_physics LABEL physics LIBRARIES dem SOURCES
   dem/test_collision.cc dem/test_impact.cc dem/test_motion.cc dem/test_contact_detection.cc
   dem/test_hertz_mindlin.cc
   dem/test_drum_setup.cc dem/test_checkpoint.cc dem/test_contact_records.cc
-  dem/test_drum_observables.cc)
+  dem/test_drum_observables.cc dem/test_drum_zones.cc)
 
 drum_add_test(test_coupling_parameters LABEL unit LIBRARIES coupling DEAL_II SOURCES
   coupling/test_case_parameters.cc coupling/test_command_line.cc
