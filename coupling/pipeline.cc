@@ -30,6 +30,8 @@
 #include <fstream>
 #include <functional>
 #include <iomanip>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include <omp.h>
@@ -700,6 +702,211 @@ namespace coupling
             {"without_segregation", write("without_segregation.csv", without_segregation)}}}};
     }
 
+    /// What the stages of a run share while it goes.
+    struct RunContext
+    {
+      const CommandLine &line;
+      const CaseParameters &parameters;
+      const fs::path &output;
+      nlohmann::json &summary;
+      std::ostream &err;
+      bool writes;                         ///< this process writes (the first of mpirun's)
+      bool last_stage;                     ///< the stage that runs is the mode's last
+      std::string fingerprint;             ///< the parameters that identify a checkpoint
+      std::string default_fingerprint;     ///< the same at the defaults
+      std::function<void()> begin_writing; ///< the earlier run's files go, parameters.prm comes
+      std::function<void()> write_summary; ///< summary.json as it stands
+    };
+
+    /// How a stage ended: its entry in summary.json's "stages", and, where
+    /// the run ends there, its exit status and what it says on stderr.
+    struct StageOutcome
+    {
+      std::string status = "done";
+      std::optional<int> stop;
+      std::string message; ///< with stop
+      std::string note;    ///< said unless --quiet
+    };
+
+    StageOutcome dem_stage(RunContext &run)
+    {
+      const CaseParameters &parameters = run.parameters;
+      dem::DrumRunControl control;
+      control.output_directory = run.output;
+      control.progress_style = base::ProgressReporter::style_for_stderr(run.line.quiet);
+      control.checkpoint_interval = parameters.output.checkpoint_interval;
+      control.snapshots_per_rotation = parameters.output.snapshots_per_rotation;
+      control.displacement_lag = parameters.output.displacement_lag;
+      control.displacement_lags = parameters.output.displacement_lags;
+      control.max_wall_time = run.line.max_wall_time;
+      control.resume = run.line.resume;
+      control.parameters = run.fingerprint;
+      control.default_parameters = run.default_fingerprint;
+      control.on_set_up = run.begin_writing;
+      control.stop_signal = &stop_signal;
+      {
+        const StopOnSignals stop_on_signals;
+        run.summary["dem"] = run_dem_stage(parameters, control);
+      }
+      const nlohmann::json &dem = run.summary["dem"];
+      const std::string resume = " with a checkpoint in " +
+                                 (run.output / "checkpoint.h5").string() + "; go on with --resume";
+      if (dem.contains("stopped_by_signal"))
+        {
+          const std::string signal = dem["stopped_by_signal"];
+          return {"stopped by " + signal, wall_time_limit, "stopped by " + signal + resume, ""};
+        }
+      if (dem.contains("stopped_at_wall_time"))
+        return {"stopped at the wall-time limit", wall_time_limit,
+                "stopped at --max-wall-time" + resume, ""};
+      if (dem.contains("blow_up"))
+        return {"blow-up", blow_up,
+                "blow-up in the DEM stage: " + dem["blow_up"].get<std::string>(), ""};
+      run.summary["stages"]["dem"] = "done";
+      // A signal after the last output: the DEM is done; the stages after it
+      // do not start, and the process ends as the signal says.
+      if (stop_signal != 0 && !run.last_stage)
+        {
+          run.write_summary();
+          std::raise(stop_signal);
+        }
+      // The figures read the DEM's summary (the drum, zone D's radius).
+      run.write_summary();
+      run.summary["plots"] = draw_plots("plot_drum.py", run.output, run.line.quiet, run.err);
+      return {};
+    }
+
+    StageOutcome coarse_graining_stage(RunContext &run)
+    {
+      run.summary["coarse_graining"] =
+          coarse_grain_dem_run(run.line, run.parameters, run.summary, run.output);
+      run.summary["coarse_graining"]["plots"] =
+          draw_plots("plot_fields.py", run.output, run.line.quiet, run.err);
+      return {};
+    }
+
+    StageOutcome fit_stage(RunContext &run)
+    {
+      run.summary["fit"] = run_fit(run.line, run.parameters, run.summary, run.output);
+      run.summary["fit"]["plots"] = draw_plots("plot_fit.py", run.output, run.line.quiet, run.err);
+      return {};
+    }
+
+    StageOutcome continuum_stage(RunContext &run)
+    {
+      run.summary["continuum"] = run_continuum(run.line, run.parameters, run.summary, run.output);
+      const nlohmann::json &result = run.summary["continuum"];
+      if (!result.contains("convergence_failure"))
+        return {};
+      return {"convergence failure", blow_up,
+              run.writes ? "the continuum stage failed: " +
+                               result["convergence_failure"].get<std::string>()
+                         : std::string(),
+              ""};
+    }
+
+    StageOutcome comparison_stage(RunContext &run)
+    {
+      run.summary["comparison"] = run_comparison(run.line, run.parameters, run.summary, run.output);
+      nlohmann::json &result = run.summary["comparison"];
+      if (result.contains("skipped"))
+        return {"skipped", std::nullopt, "",
+                "comparison skipped: " + result["skipped"].get<std::string>()};
+      result["plots"] = draw_plots("plot_comparison.py", run.output, run.line.quiet, run.err);
+      return {};
+    }
+
+    /// Every stage by the name stages_of gives it.
+    StageOutcome run_stage(const std::string &stage, RunContext &run)
+    {
+      static const std::map<std::string, StageOutcome (*)(RunContext &)> stages = {
+          {"dem", dem_stage},
+          {"coarse_graining", coarse_graining_stage},
+          {"fit", fit_stage},
+          {"continuum", continuum_stage},
+          {"comparison", comparison_stage}};
+      const auto found = stages.find(stage);
+      if (found == stages.end())
+        return {"not available in this version", std::nullopt, "",
+                "stage '" + stage + "' is not available in this version yet"};
+      return found->second(run);
+    }
+
+    /// Whether @p output holds a run of this mode whose stages are all done
+    /// (or skipped): --resume leaves such a run as it is (its checkpoint is
+    /// the end's, and resuming from it would write the summary of a run of
+    /// no steps over the run's own).
+    bool finished_run_in(const fs::path &output, Mode mode)
+    {
+      if (!fs::exists(output / "summary.json"))
+        return false;
+      nlohmann::json previous;
+      try
+        {
+          std::ifstream in(output / "summary.json");
+          previous = nlohmann::json::parse(in);
+        }
+      catch (const nlohmann::json::exception &)
+        {
+        }
+      bool finished = previous.is_object() && previous.contains("stages") &&
+                      previous.value("mode", std::string()) == base::to_string(mode_names, mode);
+      for (const auto &stage : stages_of(mode))
+        finished = finished && previous["stages"].contains(stage) &&
+                   (previous["stages"][stage] == "done" || previous["stages"][stage] == "skipped");
+      return finished;
+    }
+
+    /// The summary's entries that say what ran, before any stage.
+    nlohmann::json summary_of_the_start(const CommandLine &line, const CaseParameters &parameters,
+                                        const Launch &launch)
+    {
+      nlohmann::json summary;
+      summary["case"] = case_name(line);
+      summary["case_directory"] = fs::absolute(line.case_directory).string();
+      summary["mode"] = base::to_string(mode_names, line.mode);
+      summary["preset"] = line.preset.empty() ? nlohmann::json() : nlohmann::json(line.preset);
+      summary["overrides"] = line.overrides;
+      summary["threads"] = omp_get_max_threads();
+      summary["processes"] = launch.processes;
+      summary["started_utc"] = utc_now();
+      summary["version"] = {{"project", DRUM_PROJECT_VERSION}, {"revision", DRUM_GIT_REVISION}};
+      for (const auto &[library, version] : continuum::library_versions())
+        summary["version"][library] = version;
+      summary["parameters"] = parameters.to_json();
+      return summary;
+    }
+
+    /// A folder of LAMMPS/LIGGGHTS dumps in --from becomes a run folder of
+    /// this project (<output>/imported_dem), which every later stage reads
+    /// as --from; then the DEM run behind --from goes into "dem_run".
+    void take_the_dem_run_from(CommandLine &line, const CaseParameters &parameters,
+                               const Launch &launch, RunContext &run)
+    {
+      if (line.from_directory.empty())
+        return;
+      if (!fs::exists(fs::path(line.from_directory) / "summary.json") &&
+          !lammps_dump_files(line.from_directory, parameters.lammps_dump.file_pattern).empty())
+        {
+          if (launch.processes > 1)
+            throw base::InputError("--from " + line.from_directory +
+                                   ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
+                                   "them with --mode fit first, then give its imported_dem/");
+          const fs::path imported = run.output / "imported_dem";
+          run.begin_writing();
+          run.summary["imported_dem"] =
+              import_lammps_dumps(parameters.lammps_dump, run.summary["parameters"],
+                                  line.from_directory, imported, parameters.observables);
+          line.from_directory = imported.string();
+        }
+      nlohmann::json dem = dem_drum_of(dem_run_of(line, run.summary));
+      if (!dem.is_null())
+        {
+          dem["directory"] = fs::absolute(line.from_directory).string();
+          run.summary["dem_run"] = dem;
+        }
+    }
+
     int run_stages(const CommandLine &command_line, const CaseParameters &parameters,
                    std::ostream &err)
     {
@@ -715,34 +922,11 @@ namespace coupling
       const bool writes = launch.rank == 0;
       const fs::path output = output_directory_of(line, parameters);
       refuse_output_in_place_of_from(line, output);
-
-      // A finished run stays as it is: --resume on it says so and rewrites
-      // nothing (its checkpoint is the end's, and resuming from it would
-      // write the summary of a run of no steps over the run's own).
-      if (line.resume && writes && fs::exists(output / "summary.json"))
+      if (line.resume && writes && finished_run_in(output, line.mode))
         {
-          nlohmann::json previous;
-          try
-            {
-              std::ifstream in(output / "summary.json");
-              previous = nlohmann::json::parse(in);
-            }
-          catch (const nlohmann::json::exception &)
-            {
-            }
-          bool finished =
-              previous.is_object() && previous.contains("stages") &&
-              previous.value("mode", std::string()) == base::to_string(mode_names, line.mode);
-          for (const auto &stage : stages_of(line.mode))
-            finished =
-                finished && previous["stages"].contains(stage) &&
-                (previous["stages"][stage] == "done" || previous["stages"][stage] == "skipped");
-          if (finished)
-            {
-              err << "run_case: the run in " << output.string()
-                  << " is finished; --resume leaves it as it is\n";
-              return success;
-            }
+          err << "run_case: the run in " << output.string()
+              << " is finished; --resume leaves it as it is\n";
+          return success;
         }
       if (line.resume && !fs::exists(output / "checkpoint.h5"))
         throw base::InputError("--resume: no checkpoint in " + (output / "checkpoint.h5").string() +
@@ -753,13 +937,23 @@ namespace coupling
         refuse_occupied_output(line, output);
       const std::vector<std::string> stages = stages_of(line.mode);
       const bool runs_dem = std::find(stages.begin(), stages.end(), "dem") != stages.end();
+      nlohmann::json summary;
       // What identifies this run's checkpoint, and the defaults at which a
       // parameter that an older checkpoint lacks is accepted.
-      const std::string fingerprint = checkpoint_parameters(parameters);
-      const std::string default_fingerprint = checkpoint_parameters(CaseParameters());
+      RunContext run{line,
+                     parameters,
+                     output,
+                     summary,
+                     err,
+                     writes,
+                     false,
+                     checkpoint_parameters(parameters),
+                     checkpoint_parameters(CaseParameters()),
+                     {},
+                     {}};
       // A checkpoint that cannot be resumed is refused before anything is written.
       if (line.resume && runs_dem)
-        dem::check_checkpoint(output / "checkpoint.h5", fingerprint, default_fingerprint);
+        dem::check_checkpoint(output / "checkpoint.h5", run.fingerprint, run.default_fingerprint);
       if (line.threads)
         omp_set_num_threads(*line.threads);
 
@@ -782,7 +976,7 @@ namespace coupling
       // and its checkpoint read): the earlier run's files go (--overwrite),
       // then this run's parameters.prm comes first.
       bool writing = false;
-      auto begin_writing = [&] {
+      run.begin_writing = [&] {
         if (writing || !writes)
           return;
         writing = true;
@@ -791,173 +985,39 @@ namespace coupling
         base::write_text_file_atomically(output / "parameters.prm",
                                          [&](std::ostream &out) { parameters.print_prm(out); });
       };
-
-      nlohmann::json summary;
-      summary["case"] = case_name(line);
-      summary["case_directory"] = fs::absolute(line.case_directory).string();
-      summary["mode"] = base::to_string(mode_names, line.mode);
-      summary["preset"] = line.preset.empty() ? nlohmann::json() : nlohmann::json(line.preset);
-      summary["overrides"] = line.overrides;
-      summary["threads"] = omp_get_max_threads();
-      summary["processes"] = launch.processes;
-      summary["started_utc"] = utc_now();
-      summary["version"] = {{"project", DRUM_PROJECT_VERSION}, {"revision", DRUM_GIT_REVISION}};
-      for (const auto &[library, version] : continuum::library_versions())
-        summary["version"][library] = version;
-      summary["parameters"] = parameters.to_json();
-      // A folder of LAMMPS/LIGGGHTS dumps becomes a run folder of this
-      // project, which every later stage reads as --from.
-      if (!line.from_directory.empty() &&
-          !fs::exists(fs::path(line.from_directory) / "summary.json") &&
-          !lammps_dump_files(line.from_directory, parameters.lammps_dump.file_pattern).empty())
-        {
-          if (launch.processes > 1)
-            throw base::InputError("--from " + line.from_directory +
-                                   ": LAMMPS/LIGGGHTS dumps are imported by one process; import "
-                                   "them with --mode fit first, then give its imported_dem/");
-          const fs::path imported = output / "imported_dem";
-          begin_writing();
-          summary["imported_dem"] =
-              import_lammps_dumps(parameters.lammps_dump, summary["parameters"],
-                                  line.from_directory, imported, parameters.observables);
-          line.from_directory = imported.string();
-        }
-      if (!line.from_directory.empty())
-        {
-          nlohmann::json dem = dem_drum_of(dem_run_of(line, summary));
-          if (!dem.is_null())
-            {
-              dem["directory"] = fs::absolute(line.from_directory).string();
-              summary["dem_run"] = dem;
-            }
-        }
-
-      auto write_summary = [&] {
+      run.write_summary = [&] {
         summary["wall_seconds"] =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
         if (writes)
           base::write_text_file_atomically(
               output / "summary.json", [&](std::ostream &out) { out << summary.dump(2) << '\n'; });
       };
-      const auto progress = base::ProgressReporter::style_for_stderr(line.quiet);
+
+      summary = summary_of_the_start(line, parameters, launch);
+      take_the_dem_run_from(line, parameters, launch, run);
       for (const auto &stage : stages)
         {
           if (stage != "dem")
-            begin_writing();
+            run.begin_writing();
           // The stages done so far, on disk before the next begins: they stay
           // usable (--from) if it is cut off.
           if (summary.contains("stages"))
-            write_summary();
-          if (stage == "dem")
+            run.write_summary();
+          run.last_stage = stage == stages.back();
+          const StageOutcome outcome = run_stage(stage, run);
+          summary["stages"][stage] = outcome.status;
+          if (!outcome.note.empty() && !line.quiet)
+            err << "run_case: " << outcome.note << '\n';
+          if (outcome.stop)
             {
-              dem::DrumRunControl control;
-              control.output_directory = output;
-              control.progress_style = progress;
-              control.checkpoint_interval = parameters.output.checkpoint_interval;
-              control.snapshots_per_rotation = parameters.output.snapshots_per_rotation;
-              control.displacement_lag = parameters.output.displacement_lag;
-              control.displacement_lags = parameters.output.displacement_lags;
-              control.max_wall_time = line.max_wall_time;
-              control.resume = line.resume;
-              control.parameters = fingerprint;
-              control.default_parameters = default_fingerprint;
-              control.on_set_up = begin_writing;
-              control.stop_signal = &stop_signal;
-              {
-                const StopOnSignals stop_on_signals;
-                summary["dem"] = run_dem_stage(parameters, control);
-              }
-              if (summary["dem"].contains("stopped_by_signal"))
-                {
-                  const std::string signal = summary["dem"]["stopped_by_signal"];
-                  summary["stages"][stage] = "stopped by " + signal;
-                  write_summary();
-                  err << "run_case: stopped by " << signal << " with a checkpoint in "
-                      << (output / "checkpoint.h5").string() << "; go on with --resume\n";
-                  return wall_time_limit;
-                }
-              if (summary["dem"].contains("stopped_at_wall_time"))
-                {
-                  summary["stages"][stage] = "stopped at the wall-time limit";
-                  write_summary();
-                  err << "run_case: stopped at --max-wall-time with a checkpoint in "
-                      << (output / "checkpoint.h5").string() << "; go on with --resume\n";
-                  return wall_time_limit;
-                }
-              if (summary["dem"].contains("blow_up"))
-                {
-                  summary["stages"][stage] = "blow-up";
-                  write_summary();
-                  err << "run_case: blow-up in the DEM stage: "
-                      << summary["dem"]["blow_up"].get<std::string>() << '\n';
-                  return blow_up;
-                }
-              summary["stages"][stage] = "done";
-              // A signal after the last output: the DEM is done; the stages
-              // after it do not start, and the process ends as the signal says.
-              if (stop_signal != 0 && stage != stages.back())
-                {
-                  write_summary();
-                  std::raise(stop_signal);
-                }
-              // The figures read the DEM's summary (the drum, zone D's radius).
-              write_summary();
-              summary["plots"] = draw_plots("plot_drum.py", output, line.quiet, err);
-              continue;
+              run.write_summary();
+              if (!outcome.message.empty())
+                err << "run_case: " << outcome.message << '\n';
+              return *outcome.stop;
             }
-          if (stage == "continuum")
-            {
-              summary["continuum"] = run_continuum(line, parameters, summary, output);
-              summary["stages"][stage] = summary["continuum"].contains("convergence_failure")
-                                             ? "convergence failure"
-                                             : "done";
-              if (summary["continuum"].contains("convergence_failure"))
-                {
-                  write_summary();
-                  if (writes)
-                    err << "run_case: the continuum stage failed: "
-                        << summary["continuum"]["convergence_failure"].get<std::string>() << '\n';
-                  return blow_up;
-                }
-              continue;
-            }
-          if (stage == "comparison")
-            {
-              summary["comparison"] = run_comparison(line, parameters, summary, output);
-              if (summary["comparison"].contains("skipped"))
-                {
-                  summary["stages"][stage] = "skipped";
-                  if (!line.quiet)
-                    err << "run_case: comparison skipped: "
-                        << summary["comparison"]["skipped"].get<std::string>() << '\n';
-                  continue;
-                }
-              summary["stages"][stage] = "done";
-              summary["comparison"]["plots"] =
-                  draw_plots("plot_comparison.py", output, line.quiet, err);
-              continue;
-            }
-          if (stage == "fit")
-            {
-              summary["fit"] = run_fit(line, parameters, summary, output);
-              summary["stages"][stage] = "done";
-              summary["fit"]["plots"] = draw_plots("plot_fit.py", output, line.quiet, err);
-              continue;
-            }
-          if (stage == "coarse_graining")
-            {
-              summary["coarse_graining"] = coarse_grain_dem_run(line, parameters, summary, output);
-              summary["stages"][stage] = "done";
-              summary["coarse_graining"]["plots"] =
-                  draw_plots("plot_fields.py", output, line.quiet, err);
-              continue;
-            }
-          summary["stages"][stage] = "not available in this version";
-          if (!line.quiet)
-            err << "run_case: stage '" << stage << "' is not available in this version yet\n";
         }
 
-      write_summary();
+      run.write_summary();
       if (!line.quiet && writes)
         err << "run_case: wrote " << (output / "parameters.prm").string() << " and "
             << (output / "summary.json").string() << '\n';
