@@ -369,6 +369,259 @@ namespace dem
       }
   }
 
+  namespace
+  {
+    /// The time step's limits and warnings (on the console too, quiet or not:
+    /// summary.json is read after the run), and the length a periodic slice
+    /// needs.
+    void check_time_step_and_length(const SampleParameters &sample,
+                                    const SimulationParameters &simulation, DrumRunResult &result)
+    {
+      const double d_min = sample.minimum_diameter;
+      result.limits = time_step_limits(simulation.contact, d_min, simulation.density,
+                                       simulation.maximum_overlap);
+      result.warnings =
+          check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step,
+                          simulation.allow_beyond_cluster_limits);
+      result.steps_per_smallest_contact = dem::steps_per_smallest_contact(
+          simulation.contact, d_min, simulation.density, simulation.time_step);
+      const bool periodic = simulation.axial_boundary == AxialBoundary::periodic;
+      if (periodic && !(result.geometry.length >
+                        2 * (sample.size_ratio * d_min + simulation.neighbor_skin * d_min)))
+        throw base::InputError("DEM/Axial boundary = periodic: the drum's length " +
+                               std::to_string(result.geometry.length) +
+                               " m must exceed twice the reach of a pair of the largest "
+                               "particles, 2 (d_max + skin); set a longer Drum/Length");
+      if (!periodic && result.geometry.length < 10 * sample.size_ratio * d_min)
+        result.warnings.push_back(
+            "the drum is shorter than 10 d_max: the lateral walls hold the bed");
+      for (const std::string &warning : result.warnings)
+        std::cerr << "warning: " << warning << '\n';
+    }
+
+    /// The loop of a drum run, one output interval at a time: settling with
+    /// the drum at rest until the kinetic energy per particle is below the
+    /// set fraction of m(d_min) g d_min, then turning at Omega; the outputs,
+    /// checkpoints and stops between the intervals.
+    class DrumLoop
+    {
+    public:
+      DrumLoop(Simulation &engine, DrumObservables &observables, RunState &state,
+               DrumRunResult &result, std::mt19937_64 &random, const DrumParameters &drum,
+               const SimulationParameters &simulation, double d_min, double output_interval,
+               bool from_file, const DrumRunControl &control)
+          : engine(engine)
+          , observables(observables)
+          , state(state)
+          , result(result)
+          , random(random)
+          , simulation(simulation)
+          , control(control)
+          , d_min(d_min)
+          , from_file(from_file)
+          , dt(simulation.time_step)
+          , period(result.geometry.period)
+          , steps_per_output(std::max<std::int64_t>(1, std::llround(output_interval / dt)))
+          , settling_limit(std::llround(drum.maximum_settling_time / dt))
+          , rotation_steps(std::llround(drum.rotations * period / dt))
+          , k(control.snapshots_per_rotation)
+          , lag_steps(
+                std::max<std::int64_t>(1, std::llround(control.displacement_lag * period / dt)))
+          , statistics(control.output_directory / "dem_statistics.csv",
+                       control.resume ? engine.step_count() : -1)
+          , settling_progress("DEM settling", settling_limit, "steps", std::cerr,
+                              control.progress_style)
+          , turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
+                             control.progress_style)
+          , first_step(engine.step_count())
+          , phase_first_step(first_step)
+      {
+        const std::size_t n = engine.particles().size();
+        settled_energy = drum.settling_energy_fraction * simulation.density * M_PI / 6 *
+                         std::pow(d_min, 3) * gravity * d_min * n;
+        // The filled bed starts at rest: it cannot count as settled before it
+        // has had the time to fall through the drum.
+        free_fall_time = std::sqrt(2 * result.geometry.diameter / gravity);
+        // No particle of a bounded run has more kinetic energy than a fall
+        // through the drum diameter and the wall's speed give it; ten times
+        // that for all is a blow-up that neither overlaps nor lost particles
+        // may show yet.
+        const double wall_speed = 0.5 * result.geometry.diameter * result.geometry.angular_velocity;
+        const double total_mass =
+            std::accumulate(engine.particles().mass.begin(), engine.particles().mass.end(), 0.0);
+        kinetic_energy_bound =
+            10 * total_mass * (gravity * result.geometry.diameter + 0.5 * wall_speed * wall_speed);
+        settling_progress.restart(engine.step_count());
+        turning_progress.restart(engine.step_count() - state.rotation_start);
+      }
+
+      void run()
+      {
+        const std::filesystem::path checkpoint = control.output_directory / "checkpoint.h5";
+        double last_checkpoint = 0;
+        while (true)
+          {
+            if (state.phase == 0 && (state.settled || engine.step_count() >= settling_limit))
+              start_turning();
+            if (state.phase == 1 && turned() >= rotation_steps)
+              break;
+            if (state.phase == 1)
+              engine.walls().angular_velocity = result.geometry.angular_velocity;
+            const std::int64_t n_steps =
+                state.phase == 0 ? std::min(steps_per_output, settling_limit - engine.step_count())
+                                 : std::min(steps_per_output, rotation_steps - turned());
+            advance(n_steps);
+
+            const double rotations = state.phase == 1 ? turned() * dt / period : 0.0;
+            statistics.append(engine, static_cast<int>(state.phase), rotations, d_min,
+                              result.geometry.angular_velocity, 0.5 * result.geometry.diameter);
+            const Simulation::PeakOverlap peak = engine.take_peak_overlap();
+            state.largest_overlap_share =
+                std::max(state.largest_overlap_share, peak.overlap / d_min);
+            if (!phase_estimated)
+              state.phase == 0
+                  ? estimate("DEM settling: at most ", settling_limit - engine.step_count())
+                  : estimate("DEM turning: about ", rotation_steps - turned());
+            if (state.phase == 0)
+              {
+                settling_progress.update(engine.step_count());
+                state.settled =
+                    engine.time() >= free_fall_time && engine.energy().kinetic() < settled_energy;
+              }
+            else
+              turning_progress.update(turned());
+
+            result.blow_up =
+                blow_up_of(engine, peak, d_min, simulation.maximum_overlap, kinetic_energy_bound);
+            if (!result.blow_up.empty())
+              break;
+            if (state.phase == 1)
+              write_turning_outputs(rotations, n_steps);
+            // A stop at the wall-time limit, or asked for by a signal, checkpoints here.
+            result.stopped_at_wall_time = elapsed() >= control.max_wall_time;
+            result.stopped_by_signal = control.stop_signal ? *control.stop_signal : 0;
+            const bool stop = result.stopped_at_wall_time || result.stopped_by_signal != 0;
+            if (stop || elapsed() - last_checkpoint >= control.checkpoint_interval)
+              {
+                write_checkpoint(checkpoint, engine, observables, state, random,
+                                 control.parameters);
+                last_checkpoint = elapsed();
+              }
+            if (stop)
+              break;
+          }
+        turning_progress.finish();
+      }
+
+      double elapsed() const
+      {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      }
+      std::int64_t steps_run() const { return engine.step_count() - first_step; }
+
+    private:
+      /// Steps since the drum began to turn.
+      std::int64_t turned() const { return engine.step_count() - state.rotation_start; }
+
+      void start_turning()
+      {
+        if (!from_file)
+          settling_progress.finish();
+        state.phase = 1;
+        state.settling_steps = engine.step_count();
+        state.settling_time = engine.time();
+        state.rotation_start = engine.step_count();
+        observables.begin_turning(engine.particles());
+        turning_progress.restart(0);
+        phase_first_step = engine.step_count();
+        phase_started = elapsed();
+        phase_estimated = false;
+      }
+
+      /// @p n_steps steps, with the lagged snapshots that fall due. The last
+      /// step of an output interval records its contact forces, which the
+      /// observables of the turning drum sum.
+      void advance(std::int64_t n_steps)
+      {
+        PendingLags &lagged = state.lagged;
+        for (std::int64_t s = 0; s < n_steps; ++s)
+          {
+            engine.record_contact_forces(state.phase == 1 && s == n_steps - 1);
+            engine.step();
+            while (!lagged.empty() && lagged.begin()->first <= engine.step_count())
+              {
+                write_snapshot(lagged.begin()->second.path(control.output_directory, k), engine,
+                               turned() * dt / period, false);
+                lagged.erase(lagged.begin());
+              }
+          }
+        engine.record_contact_forces(false);
+      }
+
+      /// The first output interval of each phase calibrates the estimate of
+      /// its wall time, printed before the long part.
+      void estimate(const std::string &what, std::int64_t steps_left)
+      {
+        const std::int64_t calibrated = engine.step_count() - phase_first_step;
+        const double seconds_per_step =
+            (elapsed() - phase_started) / std::max<std::int64_t>(1, calibrated);
+        if (control.progress_style != base::ProgressReporter::Style::quiet)
+          std::cerr << what
+                    << base::ProgressReporter::format_duration(seconds_per_step * steps_left)
+                    << " (calibrated on " << calibrated << " steps)\n";
+        if (state.phase == 1)
+          result.estimated_turning_seconds =
+              elapsed() - phase_started + seconds_per_step * steps_left;
+        phase_estimated = true;
+      }
+
+      /// The observables' sample; a snapshot at the first output of each
+      /// 1/k of a rotation, with its lagged ones to come, and at the end.
+      void write_turning_outputs(double rotations, std::int64_t n_steps)
+      {
+        observables.sample(engine, rotations);
+        observables.write_files(control.output_directory);
+        const std::int64_t before = turned() - n_steps;
+        const auto part = static_cast<std::int64_t>(std::floor(rotations * k));
+        if (before == 0 || std::floor(before * dt / period * k) < part)
+          {
+            write_snapshot(control.output_directory / "snapshots" /
+                               (snapshot_name(part, k) + ".h5"),
+                           engine, rotations);
+            write_particles_xdmf(control.output_directory);
+            for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
+              state.lagged.emplace(engine.step_count() + j * lag_steps, PendingLag{part, j});
+          }
+        if (turned() >= rotation_steps)
+          {
+            write_snapshot(control.output_directory / "particles.h5", engine, rotations);
+            write_particles_xdmf(control.output_directory);
+          }
+      }
+
+      Simulation &engine;
+      DrumObservables &observables;
+      RunState &state;
+      DrumRunResult &result;
+      std::mt19937_64 &random;
+      const SimulationParameters &simulation;
+      const DrumRunControl &control;
+      const double d_min;
+      const bool from_file;
+      const double dt, period;
+      const std::int64_t steps_per_output, settling_limit, rotation_steps;
+      const std::int64_t k, lag_steps;
+      StatisticsFile statistics;
+      base::ProgressReporter settling_progress, turning_progress;
+      double settled_energy = 0, free_fall_time = 0, kinetic_energy_bound = 0;
+      const std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+      const std::int64_t first_step;
+      std::int64_t phase_first_step;
+      double phase_started = 0;
+      bool phase_estimated = false;
+    };
+  } // namespace
+
   DrumRunResult run_drum(const SampleParameters &sample, const DrumParameters &drum,
                          const SimulationParameters &simulation,
                          const ObservableParameters &observable_parameters, double output_interval,
@@ -378,28 +631,9 @@ namespace dem
     const double d_min = sample.minimum_diameter;
     result.geometry = drum_geometry(sample, drum);
     Walls walls = drum_walls(result.geometry, simulation);
+    check_time_step_and_length(sample, simulation, result);
 
-    result.limits =
-        time_step_limits(simulation.contact, d_min, simulation.density, simulation.maximum_overlap);
-    result.warnings =
-        check_time_step(result.limits, simulation.time_step, simulation.allow_unstable_time_step,
-                        simulation.allow_beyond_cluster_limits);
-    result.steps_per_smallest_contact = dem::steps_per_smallest_contact(
-        simulation.contact, d_min, simulation.density, simulation.time_step);
     const bool periodic = simulation.axial_boundary == AxialBoundary::periodic;
-    if (periodic && !(result.geometry.length >
-                      2 * (sample.size_ratio * d_min + simulation.neighbor_skin * d_min)))
-      throw base::InputError("DEM/Axial boundary = periodic: the drum's length " +
-                             std::to_string(result.geometry.length) +
-                             " m must exceed twice the reach of a pair of the largest particles, "
-                             "2 (d_max + skin); set a longer Drum/Length");
-    if (!periodic && result.geometry.length < 10 * sample.size_ratio * d_min)
-      result.warnings.push_back(
-          "the drum is shorter than 10 d_max: the lateral walls hold the bed");
-    // On the console too, quiet or not: summary.json is read after the run.
-    for (const std::string &warning : result.warnings)
-      std::cerr << "warning: " << warning << '\n';
-
     const double axial_period = periodic ? result.geometry.length : 0;
     std::mt19937_64 random(static_cast<std::uint64_t>(sample.random_seed));
     const SampleSizes sizes = sample_sizes(sample, random);
@@ -422,13 +656,13 @@ namespace dem
 
     DrumObservables &observables = result.observables.emplace(
         result.geometry, result.classes, observable_parameters, drum.rotations);
-    const std::filesystem::path checkpoint = control.output_directory / "checkpoint.h5";
     RunState state;
     // A start state is a packing to turn: it needs no settling.
     state.settled = from_file;
     if (control.resume)
       {
-        state = read_checkpoint(checkpoint, engine, observables, random, control);
+        state = read_checkpoint(control.output_directory / "checkpoint.h5", engine, observables,
+                                random, control);
         result.resumed = true;
       }
     // The set-up is accepted: from here on the run writes.
@@ -440,167 +674,9 @@ namespace dem
       write_particles_xdmf(control.output_directory);
     write_sample_distribution(control.output_directory / "sample_distribution.csv", result.sample);
 
-    const double dt = simulation.time_step;
-    const std::int64_t steps_per_output =
-        std::max<std::int64_t>(1, std::llround(output_interval / dt));
-    const std::int64_t settling_limit = std::llround(drum.maximum_settling_time / dt);
-    const std::int64_t rotation_steps = std::llround(drum.rotations * result.geometry.period / dt);
-    StatisticsFile statistics(control.output_directory / "dem_statistics.csv",
-                              control.resume ? engine.step_count() : -1);
-    const double settled_energy = drum.settling_energy_fraction * simulation.density * M_PI / 6 *
-                                  std::pow(d_min, 3) * gravity * d_min * result.n_particles;
-    // The filled bed starts at rest: it cannot count as settled before it
-    // has had the time to fall through the drum.
-    const double free_fall_time = std::sqrt(2 * result.geometry.diameter / gravity);
-    // No particle of a bounded run has more kinetic energy than a fall through
-    // the drum diameter and the wall's speed give it; ten times that for all
-    // is a blow-up that neither overlaps nor lost particles may show yet.
-    const double wall_speed = 0.5 * result.geometry.diameter * result.geometry.angular_velocity;
-    const double total_mass =
-        std::accumulate(engine.particles().mass.begin(), engine.particles().mass.end(), 0.0);
-    const double kinetic_energy_bound =
-        10 * total_mass * (gravity * result.geometry.diameter + 0.5 * wall_speed * wall_speed);
-
-    base::ProgressReporter settling_progress("DEM settling", settling_limit, "steps", std::cerr,
-                                             control.progress_style);
-    base::ProgressReporter turning_progress("DEM turning", rotation_steps, "steps", std::cerr,
-                                            control.progress_style);
-    settling_progress.restart(engine.step_count());
-    turning_progress.restart(engine.step_count() - state.rotation_start);
-    const auto started = std::chrono::steady_clock::now();
-    auto elapsed = [&] {
-      return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    };
-    double last_checkpoint = 0;
-    const std::int64_t first_step = engine.step_count();
-    // The lagged snapshots still to come, in the checkpoint with the rest.
-    PendingLags &lagged = state.lagged;
-    const std::int64_t k = control.snapshots_per_rotation;
-    const std::int64_t lag_steps = std::max<std::int64_t>(
-        1, std::llround(control.displacement_lag * result.geometry.period / dt));
-    // The first output interval of each phase calibrates the estimate of
-    // its wall time, printed before the long part.
-    std::int64_t phase_first_step = first_step;
-    double phase_started = 0;
-    bool phase_estimated = false;
-    auto estimate = [&](const std::string &what, std::int64_t steps_left) {
-      const std::int64_t calibrated = engine.step_count() - phase_first_step;
-      const double seconds_per_step =
-          (elapsed() - phase_started) / std::max<std::int64_t>(1, calibrated);
-      if (control.progress_style != base::ProgressReporter::Style::quiet)
-        std::cerr << what << base::ProgressReporter::format_duration(seconds_per_step * steps_left)
-                  << " (calibrated on " << calibrated << " steps)\n";
-      if (state.phase == 1)
-        result.estimated_turning_seconds =
-            elapsed() - phase_started + seconds_per_step * steps_left;
-      phase_estimated = true;
-    };
-
-    // Settling with the drum at rest until the kinetic energy per particle is
-    // below the set fraction of m(d_min) g d_min; then turning at Omega.
-    while (true)
-      {
-        if (state.phase == 0 && (state.settled || engine.step_count() >= settling_limit))
-          {
-            if (!from_file)
-              settling_progress.finish();
-            state.phase = 1;
-            state.settling_steps = engine.step_count();
-            state.settling_time = engine.time();
-            state.rotation_start = engine.step_count();
-            observables.begin_turning(engine.particles());
-            turning_progress.restart(0);
-            phase_first_step = engine.step_count();
-            phase_started = elapsed();
-            phase_estimated = false;
-          }
-        if (state.phase == 1 && engine.step_count() - state.rotation_start >= rotation_steps)
-          break;
-
-        if (state.phase == 1)
-          engine.walls().angular_velocity = result.geometry.angular_velocity;
-        const std::int64_t n_steps =
-            state.phase == 0
-                ? std::min(steps_per_output, settling_limit - engine.step_count())
-                : std::min(steps_per_output,
-                           rotation_steps - (engine.step_count() - state.rotation_start));
-        // The last step of an output interval records its contact forces,
-        // which the observables of the turning drum sum.
-        for (std::int64_t s = 0; s < n_steps; ++s)
-          {
-            engine.record_contact_forces(state.phase == 1 && s == n_steps - 1);
-            engine.step();
-            while (!lagged.empty() && lagged.begin()->first <= engine.step_count())
-              {
-                write_snapshot(lagged.begin()->second.path(control.output_directory, k), engine,
-                               (engine.step_count() - state.rotation_start) * dt /
-                                   result.geometry.period,
-                               false);
-                lagged.erase(lagged.begin());
-              }
-          }
-        engine.record_contact_forces(false);
-
-        const double rotations = state.phase == 1 ? (engine.step_count() - state.rotation_start) *
-                                                        dt / result.geometry.period
-                                                  : 0.0;
-        statistics.append(engine, static_cast<int>(state.phase), rotations, d_min,
-                          result.geometry.angular_velocity, 0.5 * result.geometry.diameter);
-        const Simulation::PeakOverlap peak = engine.take_peak_overlap();
-        state.largest_overlap_share = std::max(state.largest_overlap_share, peak.overlap / d_min);
-        if (!phase_estimated)
-          state.phase == 0
-              ? estimate("DEM settling: at most ", settling_limit - engine.step_count())
-              : estimate("DEM turning: about ",
-                         rotation_steps - (engine.step_count() - state.rotation_start));
-        if (state.phase == 0)
-          {
-            settling_progress.update(engine.step_count());
-            state.settled =
-                engine.time() >= free_fall_time && engine.energy().kinetic() < settled_energy;
-          }
-        else
-          turning_progress.update(engine.step_count() - state.rotation_start);
-
-        result.blow_up =
-            blow_up_of(engine, peak, d_min, simulation.maximum_overlap, kinetic_energy_bound);
-        if (!result.blow_up.empty())
-          break;
-        if (state.phase == 1)
-          {
-            observables.sample(engine, rotations);
-            observables.write_files(control.output_directory);
-            // A snapshot at the first output of each 1/k of a rotation, and at the end.
-            const std::int64_t before = engine.step_count() - state.rotation_start - n_steps;
-            const auto part = static_cast<std::int64_t>(std::floor(rotations * k));
-            if (before == 0 || std::floor(before * dt / result.geometry.period * k) < part)
-              {
-                write_snapshot(control.output_directory / "snapshots" /
-                                   (snapshot_name(part, k) + ".h5"),
-                               engine, rotations);
-                write_particles_xdmf(control.output_directory);
-                for (std::int64_t j = 1; j <= control.displacement_lags; ++j)
-                  lagged.emplace(engine.step_count() + j * lag_steps, PendingLag{part, j});
-              }
-            if (engine.step_count() - state.rotation_start >= rotation_steps)
-              {
-                write_snapshot(control.output_directory / "particles.h5", engine, rotations);
-                write_particles_xdmf(control.output_directory);
-              }
-          }
-        // A stop at the wall-time limit, or asked for by a signal, checkpoints here.
-        result.stopped_at_wall_time = elapsed() >= control.max_wall_time;
-        result.stopped_by_signal = control.stop_signal ? *control.stop_signal : 0;
-        const bool stop = result.stopped_at_wall_time || result.stopped_by_signal != 0;
-        if (stop || elapsed() - last_checkpoint >= control.checkpoint_interval)
-          {
-            write_checkpoint(checkpoint, engine, observables, state, random, control.parameters);
-            last_checkpoint = elapsed();
-          }
-        if (stop)
-          break;
-      }
-    turning_progress.finish();
+    DrumLoop loop(engine, observables, state, result, random, drum, simulation, d_min,
+                  output_interval, from_file, control);
+    loop.run();
 
     result.settled = state.settled;
     result.settling_steps = state.phase == 1 ? state.settling_steps : engine.step_count();
@@ -610,12 +686,13 @@ namespace dem
         result.warnings.push_back("the bed did not settle within Drum/Maximum settling time");
         std::cerr << "warning: " << result.warnings.back() << '\n';
       }
+    const double dt = simulation.time_step;
     result.rotation_steps = state.phase == 1 ? engine.step_count() - state.rotation_start : 0;
     result.rotations_done = result.rotation_steps * dt / result.geometry.period;
-    result.wall_seconds = elapsed();
+    result.wall_seconds = loop.elapsed();
     result.particle_steps_per_second =
         result.wall_seconds > 0
-            ? (engine.step_count() - first_step) * double(result.n_particles) / result.wall_seconds
+            ? loop.steps_run() * double(result.n_particles) / result.wall_seconds
             : 0;
     result.neighbor_rebuilds = engine.n_neighbor_rebuilds();
     result.tracked_pairs = engine.n_tracked_pairs();
