@@ -339,6 +339,103 @@ namespace coupling
       std::sort(values.begin(), values.end());
       return values[values.size() / 2];
     }
+
+    /// The mass check of a cross-section: the grid integral of rho times
+    /// the slab's length against the mass of the particles in the slab.
+    double mass_relative_error(const CoarseGrainedFields &fields, const ParticleSnapshot &snapshot,
+                               double spacing, double slab_half_length)
+    {
+      double integral = 0, mass = 0;
+      for (const double rho : fields.density)
+        integral += rho;
+      integral *= spacing * spacing * 2 * slab_half_length;
+      for (std::size_t i = 0; i < snapshot.position.size(); ++i)
+        if (std::abs(snapshot.position[i].y()) < slab_half_length)
+          mass += snapshot.mass[i];
+      return integral / mass - 1;
+    }
+
+    /// One snapshot on every grid: its fields into each grid's file, the
+    /// window's and the rotation's averages. Returns its entry of the
+    /// summary's "snapshots".
+    nlohmann::json coarse_grain_snapshot(const ParticleSnapshot &snapshot, double rotations,
+                                         const std::string &file, const std::string &group,
+                                         bool contact_stress, double spacing, double window_start,
+                                         std::vector<GridRun> &runs)
+    {
+      nlohmann::json entry = {{"file", file},
+                              {"group", group},
+                              {"rotations", rotations},
+                              {"particles", snapshot.position.size()},
+                              {"contacts", snapshot.contacts.size()}};
+      for (GridRun &run : runs)
+        {
+          const auto particle_start = Clock::now();
+          CoarseGrainedFields fields = coarse_grain(snapshot, run.grid, run.settings, false);
+          run.particle_seconds.push_back(seconds_since(particle_start));
+          if (contact_stress)
+            {
+              const auto contact_start = Clock::now();
+              add_contact_stress(snapshot, run.settings, fields);
+              run.contact_seconds.push_back(seconds_since(contact_start));
+            }
+          if (run.name == "cross_section")
+            entry["mass_relative_error"] =
+                mass_relative_error(fields, snapshot, spacing, run.settings.slab_half_length);
+          write_coarse_grained_fields(*run.file, group, fields, rotations, snapshot.time);
+          run.groups.emplace_back(group, rotations);
+          if (rotations >= window_start - 1e-9)
+            run.average.add(fields);
+          run.per_rotation[std::max<std::int64_t>(
+                               0, static_cast<std::int64_t>(std::ceil(rotations - 1e-9)) - 1)]
+              .add(fields);
+        }
+      return entry;
+    }
+
+    /// A grid's averages (the window's, each rotation's), its grid and what
+    /// its file's attributes say of it; then the file is committed.
+    /// Returns the groups of the rotations' averages.
+    std::vector<std::pair<std::string, double>>
+    write_averages(GridRun &run, const CoarseGrainedFields &mean, double window_start, double last)
+    {
+      auto &file = *run.file;
+      write_coarse_grained_fields(file, "average", mean, last, 0);
+      std::vector<std::pair<std::string, double>> rotation_groups;
+      for (const auto &[rotation, average] : run.per_rotation)
+        {
+          const std::string group = "rotation_" + std::to_string(rotation);
+          write_coarse_grained_fields(file, group, average.result(), rotation + 1.0, 0);
+          file.write_attribute(group, "averaged_snapshots",
+                               static_cast<std::int64_t>(average.size()));
+          rotation_groups.emplace_back(group, rotation + 1.0);
+        }
+      write_grid(file, mean);
+      file.write_attribute("/", "coordinates",
+                           std::string(run.grid.dimension() == 3   ? "x y z"
+                                       : run.grid.dimension() == 2 ? "x z (mean over y)"
+                                       : run.name == "profile_y"   ? "y"
+                                                                   : "r"));
+      file.write_attribute("/", "kernel",
+                           std::string(base::to_string(kernel_names, run.settings.kernel)));
+      file.write_attribute("/", "width_m", run.settings.width);
+      file.write_attribute("/", "slab_half_length_m", run.settings.slab_half_length);
+      file.write_attribute("/", "average_from_rotations", window_start);
+      file.write_attribute("/", "average_to_rotations", last);
+      file.write_attribute("/", "averaged_snapshots",
+                           static_cast<std::int64_t>(run.average.size()));
+      file.write_attribute("/", "stress_sign", std::string("positive in compression"));
+      file.write_attribute("/", "storage",
+                           std::string("nodes as (z, y, x) with x fastest, then components; "
+                                       "1-D profiles in their coordinate's order"));
+      if (run.name == "profile_r")
+        {
+          file.write("grid/line_direction_xz", std::vector<double>{run.settings.line_direction[0],
+                                                                   run.settings.line_direction[1]});
+        }
+      file.commit();
+      return rotation_groups;
+    }
   } // namespace
 
   nlohmann::json run_coarse_graining_stage(const CoarseGrainingParameters &parameters,
@@ -410,44 +507,12 @@ namespace coupling
         const ParticleSnapshot snapshot =
             s == 0 ? first : read_particle_snapshot(path, density, n_classes);
         const std::string group = "snapshot_" + std::to_string(s);
-        nlohmann::json entry = {{"file", fs::relative(path, dem_directory).string()},
-                                {"group", group},
-                                {"rotations", rotations},
-                                {"particles", snapshot.position.size()},
-                                {"contacts", snapshot.contacts.size()}};
-        for (GridRun &run : runs)
-          {
-            const auto particle_start = Clock::now();
-            CoarseGrainedFields fields = coarse_grain(snapshot, run.grid, run.settings, false);
-            run.particle_seconds.push_back(seconds_since(particle_start));
-            if (parameters.contact_stress)
-              {
-                const auto contact_start = Clock::now();
-                add_contact_stress(snapshot, run.settings, fields);
-                run.contact_seconds.push_back(seconds_since(contact_start));
-              }
-            if (run.name == "cross_section")
-              {
-                // The grid integral of rho times the slab's length against
-                // the mass of the particles in the slab.
-                double integral = 0, mass = 0;
-                for (const double rho : fields.density)
-                  integral += rho;
-                integral *= spacing * spacing * 2 * run.settings.slab_half_length;
-                for (std::size_t i = 0; i < snapshot.position.size(); ++i)
-                  if (std::abs(snapshot.position[i].y()) < run.settings.slab_half_length)
-                    mass += snapshot.mass[i];
-                entry["mass_relative_error"] = integral / mass - 1;
-                worst_mass_error = std::max(worst_mass_error, std::abs(integral / mass - 1));
-              }
-            write_coarse_grained_fields(*run.file, group, fields, rotations, snapshot.time);
-            run.groups.emplace_back(group, rotations);
-            if (rotations >= window_start - 1e-9)
-              run.average.add(fields);
-            run.per_rotation[std::max<std::int64_t>(
-                                 0, static_cast<std::int64_t>(std::ceil(rotations - 1e-9)) - 1)]
-                .add(fields);
-          }
+        nlohmann::json entry =
+            coarse_grain_snapshot(snapshot, rotations, fs::relative(path, dem_directory).string(),
+                                  group, parameters.contact_stress, spacing, window_start, runs);
+        if (entry.contains("mass_relative_error"))
+          worst_mass_error =
+              std::max(worst_mass_error, std::abs(entry["mass_relative_error"].get<double>()));
         per_snapshot.push_back(entry);
       }
     reporter.update(static_cast<std::int64_t>(snapshots.size()));
@@ -459,41 +524,7 @@ namespace coupling
     for (GridRun &run : runs)
       {
         const CoarseGrainedFields mean = run.average.result();
-        write_coarse_grained_fields(*run.file, "average", mean, last, 0);
-        std::vector<std::pair<std::string, double>> rotation_groups;
-        for (const auto &[rotation, average] : run.per_rotation)
-          {
-            const std::string group = "rotation_" + std::to_string(rotation);
-            write_coarse_grained_fields(*run.file, group, average.result(), rotation + 1.0, 0);
-            run.file->write_attribute(group, "averaged_snapshots",
-                                      static_cast<std::int64_t>(average.size()));
-            rotation_groups.emplace_back(group, rotation + 1.0);
-          }
-        write_grid(*run.file, mean);
-        auto &file = *run.file;
-        file.write_attribute("/", "coordinates",
-                             std::string(run.grid.dimension() == 3   ? "x y z"
-                                         : run.grid.dimension() == 2 ? "x z (mean over y)"
-                                         : run.name == "profile_y"   ? "y"
-                                                                     : "r"));
-        file.write_attribute("/", "kernel",
-                             std::string(base::to_string(kernel_names, settings.kernel)));
-        file.write_attribute("/", "width_m", settings.width);
-        file.write_attribute("/", "slab_half_length_m", settings.slab_half_length);
-        file.write_attribute("/", "average_from_rotations", window_start);
-        file.write_attribute("/", "average_to_rotations", last);
-        file.write_attribute("/", "averaged_snapshots",
-                             static_cast<std::int64_t>(run.average.size()));
-        file.write_attribute("/", "stress_sign", std::string("positive in compression"));
-        file.write_attribute("/", "storage",
-                             std::string("nodes as (z, y, x) with x fastest, then components; "
-                                         "1-D profiles in their coordinate's order"));
-        if (run.name == "profile_r")
-          {
-            file.write("grid/line_direction_xz",
-                       std::vector<double>{settings.line_direction[0], settings.line_direction[1]});
-          }
-        file.commit();
+        const auto rotation_groups = write_averages(run, mean, window_start, last);
         if (run.name == "cross_section")
           {
             bed = find_bed_region(mean, radius);
