@@ -624,6 +624,66 @@ namespace dem
   }
 
   template <DashpotIntegration integration_, typename Law>
+  int Simulation::wall_forces(std::size_t i, const WallContact *contacts, int n_contacts,
+                              const std::vector<Vector> &contact_velocity,
+                              const std::vector<Vector> &contact_angular_velocity, Vector &force,
+                              Vector &torque, std::size_t &sliding, double &deepest)
+  {
+    const double half_dt = 0.5 * dt;
+    // The walls turn with the drum about +y: a wall contact's frame turns at
+    // the mean of the particle's spin and the drum's.
+    const Vector wall_spin(0, boundary.angular_velocity, 0);
+    WallSlot *slots = &wall_slot[i * std::size_t(wall_slots)];
+    WallSlot matched[wall_slots];
+    int n_matched = 0;
+    for (int k = 0; k < n_contacts && n_matched < wall_slots && set.inverse_mass[i] != 0; ++k)
+      {
+        const WallContact &contact = contacts[k];
+        // The same wall, a normal within about 25 degrees: the same
+        // contact, which keeps its history as it slides across facets.
+        WallSlot slot{contact.wall, contact.normal, Vector::Zero(), false};
+        bool new_contact = true;
+        for (int s = 0; s < wall_slots; ++s)
+          if (slots[s].wall == contact.wall && slots[s].normal.dot(contact.normal) > 0.9)
+            {
+              slot.history = slots[s].history;
+              slot.sliding = slots[s].sliding;
+              slots[s].wall = -1;
+              new_contact = false;
+              break;
+            }
+
+        const double lever = set.radius[i] - 0.5 * contact.overlap;
+        // Both velocities at the particle's contact point, so that a bed
+        // turning with the drum does not slip on its wall.
+        const Vector velocity = contact_velocity[i] -
+                                lever * contact_angular_velocity[i].cross(contact.normal) -
+                                boundary.velocity_at(set.position[i] - lever * contact.normal);
+        const double normal_mass = set.mass[i];
+        const ContactForces forces = contact_forces<integration_>(
+            wall_law<Law>(i, contact.overlap), dt, normal_mass, new_contact, slot.sliding,
+            contact.normal, contact.overlap, velocity,
+            Vector(half_dt * (contact_angular_velocity[i] + wall_spin)), slot.history);
+        slot.sliding = forces.sliding;
+
+        force += forces.normal * contact.normal + forces.tangential;
+        torque -= lever * contact.normal.cross(forces.tangential);
+        matched[n_matched] = slot;
+        wall_state[i * std::size_t(wall_slots) + n_matched] = {
+            contact.normal, contact.overlap,
+            lever,          forces.normal * contact.normal + forces.tangential,
+            forces.sliding, new_contact};
+        ++n_matched;
+        sliding += forces.sliding;
+        deepest = std::max(deepest, contact.overlap);
+      }
+    for (int s = 0; s < wall_slots; ++s)
+      slots[s] = s < n_matched ? matched[s] : WallSlot{};
+    wall_contact_count[i] = static_cast<unsigned char>(n_matched);
+    return n_matched;
+  }
+
+  template <DashpotIntegration integration_, typename Law>
   void Simulation::compute_forces(bool finish_step)
   {
     const std::size_t n = set.size();
@@ -637,9 +697,6 @@ namespace dem
     const std::vector<Vector> &contact_angular_velocity =
         integration_ == DashpotIntegration::explicit_update ? predicted_angular_velocity
                                                             : set.angular_velocity;
-    // The walls turn with the drum about +y: a wall contact's frame turns at
-    // the mean of the particle's spin and the drum's.
-    const Vector wall_spin(0, boundary.angular_velocity, 0);
     std::size_t n_touching_pairs = 0;
     std::size_t n_touching_walls = 0;
     std::size_t n_sliding = 0;
@@ -761,7 +818,6 @@ namespace dem
           constexpr int capacity = 40;
           WallContact contacts[capacity];
           const int n_contacts = collect_wall_contacts(i, contacts, capacity);
-          WallSlot *slots = &wall_slot[i * std::size_t(wall_slots)];
           // A particle without wall contacts now or at the last evaluation
           // (most of them) has empty slots and leaves them untouched.
           if (n_contacts == 0 && wall_contact_count[i] == 0)
@@ -770,52 +826,12 @@ namespace dem
               finish_particle(i, force, torque);
               continue;
             }
-          WallSlot matched[wall_slots];
-          int n_matched = 0;
-          for (int k = 0; k < n_contacts && n_matched < wall_slots && set.inverse_mass[i] != 0; ++k)
-            {
-              const WallContact &contact = contacts[k];
-              // The same wall, a normal within about 25 degrees: the same
-              // contact, which keeps its history as it slides across facets.
-              WallSlot slot{contact.wall, contact.normal, Vector::Zero(), false};
-              bool new_contact = true;
-              for (int s = 0; s < wall_slots; ++s)
-                if (slots[s].wall == contact.wall && slots[s].normal.dot(contact.normal) > 0.9)
-                  {
-                    slot.history = slots[s].history;
-                    slot.sliding = slots[s].sliding;
-                    slots[s].wall = -1;
-                    new_contact = false;
-                    break;
-                  }
-
-              const double lever = set.radius[i] - 0.5 * contact.overlap;
-              // Both velocities at the particle's contact point, so that a bed
-              // turning with the drum does not slip on its wall.
-              const Vector velocity =
-                  contact_velocity[i] - lever * contact_angular_velocity[i].cross(contact.normal) -
-                  boundary.velocity_at(set.position[i] - lever * contact.normal);
-              const double normal_mass = set.mass[i];
-              const ContactForces forces = contact_forces<integration_>(
-                  wall_law<Law>(i, contact.overlap), dt, normal_mass, new_contact, slot.sliding,
-                  contact.normal, contact.overlap, velocity,
-                  Vector(half_dt * (contact_angular_velocity[i] + wall_spin)), slot.history);
-              slot.sliding = forces.sliding;
-
-              force += forces.normal * contact.normal + forces.tangential;
-              torque -= lever * contact.normal.cross(forces.tangential);
-              matched[n_matched] = slot;
-              wall_state[i * std::size_t(wall_slots) + n_matched] = {
-                  contact.normal, contact.overlap,
-                  lever,          forces.normal * contact.normal + forces.tangential,
-                  forces.sliding, new_contact};
-              ++n_matched;
-              local_sliding += forces.sliding;
-              local.take(contact.overlap, static_cast<std::int64_t>(i));
-            }
-          for (int s = 0; s < wall_slots; ++s)
-            slots[s] = s < n_matched ? matched[s] : WallSlot{};
-          wall_contact_count[i] = static_cast<unsigned char>(n_matched);
+          double deepest = 0;
+          const int n_matched = wall_forces<integration_, Law>(
+              i, contacts, n_contacts, contact_velocity, contact_angular_velocity, force, torque,
+              local_sliding, deepest);
+          if (n_matched > 0)
+            local.take(deepest, static_cast<std::int64_t>(i));
           contact_count[i] = static_cast<unsigned char>(std::min(n_touching + n_matched, 255u));
           local_walls += n_matched;
           finish_particle(i, force, torque);

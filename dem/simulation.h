@@ -193,6 +193,17 @@ namespace dem
     template <DashpotIntegration integration, typename Law>
     void compute_forces(bool finish_step);
 
+    /// The forces of particle @p i's @p n_contacts wall contacts, each
+    /// matched to its slot (its history), added to @p force and @p torque;
+    /// its slots and wall states rewritten. Returns how many it kept (at
+    /// most wall_slots); adds those sliding to @p sliding and gives their
+    /// largest overlap in @p deepest.
+    template <DashpotIntegration integration, typename Law>
+    int wall_forces(std::size_t i, const WallContact *contacts, int n_contacts,
+                    const std::vector<Vector> &contact_velocity,
+                    const std::vector<Vector> &contact_angular_velocity, Vector &force,
+                    Vector &torque, std::size_t &sliding, double &deepest);
+
     template <typename Law>
     void apply_dashpot_impulses();
 
