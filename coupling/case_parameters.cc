@@ -120,6 +120,18 @@ namespace coupling
 
   void CaseParameters::declare_parameters()
   {
+    declare_sample();
+    declare_drum();
+    declare_dem();
+    declare_output();
+    declare_observables();
+    declare_coarse_graining();
+    declare_continuum();
+    declare_lammps_dump();
+  }
+
+  void CaseParameters::declare_sample()
+  {
     enter("Sample");
     add("Number of particles", sample.n_particles, sample.n_particles_range,
         "Number of spheres N_p in the drum (seed: 50,000).");
@@ -149,7 +161,10 @@ namespace coupling
         "class, every diameter one of the case's classes, the density DEM/Density and every "
         "sphere inside the drum. Empty: fill the drum and let the bed settle.");
     leave();
+  }
 
+  void CaseParameters::declare_drum()
+  {
     enter("Drum");
     add("Diameter", drum.diameter, "m", drum.diameter_range,
         "Inner drum diameter d_c. 0: computed from the number of particles, the size "
@@ -178,7 +193,10 @@ namespace coupling
         "Simulated time after which the drum turns even if the bed has not settled (a warning "
         "in summary.json says so).");
     leave();
+  }
 
+  void CaseParameters::declare_dem()
+  {
     enter("DEM");
     add("Time step", simulation.time_step, "s", simulation.time_step_range,
         "Time step dt of the particle integrator (seed: 1e-7 s).");
@@ -263,7 +281,10 @@ namespace coupling
         "the origin, used instead of the generated shell and lateral walls with the mesh wall "
         "model; its size replaces Drum/Diameter and Drum/Length. Empty: generated.");
     leave();
+  }
 
+  void CaseParameters::declare_output()
+  {
     enter("Output");
     add("Directory", output.directory,
         "Folder of the run's results. Empty: output/<case folder name> in the working "
@@ -287,7 +308,10 @@ namespace coupling
     add("Displacement lags", output.displacement_lags, output.displacement_lags_range,
         "Lagged snapshots after each snapshot; 0: none, and no kinematic fit of A.");
     leave();
+  }
 
+  void CaseParameters::declare_observables()
+  {
     enter("Observables");
     add("Averaging start", observables.averaging_start, "rotations",
         observables.averaging_start_range,
@@ -309,7 +333,10 @@ namespace coupling
         "Middle share of the free surface's extent along x to which the line of the dynamic "
         "slope angle is fitted, leaving out its ends at the drum wall.");
     leave();
+  }
 
+  void CaseParameters::declare_coarse_graining()
+  {
     enter("Coarse graining");
     add("Kernel", coarse_graining.kernel, kernel_names,
         "lucy: the polynomial (1 + 3r/c)(1 - r/c)^3 with cutoff c = 2w, smooth at its cutoff "
@@ -350,7 +377,10 @@ namespace coupling
         "Degree of the continuous Lagrange elements of the L2 projection onto the bed mesh (the "
         "mapping of the curved drum wall has one degree more).");
     leave();
+  }
 
+  void CaseParameters::declare_continuum()
+  {
     enter("Continuum");
     add("Kinematics", continuum.kinematics, kinematics_source_names,
         "dem fields: the averaged coarse-grained velocity, made divergence-free with no flux "
@@ -451,7 +481,10 @@ namespace coupling
         "cross-section's along the whole length); "
         "uniform: the sample's mean composition.");
     leave();
+  }
 
+  void CaseParameters::declare_lammps_dump()
+  {
     enter("LAMMPS dump");
     add("File pattern", lammps_dump.file_pattern,
         "Which files of the folder of --from are LAMMPS/LIGGGHTS text dumps (used when that "

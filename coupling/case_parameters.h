@@ -101,6 +101,15 @@ namespace coupling
     };
 
     void declare_parameters();
+    /// Each section's parameters, in the order of the file.
+    void declare_sample();
+    void declare_drum();
+    void declare_dem();
+    void declare_output();
+    void declare_observables();
+    void declare_coarse_graining();
+    void declare_continuum();
+    void declare_lammps_dump();
     void enter(const std::string &section);
     void leave();
 
