@@ -42,6 +42,22 @@ namespace dem
       }
     };
 
+    /// The largest overlap and its particle; ties go to the smaller index, so
+    /// that the result does not depend on the threads.
+    struct LargestOverlap
+    {
+      double overlap = 0;
+      std::int64_t particle = -1;
+      void take(double candidate, std::int64_t i)
+      {
+        if (candidate > overlap || (candidate == overlap && candidate > 0 && i < particle))
+          {
+            overlap = candidate;
+            particle = i;
+          }
+      }
+    };
+
     /// Runs @p work on every thread of an OpenMP team, whose loops share
     /// their iterations through orphaned `omp for`, or alone when not
     /// @p threaded: entering a parallel region costs tens of microseconds
@@ -623,6 +639,31 @@ namespace dem
         count_lost(i);
   }
 
+  inline unsigned Simulation::add_pair_loads(std::size_t i, Vector &force, Vector &torque) const
+  {
+    unsigned n_touching = 0;
+    for (auto k = pairs_of_particle_start[i]; k < pairs_of_particle_start[i + 1]; ++k)
+      {
+        const std::uint32_t entry = pairs_of_particle[k];
+        const std::uint32_t c = entry >> 1;
+        if (!(pair_flags[c] & touching_flag))
+          continue;
+        ++n_touching;
+        const PairLoad &load = pair_load[c];
+        if (entry & 1)
+          {
+            force -= load.force;
+            add_scaled(torque, load.lever_second, load.torque_direction);
+          }
+        else
+          {
+            force += load.force;
+            add_scaled(torque, load.lever_first, load.torque_direction);
+          }
+      }
+    return n_touching;
+  }
+
   template <DashpotIntegration integration_, typename Law>
   int Simulation::wall_forces(std::size_t i, const WallContact *contacts, int n_contacts,
                               const std::vector<Vector> &contact_velocity,
@@ -700,22 +741,7 @@ namespace dem
     std::size_t n_touching_pairs = 0;
     std::size_t n_touching_walls = 0;
     std::size_t n_sliding = 0;
-    // The largest overlap and its particle; ties go to the smaller index, so
-    // that the result does not depend on the threads.
-    struct Largest
-    {
-      double overlap = 0;
-      std::int64_t particle = -1;
-      void take(double candidate, std::int64_t i)
-      {
-        if (candidate > overlap || (candidate == overlap && candidate > 0 && i < particle))
-          {
-            overlap = candidate;
-            particle = i;
-          }
-      }
-    };
-    Largest largest;
+    LargestOverlap largest;
 
     // The particle's new force and torque, and with finish_step the second
     // half kick, v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
@@ -730,7 +756,7 @@ namespace dem
     };
 
     run_in_team(threaded(), [&] {
-      Largest local;
+      LargestOverlap local;
       std::size_t local_pairs = 0;
       std::size_t local_walls = 0;
       std::size_t local_sliding = 0;
@@ -794,26 +820,7 @@ namespace dem
         {
           Vector force = set.mass[i] * gravity;
           Vector torque = Vector::Zero();
-          unsigned n_touching = 0;
-          for (auto k = pairs_of_particle_start[i]; k < pairs_of_particle_start[i + 1]; ++k)
-            {
-              const std::uint32_t entry = pairs_of_particle[k];
-              const std::uint32_t c = entry >> 1;
-              if (!(pair_flags[c] & touching_flag))
-                continue;
-              ++n_touching;
-              const PairLoad &load = pair_load[c];
-              if (entry & 1)
-                {
-                  force -= load.force;
-                  add_scaled(torque, load.lever_second, load.torque_direction);
-                }
-              else
-                {
-                  force += load.force;
-                  add_scaled(torque, load.lever_first, load.torque_direction);
-                }
-            }
+          const unsigned n_touching = add_pair_loads(i, force, torque);
 
           constexpr int capacity = 40;
           WallContact contacts[capacity];

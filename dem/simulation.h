@@ -193,6 +193,11 @@ namespace dem
     template <DashpotIntegration integration, typename Law>
     void compute_forces(bool finish_step);
 
+    /// The loads of particle @p i's touching pairs, in pair order, added to
+    /// @p force and @p torque; returns how many there are.
+    [[gnu::always_inline]] unsigned add_pair_loads(std::size_t i, Vector &force,
+                                                   Vector &torque) const;
+
     /// The forces of particle @p i's @p n_contacts wall contacts, each
     /// matched to its slot (its history), added to @p force and @p torque;
     /// its slots and wall states rewritten. Returns how many it kept (at
