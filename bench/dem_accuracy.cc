@@ -20,17 +20,12 @@
 #include <cmath>
 #include <iostream>
 
-int main(int argc, char **argv)
+namespace
 {
-  if (argc != 2)
-    {
-      std::cerr << "usage: dem_accuracy OUTPUT_DIR\n";
-      return 2;
-    }
-  const std::filesystem::path output(argv[1]);
-  std::filesystem::create_directories(output);
-
-  base::write_text_file_atomically(output / "restitution.csv", [](std::ostream &out) {
+  /// Head-on restitution against the clipped spring-dashpot's closed form,
+  /// per dashpot mode, damping ratio and steps per contact, over 8 onsets.
+  void write_restitution(std::ostream &out)
+  {
     out << "# dashpot, zeta, steps per contact, exact restitution, smallest, largest (over 8 "
            "contact onsets within a step), largest relative error\n";
     for (auto integration :
@@ -54,9 +49,12 @@ int main(int argc, char **argv)
                 << largest << ", "
                 << std::max(std::abs(smallest / exact - 1), std::abs(largest / exact - 1)) << '\n';
           }
-  });
+  }
 
-  base::write_text_file_atomically(output / "impacts.csv", [](std::ostream &out) {
+  /// Oblique impacts of pairs and on a wall against a fine-step
+  /// integration of the law (e_n, e_t, spin), over 8 onsets.
+  void write_impacts(std::ostream &out)
+  {
     out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
            "then over 8 contact onsets within a step: smallest e_n, largest e_n, smallest e_t, "
            "largest e_t, smallest spin, largest spin, largest |e_n - reference|, largest "
@@ -72,8 +70,8 @@ int main(int argc, char **argv)
             impact.damping_ratio = zeta;
             impact.angle = degrees * M_PI / 180;
             const dem::ImpactOutcome exact = reference::reference_impact(impact, 20000);
-            for (auto integration :
-                 {dem::DashpotIntegration::explicit_update, dem::DashpotIntegration::implicit_update})
+            for (auto integration : {dem::DashpotIntegration::explicit_update,
+                                     dem::DashpotIntegration::implicit_update})
               for (double steps : {25.0, 50.0, 100.0, 200.0, 400.0, 800.0})
                 {
                   std::array<double, 3> smallest{INFINITY, INFINITY, INFINITY};
@@ -86,9 +84,8 @@ int main(int argc, char **argv)
                       impact.steps_per_contact = steps;
                       impact.onset_phase = phase / 8.0;
                       const auto outcome = dem::simulate_impact(integration, impact);
-                      const std::array<double, 3> values{outcome.normal_restitution,
-                                                         outcome.tangential_restitution,
-                                                         outcome.spin};
+                      const std::array<double, 3> values{
+                          outcome.normal_restitution, outcome.tangential_restitution, outcome.spin};
                       for (int k = 0; k < 3; ++k)
                         {
                           smallest[k] = std::min(smallest[k], values[k]);
@@ -108,14 +105,15 @@ int main(int argc, char **argv)
                   out << '\n';
                 }
           }
-  });
+  }
 
-  // The seed's law at 3 to 50 steps per contact of each pair (3.0 for the
-  // smallest at the seed's dt, 7.5 in the ci and quick presets): each
-  // pair with its own damping ratio under the seed's constant gamma (2.61 for
-  // 10-10 um, 1.85 for 10-50 um and a 10 um sphere on a wall, 0.234 for
-  // 50-50 um), 16 contact onsets within a step.
-  base::write_text_file_atomically(output / "resolution.csv", [](std::ostream &out) {
+  /// The seed's law at 3 to 50 steps per contact of each pair (3.0 for the
+  /// smallest at the seed's dt, 7.5 in the ci and quick presets): each
+  /// pair with its own damping ratio under the seed's constant gamma (2.61 for
+  /// 10-10 um, 1.85 for 10-50 um and a 10 um sphere on a wall, 0.234 for
+  /// 50-50 um), 16 contact onsets within a step.
+  void write_resolution(std::ostream &out)
+  {
     out << "# dashpot, pair, zeta, angle [deg], steps per contact, reference e_n, e_t, spin, "
            "then over 16 contact onsets within a step: largest |e_n - reference|, largest "
            "|e_t - reference|, largest |spin - reference|\n";
@@ -136,16 +134,16 @@ int main(int argc, char **argv)
                     impact.steps_per_contact = steps;
                     impact.onset_phase = phase / 16.0;
                     const auto outcome = dem::simulate_impact(integration, impact);
-                    const std::array<double, 3> values{outcome.normal_restitution,
-                                                       degrees > 0 ? outcome.tangential_restitution
-                                                                   : expected[1],
-                                                       outcome.spin};
+                    const std::array<double, 3> values{
+                        outcome.normal_restitution,
+                        degrees > 0 ? outcome.tangential_restitution : expected[1], outcome.spin};
                     for (int k = 0; k < 3; ++k)
                       deviation[k] = std::max(deviation[k], std::abs(values[k] - expected[k]));
                   }
                 out << (integration == dem::DashpotIntegration::explicit_update ? "explicit"
                                                                                 : "implicit")
-                    << ", " << pair.name << ", " << pair.damping_ratio << ", " << degrees << ", " << steps;
+                    << ", " << pair.name << ", " << pair.damping_ratio << ", " << degrees << ", "
+                    << steps;
                 for (double value : expected)
                   out << ", " << value;
                 for (double value : deviation)
@@ -153,13 +151,14 @@ int main(int argc, char **argv)
                 out << '\n';
               }
         }
-  });
+  }
 
-  // One time step for all of them: dt = t_c(10-10 um) / N, which gives each
-  // pair N sqrt(m* / m*(10-10 um)) steps per contact (10-50 um and a 10 um
-  // sphere on a wall 1.41 N, 50-50 um 11.2 N), the implicit update, every
-  // angle and 16 onsets; per N the largest deviation over all of them.
-  base::write_text_file_atomically(output / "time_steps.csv", [](std::ostream &out) {
+  /// One time step for all of them: dt = t_c(10-10 um) / N, which gives each
+  /// pair N sqrt(m* / m*(10-10 um)) steps per contact (10-50 um and a 10 um
+  /// sphere on a wall 1.41 N, 50-50 um 11.2 N), the implicit update, every
+  /// angle and 16 onsets; per N the largest deviation over all of them.
+  void write_time_steps(std::ostream &out)
+  {
     out << "# steps per contact of the 10-10 um pair (dt = t_c / N), pair, its steps per "
            "contact, largest |e_n - reference|, largest |e_t - reference|, largest "
            "|spin - reference| over 0-60 deg and 16 onsets (implicit dashpots)\n";
@@ -191,9 +190,11 @@ int main(int argc, char **argv)
             out << ", " << value;
           out << '\n';
         }
-  });
+  }
 
-  base::write_text_file_atomically(output / "energy.csv", [](std::ostream &out) {
+  /// The energy of a frictionless, undamped box of spheres over time.
+  void write_energy(std::ostream &out)
+  {
     out << "# steps per contact, step, time [s], relative energy error\n";
     for (double steps : {20.0, 50.0, 100.0})
       {
@@ -207,7 +208,24 @@ int main(int argc, char **argv)
                   << simulation.energy().total() / initial - 1 << '\n';
           }
       }
-  });
+  }
+} // namespace
+
+int main(int argc, char **argv)
+{
+  if (argc != 2)
+    {
+      std::cerr << "usage: dem_accuracy OUTPUT_DIR\n";
+      return 2;
+    }
+  const std::filesystem::path output(argv[1]);
+  std::filesystem::create_directories(output);
+
+  base::write_text_file_atomically(output / "restitution.csv", write_restitution);
+  base::write_text_file_atomically(output / "impacts.csv", write_impacts);
+  base::write_text_file_atomically(output / "resolution.csv", write_resolution);
+  base::write_text_file_atomically(output / "time_steps.csv", write_time_steps);
+  base::write_text_file_atomically(output / "energy.csv", write_energy);
   std::cout << "wrote restitution.csv, impacts.csv, resolution.csv, time_steps.csv and "
                "energy.csv in "
             << output.string() << '\n';
