@@ -519,17 +519,17 @@ namespace continuum
   void SegregationProblem<dim>::assemble_system()
   {
     const unsigned int n_classes = parameters.n_classes();
-    const bool supg = parameters.stabilisation == Stabilisation::supg;
-    const bool crank_nicolson = parameters.time_scheme == TimeScheme::crank_nicolson;
-    const bool bdf2 = !crank_nicolson && timestep_number > 0;
-    const double dt = parameters.time_step;
-    const double a0 = bdf2 ? 1.5 / dt : 1 / dt;
-    const double theta = crank_nicolson ? 0.5 : 1.0;
-    const double A = parameters.diffusion_coefficient;
-    const std::vector<double> &d = parameters.diameters;
+    AssemblyScratch scratch;
+    scratch.supg = parameters.stabilisation == Stabilisation::supg;
+    scratch.crank_nicolson = parameters.time_scheme == TimeScheme::crank_nicolson;
+    scratch.bdf2 = !scratch.crank_nicolson && timestep_number > 0;
+    scratch.dt = parameters.time_step;
+    scratch.a0 = scratch.bdf2 ? 1.5 / scratch.dt : 1 / scratch.dt;
+    scratch.theta = scratch.crank_nicolson ? 0.5 : 1.0;
+    const bool crank_nicolson = scratch.crank_nicolson, bdf2 = scratch.bdf2;
 
     const QGauss<dim> quadrature = cell_quadrature();
-    const bool second_derivatives = supg && fe.degree > 1;
+    const bool second_derivatives = scratch.second_derivatives = scratch.supg && fe.degree > 1;
     FEValues<dim> fe_values(mapping, fe.base_element(0), quadrature,
                             update_values | update_gradients | update_quadrature_points |
                                 update_JxW_values |
@@ -537,20 +537,22 @@ namespace continuum
     const unsigned int n_dofs = fe.n_dofs_per_cell(), n_q = quadrature.size();
     CellConcentrations next(fe, n_q), now(fe, n_q), before(fe, n_q);
     const unsigned int n_nodes = next.n_nodes;
-    const auto &dof_of = next.dof_of;
     FullMatrix<double> cell_matrix(n_dofs, n_dofs);
     Vector<double> cell_rhs(n_dofs);
     std::vector<types::global_dof_index> dof_indices(n_dofs);
 
-    std::vector<double> source_new(n_classes, 0.0), source_old(n_classes, 0.0);
-    std::vector<double> phi(n_nodes), streamline(n_nodes), laplacian_phi(n_nodes),
-        e_grad_phi(n_nodes), grad_D_grad_phi(n_nodes), e_grad_c(n_classes), e_grad_g(n_classes);
-    std::vector<Tensor<1, dim>> grad_phi(n_nodes);
+    scratch.source_new.assign(n_classes, 0.0);
+    scratch.source_old.assign(n_classes, 0.0);
+    for (std::vector<double> *values : {&scratch.phi, &scratch.streamline, &scratch.laplacian_phi,
+                                        &scratch.e_grad_phi, &scratch.grad_D_grad_phi})
+      values->resize(n_nodes);
+    scratch.grad_phi.resize(n_nodes);
     // The Jacobian's parts that multiply phi_b and e . grad phi_b (b a node,
-    // l a class) in row (a, k); see below.
-    std::vector<double> with_phi(n_classes), with_e_grad_phi(n_classes), with_d(n_classes),
-        diagonal_phi(n_classes), diagonal_e_grad_phi(n_classes);
-    PointState state, old_state;
+    // l a class) in row (a, k); see assemble_point.
+    for (std::vector<double> *values :
+         {&scratch.e_grad_c, &scratch.e_grad_g, &scratch.with_phi, &scratch.with_e_grad_phi,
+          &scratch.with_d, &scratch.diagonal_phi, &scratch.diagonal_e_grad_phi})
+      values->resize(n_classes);
 
     system_matrix = 0;
     system_rhs = 0;
@@ -570,130 +572,170 @@ namespace continuum
         cell_matrix = 0;
         cell_rhs = 0;
         for (unsigned int q = 0; q < n_q; ++q)
-          {
-            const FlowAtPoint &flow = flow_at[q];
-            const std::vector<double> &c = next.values[q], &c_old = now.values[q];
-            evaluate_state(c, next.gradients[q], flow, state);
-            evaluate_state(c_old, now.gradients[q], flow, old_state);
-            if (source)
-              {
-                const Point<dim> &x = fe_values.quadrature_point(q);
-                source->set_time(current_time + dt);
-                for (unsigned int k = 0; k < n_classes; ++k)
-                  source_new[k] = source->value(x, k);
-                source->set_time(current_time);
-                for (unsigned int k = 0; k < n_classes; ++k)
-                  source_old[k] = source->value(x, k);
-              }
-
-            const Tensor<1, dim> &u = flow.velocity, &e = flow.direction;
-            const double gamma = flow.shear_rate;
-            const double D = state.diffusivity;
-            // tau and the SUPG residual's D from c^n, the same in every Newton
-            // iteration of the step (their change is of order dt tau).
-            const double tau = supg ? supg_parameter(u.norm(), old_state.diffusivity, h) : 0.0;
-            if (old_state.diffusivity > 0)
-              {
-                const double peclet = u.norm() * h / (2 * old_state.diffusivity);
-                largest_peclet = std::max(largest_peclet, peclet);
-                if (gamma >= 0.1 * largest_shear_rate)
-                  largest_layer_peclet = std::max(largest_layer_peclet, peclet);
-              }
-            const double JxW = fe_values.JxW(q);
-            const double e_grad_gamma = e * flow.shear_rate_gradient;
-            for (unsigned int k = 0; k < n_classes; ++k)
-              {
-                e_grad_c[k] = e * next.gradients[q][k];
-                e_grad_g[k] = e * state.g_gradient[k];
-              }
-            for (unsigned int a = 0; a < n_nodes; ++a)
-              {
-                phi[a] = fe_values.shape_value(a, q);
-                grad_phi[a] = fe_values.shape_grad(a, q);
-                streamline[a] = u * grad_phi[a];
-                e_grad_phi[a] = e * grad_phi[a];
-                grad_D_grad_phi[a] = old_state.diffusivity_gradient * grad_phi[a];
-                laplacian_phi[a] = second_derivatives ? trace(fe_values.shape_hessian(a, q)) : 0.0;
-              }
-            for (unsigned int a = 0; a < n_nodes; ++a)
-              {
-                const double test = phi[a] + tau * streamline[a];
-                // The Jacobians of -F_k . grad v + tau u . grad v div F_k and
-                // of D with respect to c_l, applied to the shape function of
-                // node b, are phi_b (s_kl with_phi_k + d_l with_d_k)
-                // + e . grad phi_b s_kl with_e_grad_phi_k, and on the
-                // diagonal k = l also phi_b diagonal_phi_k
-                // + e . grad phi_b diagonal_e_grad_phi_k.
-                for (unsigned int k = 0; k < n_classes; ++k)
-                  {
-                    const double c_k = c[k], g_k = state.g[k];
-                    with_phi[k] = -gamma * c_k * e_grad_phi[a] +
-                                  tau * streamline[a] * (c_k * e_grad_gamma + gamma * e_grad_c[k]);
-                    with_e_grad_phi[k] = tau * streamline[a] * gamma * c_k;
-                    // d D / d c_l = 2 A gammadot dbar d_l.
-                    with_d[k] =
-                        2 * A * gamma * state.mean_diameter * (next.gradients[q][k] * grad_phi[a]);
-                    diagonal_phi[k] =
-                        -gamma * g_k * e_grad_phi[a] +
-                        tau * streamline[a] * (g_k * e_grad_gamma + gamma * e_grad_g[k]);
-                    diagonal_e_grad_phi[k] = tau * streamline[a] * gamma * g_k;
-                  }
-                for (unsigned int b = 0; b < n_nodes; ++b)
-                  {
-                    // The part common to all classes: time derivative,
-                    // advection, diffusion and SUPG of both.
-                    const double common =
-                        a0 * phi[b] * test / theta - phi[b] * streamline[a] +
-                        (D + nu) * (grad_phi[b] * grad_phi[a]) +
-                        tau * streamline[a] *
-                            (streamline[b] - old_state.diffusivity * laplacian_phi[b] -
-                             grad_D_grad_phi[b]);
-                    for (unsigned int k = 0; k < n_classes; ++k)
-                      {
-                        const unsigned int i = dof_of[a][k];
-                        for (unsigned int l = 0; l < n_classes; ++l)
-                          {
-                            const double s_kl = segregation_matrix[k][l];
-                            double entry = phi[b] * (s_kl * with_phi[k] + d[l] * with_d[k]) +
-                                           e_grad_phi[b] * s_kl * with_e_grad_phi[k];
-                            if (k == l)
-                              entry += common + phi[b] * diagonal_phi[k] +
-                                       e_grad_phi[b] * diagonal_e_grad_phi[k];
-                            cell_matrix(i, dof_of[b][l]) += theta * entry * JxW;
-                          }
-                      }
-                  }
-                for (unsigned int k = 0; k < n_classes; ++k)
-                  {
-                    const double history =
-                        bdf2 ? (2 * c_old[k] - 0.5 * before.values[q][k]) / dt : c_old[k] / dt;
-                    double rhs = test * history +
-                                 theta * (-state.flux[k] * grad_phi[a] +
-                                          tau * streamline[a] * state.flux_divergence[k] +
-                                          with_d[k] * state.mean_diameter + test * source_new[k]);
-                    if (crank_nicolson)
-                      {
-                        const Tensor<1, dim> &grad_c_old = now.gradients[q][k];
-                        rhs += 0.5 *
-                               (c_old[k] * streamline[a] -
-                                (old_state.diffusivity + nu) * (grad_c_old * grad_phi[a]) -
-                                tau * streamline[a] *
-                                    (u * grad_c_old - old_state.diffusivity * now.laplacians[q][k] -
-                                     old_state.diffusivity_gradient * grad_c_old) +
-                                old_state.flux[k] * grad_phi[a] -
-                                tau * streamline[a] * old_state.flux_divergence[k] +
-                                test * source_old[k]);
-                      }
-                    cell_rhs(dof_of[a][k]) += rhs * JxW;
-                  }
-              }
-          }
+          assemble_point(fe_values, q, flow_at[q], next, now, before, h, nu, scratch, cell_matrix,
+                         cell_rhs);
         cell->get_dof_indices(dof_indices);
         constraints.distribute_local_to_global(cell_matrix, cell_rhs, dof_indices, system_matrix,
                                                system_rhs);
       }
     system_matrix.compress(VectorOperation::add);
     system_rhs.compress(VectorOperation::add);
+  }
+
+  /// What the assembly of a step carries from point to point: the step's
+  /// constants, the shape functions at the point, the Jacobian's parts of
+  /// the node in hand, and the model's state from c^{n+1} and c^n.
+  template <int dim>
+  struct SegregationProblem<dim>::AssemblyScratch
+  {
+    bool supg, crank_nicolson, bdf2, second_derivatives;
+    double dt, a0, theta;
+    std::vector<double> source_new, source_old;
+    std::vector<double> phi, streamline, laplacian_phi, e_grad_phi, grad_D_grad_phi;
+    std::vector<Tensor<1, dim>> grad_phi;
+    std::vector<double> e_grad_c, e_grad_g;
+    std::vector<double> with_phi, with_e_grad_phi, with_d, diagonal_phi, diagonal_e_grad_phi;
+    PointState state, old_state;
+  };
+
+  /// Quadrature point @p q's share of the cell's matrix and right-hand side
+  /// (assemble_system has the equations).
+  template <int dim>
+  void SegregationProblem<dim>::assemble_point(
+      const FEValues<dim> &fe_values, unsigned int q, const FlowAtPoint &flow,
+      const CellConcentrations &next, const CellConcentrations &now,
+      const CellConcentrations &before, double h, double nu, AssemblyScratch &scratch,
+      FullMatrix<double> &cell_matrix, Vector<double> &cell_rhs)
+  {
+    const unsigned int n_classes = parameters.n_classes(), n_nodes = next.n_nodes;
+    const auto &dof_of = next.dof_of;
+    const double A = parameters.diffusion_coefficient;
+    const std::vector<double> &d = parameters.diameters;
+    const bool supg = scratch.supg, crank_nicolson = scratch.crank_nicolson, bdf2 = scratch.bdf2,
+               second_derivatives = scratch.second_derivatives;
+    const double dt = scratch.dt, a0 = scratch.a0, theta = scratch.theta;
+    std::vector<double> &source_new = scratch.source_new, &source_old = scratch.source_old;
+    std::vector<double> &phi = scratch.phi, &streamline = scratch.streamline,
+                        &laplacian_phi = scratch.laplacian_phi, &e_grad_phi = scratch.e_grad_phi,
+                        &grad_D_grad_phi = scratch.grad_D_grad_phi, &e_grad_c = scratch.e_grad_c,
+                        &e_grad_g = scratch.e_grad_g;
+    std::vector<Tensor<1, dim>> &grad_phi = scratch.grad_phi;
+    std::vector<double> &with_phi = scratch.with_phi, &with_e_grad_phi = scratch.with_e_grad_phi,
+                        &with_d = scratch.with_d, &diagonal_phi = scratch.diagonal_phi,
+                        &diagonal_e_grad_phi = scratch.diagonal_e_grad_phi;
+    PointState &state = scratch.state, &old_state = scratch.old_state;
+
+    const std::vector<double> &c = next.values[q], &c_old = now.values[q];
+    evaluate_state(c, next.gradients[q], flow, state);
+    evaluate_state(c_old, now.gradients[q], flow, old_state);
+    if (source)
+      {
+        const Point<dim> &x = fe_values.quadrature_point(q);
+        source->set_time(current_time + dt);
+        for (unsigned int k = 0; k < n_classes; ++k)
+          source_new[k] = source->value(x, k);
+        source->set_time(current_time);
+        for (unsigned int k = 0; k < n_classes; ++k)
+          source_old[k] = source->value(x, k);
+      }
+
+    const Tensor<1, dim> &u = flow.velocity, &e = flow.direction;
+    const double gamma = flow.shear_rate;
+    const double D = state.diffusivity;
+    // tau and the SUPG residual's D from c^n, the same in every Newton
+    // iteration of the step (their change is of order dt tau).
+    const double tau = supg ? supg_parameter(u.norm(), old_state.diffusivity, h) : 0.0;
+    if (old_state.diffusivity > 0)
+      {
+        const double peclet = u.norm() * h / (2 * old_state.diffusivity);
+        largest_peclet = std::max(largest_peclet, peclet);
+        if (gamma >= 0.1 * largest_shear_rate)
+          largest_layer_peclet = std::max(largest_layer_peclet, peclet);
+      }
+    const double JxW = fe_values.JxW(q);
+    const double e_grad_gamma = e * flow.shear_rate_gradient;
+    for (unsigned int k = 0; k < n_classes; ++k)
+      {
+        e_grad_c[k] = e * next.gradients[q][k];
+        e_grad_g[k] = e * state.g_gradient[k];
+      }
+    for (unsigned int a = 0; a < n_nodes; ++a)
+      {
+        phi[a] = fe_values.shape_value(a, q);
+        grad_phi[a] = fe_values.shape_grad(a, q);
+        streamline[a] = u * grad_phi[a];
+        e_grad_phi[a] = e * grad_phi[a];
+        grad_D_grad_phi[a] = old_state.diffusivity_gradient * grad_phi[a];
+        laplacian_phi[a] = second_derivatives ? trace(fe_values.shape_hessian(a, q)) : 0.0;
+      }
+    for (unsigned int a = 0; a < n_nodes; ++a)
+      {
+        const double test = phi[a] + tau * streamline[a];
+        // The Jacobians of -F_k . grad v + tau u . grad v div F_k and
+        // of D with respect to c_l, applied to the shape function of
+        // node b, are phi_b (s_kl with_phi_k + d_l with_d_k)
+        // + e . grad phi_b s_kl with_e_grad_phi_k, and on the
+        // diagonal k = l also phi_b diagonal_phi_k
+        // + e . grad phi_b diagonal_e_grad_phi_k.
+        for (unsigned int k = 0; k < n_classes; ++k)
+          {
+            const double c_k = c[k], g_k = state.g[k];
+            with_phi[k] = -gamma * c_k * e_grad_phi[a] +
+                          tau * streamline[a] * (c_k * e_grad_gamma + gamma * e_grad_c[k]);
+            with_e_grad_phi[k] = tau * streamline[a] * gamma * c_k;
+            // d D / d c_l = 2 A gammadot dbar d_l.
+            with_d[k] = 2 * A * gamma * state.mean_diameter * (next.gradients[q][k] * grad_phi[a]);
+            diagonal_phi[k] = -gamma * g_k * e_grad_phi[a] +
+                              tau * streamline[a] * (g_k * e_grad_gamma + gamma * e_grad_g[k]);
+            diagonal_e_grad_phi[k] = tau * streamline[a] * gamma * g_k;
+          }
+        for (unsigned int b = 0; b < n_nodes; ++b)
+          {
+            // The part common to all classes: time derivative,
+            // advection, diffusion and SUPG of both.
+            const double common =
+                a0 * phi[b] * test / theta - phi[b] * streamline[a] +
+                (D + nu) * (grad_phi[b] * grad_phi[a]) +
+                tau * streamline[a] *
+                    (streamline[b] - old_state.diffusivity * laplacian_phi[b] - grad_D_grad_phi[b]);
+            for (unsigned int k = 0; k < n_classes; ++k)
+              {
+                const unsigned int i = dof_of[a][k];
+                for (unsigned int l = 0; l < n_classes; ++l)
+                  {
+                    const double s_kl = segregation_matrix[k][l];
+                    double entry = phi[b] * (s_kl * with_phi[k] + d[l] * with_d[k]) +
+                                   e_grad_phi[b] * s_kl * with_e_grad_phi[k];
+                    if (k == l)
+                      entry += common + phi[b] * diagonal_phi[k] +
+                               e_grad_phi[b] * diagonal_e_grad_phi[k];
+                    cell_matrix(i, dof_of[b][l]) += theta * entry * JxW;
+                  }
+              }
+          }
+        for (unsigned int k = 0; k < n_classes; ++k)
+          {
+            const double history =
+                bdf2 ? (2 * c_old[k] - 0.5 * before.values[q][k]) / dt : c_old[k] / dt;
+            double rhs =
+                test * history + theta * (-state.flux[k] * grad_phi[a] +
+                                          tau * streamline[a] * state.flux_divergence[k] +
+                                          with_d[k] * state.mean_diameter + test * source_new[k]);
+            if (crank_nicolson)
+              {
+                const Tensor<1, dim> &grad_c_old = now.gradients[q][k];
+                rhs += 0.5 *
+                       (c_old[k] * streamline[a] -
+                        (old_state.diffusivity + nu) * (grad_c_old * grad_phi[a]) -
+                        tau * streamline[a] *
+                            (u * grad_c_old - old_state.diffusivity * now.laplacians[q][k] -
+                             old_state.diffusivity_gradient * grad_c_old) +
+                        old_state.flux[k] * grad_phi[a] -
+                        tau * streamline[a] * old_state.flux_divergence[k] + test * source_old[k]);
+              }
+            cell_rhs(dof_of[a][k]) += rhs * JxW;
+          }
+      }
   }
 
   /// The residual viscosity (Nazarov and Hoffman 2013; the entropy

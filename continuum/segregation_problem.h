@@ -257,6 +257,12 @@ namespace continuum
     void compute_artificial_viscosity();
     /// The linearised system about the Newton iterate.
     void assemble_system();
+    struct AssemblyScratch;
+    void assemble_point(const dealii::FEValues<dim, dim> &fe_values, unsigned int q,
+                        const FlowAtPoint &flow, const CellConcentrations &next,
+                        const CellConcentrations &now, const CellConcentrations &before, double h,
+                        double nu, AssemblyScratch &scratch,
+                        dealii::FullMatrix<double> &cell_matrix, dealii::Vector<double> &cell_rhs);
     /// Solves it for the next iterate (to the Newton forcing term unless the
     /// model is @p linear); returns the largest change of a nodal value.
     double solve_linear_system(bool linear);
