@@ -3,6 +3,7 @@
 #include <base/atomic_file.h>
 #include <base/hdf5_file.h>
 #include <base/input_error.h>
+#include <base/progress_reporter.h>
 #include <coupling/dem_stage.h>
 #include <dem/drum_run.h>
 #include <dem/lammps_data.h>
@@ -510,14 +511,23 @@ namespace coupling
 
     /// Every dump of @p files, the particle dumps in the order of their steps.
     LammpsDumps read_dump_files(const std::vector<fs::path> &files,
-                                const LammpsDumpParameters &parameters, const fs::path &from)
+                                const LammpsDumpParameters &parameters, const fs::path &from,
+                                base::ProgressReporter::Style progress)
     {
       if (files.empty())
         throw base::InputError("--from " + from.string() + ": no file matches LAMMPS dump/File " +
                                "pattern = " + parameters.file_pattern);
       LammpsDumps dumps;
-      for (const fs::path &file : files)
-        read_lammps_dump(file, words_of(parameters.contact_columns), dumps);
+      base::ProgressReporter reporter("Import: reading dumps",
+                                      static_cast<std::int64_t>(files.size()), "files", std::cerr,
+                                      progress);
+      for (std::size_t f = 0; f < files.size(); ++f)
+        {
+          reporter.update(static_cast<std::int64_t>(f));
+          read_lammps_dump(files[f], words_of(parameters.contact_columns), dumps);
+        }
+      reporter.update(static_cast<std::int64_t>(files.size()));
+      reporter.finish();
       if (dumps.particles.empty())
         throw base::InputError("--from " + from.string() + ": the files matching " +
                                parameters.file_pattern +
@@ -756,7 +766,8 @@ namespace coupling
                                        const LammpsDumpParameters &parameters,
                                        const dem::ObservableParameters &observable_parameters,
                                        const std::vector<double> &diameters,
-                                       const fs::path &destination)
+                                       const fs::path &destination,
+                                       base::ProgressReporter::Style progress)
     {
       std::vector<const ImportedSnapshot *> turning;
       for (const ImportedSnapshot &snapshot : snapshots)
@@ -779,8 +790,13 @@ namespace coupling
                                        turning.back()->rotations);
 
       std::size_t with_forces = 0, in_window = 0;
-      for (const ImportedSnapshot *snapshot : turning)
+      base::ProgressReporter reporter("Import: observables",
+                                      static_cast<std::int64_t>(turning.size()), "dumps", std::cerr,
+                                      progress);
+      for (std::size_t t = 0; t < turning.size(); ++t)
         {
+          reporter.update(static_cast<std::int64_t>(t));
+          const ImportedSnapshot *snapshot = turning[t];
           const dem::ParticleSet particles = particles_of(*snapshot);
           if (snapshot == turning.front())
             observables.begin_turning(particles);
@@ -793,6 +809,8 @@ namespace coupling
               with_forces += snapshot->has_contacts;
             }
         }
+      reporter.update(static_cast<std::int64_t>(turning.size()));
+      reporter.finish();
       observables.write_files(destination);
       nlohmann::json summary = observables_summary(observables);
       summary["samples"] = turning.size();
@@ -835,11 +853,12 @@ namespace coupling
   nlohmann::json import_lammps_dumps(const LammpsDumpParameters &parameters,
                                      const nlohmann::json &case_parameters, const fs::path &from,
                                      const fs::path &destination,
-                                     const dem::ObservableParameters &observable_parameters)
+                                     const dem::ObservableParameters &observable_parameters,
+                                     base::ProgressReporter::Style progress)
   {
     require_drum_and_time_base(parameters, from);
     const std::vector<fs::path> files = lammps_dump_files(from, parameters.file_pattern);
-    const LammpsDumps dumps = read_dump_files(files, parameters, from);
+    const LammpsDumps dumps = read_dump_files(files, parameters, from, progress);
     const std::vector<double> diameters = size_classes_of(dumps.particles.front(), case_parameters);
     const FrameChange frame = frame_change(parameters);
     std::vector<ImportedSnapshot> snapshots = snapshots_of(dumps, parameters, frame, diameters);
@@ -873,7 +892,7 @@ namespace coupling
 
     nlohmann::json dem = dem_section(parameters, diameters, snapshots);
     if (nlohmann::json observables = measure_observables(
-            snapshots, parameters, observable_parameters, diameters, destination);
+            snapshots, parameters, observable_parameters, diameters, destination, progress);
         !observables.is_null())
       dem["observables"] = std::move(observables);
     dem["import"] = report;

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <base/enum_names.h>
+#include <base/progress_reporter.h>
 #include <dem/parameters.h>
 
 #include <Eigen/Core>
@@ -108,11 +109,12 @@ namespace coupling
   /// be the case's Sample/Number of size classes. The seed's observables
   /// (observables.csv and the files beside it, dem.observables) come from
   /// every particle dump from the rotation's start on, with
-  /// @p observable_parameters, as this engine's runs measure them. Returns
-  /// the import's report (also summary.json's dem.import).
-  nlohmann::json import_lammps_dumps(const LammpsDumpParameters &parameters,
-                                     const nlohmann::json &case_parameters,
-                                     const std::filesystem::path &from,
-                                     const std::filesystem::path &destination,
-                                     const dem::ObservableParameters &observable_parameters = {});
+  /// @p observable_parameters, as this engine's runs measure them; the
+  /// reading and the observables report their progress in @p progress's
+  /// style. Returns the import's report (also summary.json's dem.import).
+  nlohmann::json import_lammps_dumps(
+      const LammpsDumpParameters &parameters, const nlohmann::json &case_parameters,
+      const std::filesystem::path &from, const std::filesystem::path &destination,
+      const dem::ObservableParameters &observable_parameters = {},
+      base::ProgressReporter::Style progress = base::ProgressReporter::Style::quiet);
 } // namespace coupling

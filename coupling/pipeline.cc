@@ -896,7 +896,8 @@ namespace coupling
           run.begin_writing();
           run.summary["imported_dem"] =
               import_lammps_dumps(parameters.lammps_dump, run.summary["parameters"],
-                                  line.from_directory, imported, parameters.observables);
+                                  line.from_directory, imported, parameters.observables,
+                                  base::ProgressReporter::style_for_stderr(line.quiet));
           line.from_directory = imported.string();
         }
       nlohmann::json dem = dem_drum_of(dem_run_of(line, run.summary));

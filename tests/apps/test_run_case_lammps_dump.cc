@@ -56,10 +56,15 @@ TEST(RunCaseLammpsDump, FitsTheStoredLiggghtsDump)
 {
   const fs::path work = fresh_directory("fit");
   const test_support::Result result =
-      run_case("'" + case_alpha5.string() + "' --mode fit --quiet --from '" + stored_dump.string() +
+      run_case("'" + case_alpha5.string() + "' --mode fit --from '" + stored_dump.string() +
                    "' --output out" + reference_scene + short_stages,
                work);
   ASSERT_EQ(result.status, 0) << result.output;
+  // The import reports its progress as the other stages do.
+  EXPECT_NE(result.output.find("Import: reading dumps 100.0%"), std::string::npos)
+      << result.output;
+  EXPECT_NE(result.output.find("Import: observables 100.0%"), std::string::npos)
+      << result.output;
   const nlohmann::json summary = read_json(work / "out" / "summary.json");
   const nlohmann::json imported = read_json(work / "out" / "imported_dem" / "summary.json");
 
