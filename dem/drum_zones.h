@@ -114,8 +114,8 @@ namespace dem
               return of_y == s ? 1.0 : 0.0;
             },
             all);
-      return {slab[2] / bed_total, 0.5 * (slab[1] + slab[3]) / bed_total,
-              0.5 * (slab[0] + slab[4]) / bed_total};
+      return {{slab[2] / bed_total, 0.5 * (slab[1] + slab[3]) / bed_total,
+               0.5 * (slab[0] + slab[4]) / bed_total}};
     }
 
   private:
