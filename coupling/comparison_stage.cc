@@ -112,9 +112,7 @@ namespace coupling
                                  const std::vector<double> &rotations,
                                  const std::vector<double> &diameters)
   {
-    std::vector<double> inverse_volume;
-    for (const double d : diameters)
-      inverse_volume.push_back(6 / (M_PI * std::pow(d, 3)));
+    const std::vector<double> inverse_volume = dem::numbers_per_solid_volume(diameters);
     ShareSeries series;
     double radius = -1;
     for (std::size_t s = 0; s < snapshots.size(); ++s)

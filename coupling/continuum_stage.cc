@@ -182,11 +182,9 @@ namespace coupling
     public:
       ZoneShares(const continuum::SegregationProblem<dim> &problem,
                  const std::vector<double> &diameters, double half_length)
-          : numbers{problem, {}}
+          : numbers{problem, dem::numbers_per_solid_volume(diameters)}
           , half_length(half_length)
       {
-        for (const double d : diameters)
-          numbers.inverse_volume.push_back(6 / (M_PI * std::pow(d, 3)));
         radius_d = zones().radius_holding_half();
       }
 

@@ -713,6 +713,22 @@ namespace coupling
       return written;
     }
 
+    /// The size classes of the imported run: the first dump's diameters,
+    /// counts and number fractions; each class stands for its own diameter.
+    dem::SizeClasses imported_classes(const std::vector<double> &diameters,
+                                      const ImportedSnapshot &first)
+    {
+      dem::SizeClasses classes;
+      classes.diameter = diameters;
+      classes.lower_edge = diameters;
+      classes.count.assign(diameters.size(), 0);
+      for (const std::int64_t k : first.size_class)
+        ++classes.count[k];
+      for (const std::int64_t count : classes.count)
+        classes.number_fraction.push_back(static_cast<double>(count) / first.size_class.size());
+      return classes;
+    }
+
     /// The particles of @p snapshot as the observables read them (the mass
     /// is not among what they measure: unit density).
     dem::ParticleSet particles_of(const ImportedSnapshot &snapshot)
@@ -765,8 +781,7 @@ namespace coupling
     nlohmann::json measure_observables(const std::vector<ImportedSnapshot> &snapshots,
                                        const LammpsDumpParameters &parameters,
                                        const dem::ObservableParameters &observable_parameters,
-                                       const std::vector<double> &diameters,
-                                       const fs::path &destination,
+                                       const dem::SizeClasses &classes, const fs::path &destination,
                                        base::ProgressReporter::Style progress)
     {
       std::vector<const ImportedSnapshot *> turning;
@@ -778,14 +793,6 @@ namespace coupling
       const double period = 2 * M_PI / parameters.angular_velocity;
       const dem::DrumGeometry geometry{parameters.drum_diameter, parameters.drum_length,
                                        parameters.angular_velocity, period};
-      dem::SizeClasses classes;
-      classes.diameter = diameters;
-      classes.lower_edge = diameters; // a class stands for its own diameter
-      classes.count.assign(diameters.size(), 0);
-      for (const std::int64_t k : snapshots.front().size_class)
-        ++classes.count[k];
-      for (const std::int64_t count : classes.count)
-        classes.number_fraction.push_back(double(count) / snapshots.front().size_class.size());
       dem::DrumObservables observables(geometry, classes, observable_parameters,
                                        turning.back()->rotations);
 
@@ -823,21 +830,15 @@ namespace coupling
     /// The "dem" section of the imported run's summary.json, as the DEM
     /// stage's for what the later stages read.
     nlohmann::json dem_section(const LammpsDumpParameters &parameters,
-                               const std::vector<double> &diameters,
+                               const dem::SizeClasses &classes,
                                const std::vector<ImportedSnapshot> &snapshots)
     {
-      const std::size_t n = snapshots.front().size_class.size();
-      std::vector<std::int64_t> count(diameters.size(), 0);
-      for (const std::int64_t k : snapshots.front().size_class)
-        ++count[k];
-      std::vector<double> number_fraction;
-      for (const std::int64_t c : count)
-        number_fraction.push_back(static_cast<double>(c) / n);
       nlohmann::json dem;
       dem["source"] = "LAMMPS dump";
-      dem["particles"] = n;
-      dem["size_classes"] = {
-          {"diameter_m", diameters}, {"number_fraction", number_fraction}, {"count", count}};
+      dem["particles"] = snapshots.front().size_class.size();
+      dem["size_classes"] = {{"diameter_m", classes.diameter},
+                             {"number_fraction", classes.number_fraction},
+                             {"count", classes.count}};
       dem["drum"] = {{"diameter_m", parameters.drum_diameter},
                      {"length_m", parameters.drum_length},
                      {"angular_velocity_rad_per_s", parameters.angular_velocity},
@@ -890,9 +891,10 @@ namespace coupling
                                  ? "from omegax omegay omegaz"
                                  : "not dumped: zero"}};
 
-    nlohmann::json dem = dem_section(parameters, diameters, snapshots);
+    const dem::SizeClasses classes = imported_classes(diameters, snapshots.front());
+    nlohmann::json dem = dem_section(parameters, classes, snapshots);
     if (nlohmann::json observables = measure_observables(
-            snapshots, parameters, observable_parameters, diameters, destination, progress);
+            snapshots, parameters, observable_parameters, classes, destination, progress);
         !observables.is_null())
       dem["observables"] = std::move(observables);
     dem["import"] = report;

@@ -25,6 +25,16 @@ namespace dem
                                             : SizeSide::middle;
   }
 
+  /// 1 / v_k = 6 / (pi d_k^3) per class: what turns a class's volume
+  /// fraction into its number density, for measuring fields by number.
+  inline std::vector<double> numbers_per_solid_volume(const std::vector<double> &diameters)
+  {
+    std::vector<double> inverse_volume;
+    for (const double d : diameters)
+      inverse_volume.push_back(6 / (M_PI * std::pow(d, 3)));
+    return inverse_volume;
+  }
+
   /// The seed's zones of a drum's bed (docs/output_format.md, "The seed's
   /// observables"), measured on any number density of the size classes:
   /// the bed's centroid in the X-Z plane, the share of the particles within a
